@@ -9,8 +9,8 @@
 
 use std::time::Instant;
 
-use opcycle::bev::{ClassifyConfig, classify_mission};
-use opcycle::estimate::road::topography::{simulate_topography, topography_from_hill};
+use opcycle::classify::{ClassifyConfig, classify_mission};
+use opcycle::models::road::topography::{simulate_topography, topography_from_hill};
 use opcycle::mcapio::contract::{read_mission, write_mission};
 use opcycle::oc::{DistanceGrid, GridSignal, MissionId, MissionOc, MissionSummary, Signal, TimeSeries};
 use rand::rngs::StdRng;
@@ -100,7 +100,7 @@ fn main() {
     let with_class = classes.iter().filter(|c| c.class().is_some()).count();
 
     let t = Instant::now();
-    let rep = opcycle::stages::classify::classify_files(&files, &cfg, &dir.join("out")).expect("classify");
+    let rep = opcycle::classify::run::classify_files(&files, &cfg, &dir.join("out")).expect("classify");
     let stage_s = t.elapsed().as_secs_f64();
     assert_eq!(rep.classified.len(), n);
 

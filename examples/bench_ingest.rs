@@ -40,12 +40,12 @@ fn ingest(path: &Path, out: &Path) -> f64 {
 }
 
 fn generate(hours: f64, dir: &Path) -> PathBuf {
-    let shared = opcycle::cli::shared_dir(None);
-    let lib = opcycle::cli::load_library(&shared).unwrap();
+    let shared = opcycle::samplegen::run::shared_dir(None);
+    let lib = opcycle::samplegen::run::load_library(&shared).unwrap();
     let path = dir.join(format!("bench-{hours}h.mcap"));
     if !path.exists() {
         let spec = opcycle::samplegen::bench_log(hours * 3600.0);
-        opcycle::cli::write_generated(&spec, &lib, &path, opcycle::mcapio::rawlog::GnssEncoding::NavSatFix).unwrap();
+        opcycle::samplegen::run::write_generated(&spec, &lib, &path, opcycle::mcapio::rawlog::GnssEncoding::NavSatFix).unwrap();
     }
     path
 }

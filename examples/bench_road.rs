@@ -10,10 +10,10 @@ mod common;
 
 use std::time::Instant;
 
-use opcycle::estimate::road::topography::fit_topography;
-use opcycle::estimate::road::{fit_road_soc, RoadFitConfig, RoadGrid};
-use opcycle::stages::road::inputs::{MissionPart, RoadInputs};
-use opcycle::stages::road::{fit_document, EstimateRoadConfig};
+use opcycle::models::road::topography::fit_topography;
+use opcycle::models::road::{fit_road_soc, RoadFitConfig, RoadGrid};
+use opcycle::estimate::road::inputs::{MissionPart, RoadInputs};
+use opcycle::estimate::road::{fit_document, EstimateRoadConfig};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 

@@ -1,14 +1,16 @@
 //! Command-line interface: argument parsing, dispatch to the stages, the one place that maps
 //! outcomes to exit codes (0 all good, 1 some inputs failed, 2 usage or configuration error).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
-use serde::Deserialize;
 
-use crate::ingest::{self, IngestConfig};
+use crate::ingest;
+use crate::io::report::{ERROR_EXIT, Outcome, write_json_atomic};
+use crate::pipeline::load_pipeline;
+use crate::samplegen::run::{load_library, sample_gnss_encoding, shared_dir, write_generated};
 
 /// opcycle: truck logs (MCAP) to operating cycles.
 #[derive(Parser, Debug)]
@@ -35,15 +37,15 @@ pub enum Command {
         pipeline: Option<PathBuf>,
     },
     /// Bird's-eye view: GTA topography class and labels per mission, the mission matrix per customer.
-    Classify(crate::stages::classify::ClassifyArgs),
+    Classify(crate::classify::run::ClassifyArgs),
     /// Estimate a part of the stochastic operating cycle (sOC): road and mission from mission OC
     /// files, weather and traffic from station and detector records.
     Estimate {
         /// Which part.
         #[command(subcommand)]
-        what: crate::stages::estimate::EstimateWhat,
+        what: crate::estimate::EstimateWhat,
     },    /// Import a VECTO distance-based cycle (.vdri) as a mission OC file.
-    ImportVecto(crate::stages::import_vecto::ImportVectoArgs),
+    ImportVecto(crate::import_vecto::run::ImportVectoArgs),
     /// Convert a CAN text export (candump -L, or CSS CSV timestamp_s,can_id,dlc,data_hex) to MCAP.
     Convert {
         /// Input text file.
@@ -91,107 +93,20 @@ pub enum Command {
 
 }
 
-/// The shared data folder: `--shared`, else `$OPCYCLE_SHARED`, else `../shared`.
-pub fn shared_dir(arg: Option<PathBuf>) -> PathBuf {
-    arg.or_else(|| std::env::var_os("OPCYCLE_SHARED").map(PathBuf::from)).unwrap_or_else(|| PathBuf::from("../shared"))
-}
-
-/// Loads the VECTO cycles and trucks the generator needs.
-pub fn load_library(shared: &Path) -> Result<crate::samplegen::CycleLibrary> {
-    let base = shared.join("data/vecto");
-    let lib = crate::samplegen::CycleLibrary::load(&mut |rel| {
-        std::fs::read(base.join(rel)).map(|b| String::from_utf8_lossy(&b).into_owned()).map_err(|e| format!("{}: {e}", base.join(rel).display()))
-    })?;
-    Ok(lib)
-}
-
-/// Generates one log spec into an MCAP file; returns the truth.
-pub fn write_generated(
-    spec: &crate::samplegen::LogSpec,
-    lib: &crate::samplegen::CycleLibrary,
-    dest: &Path,
-    gnss: crate::mcapio::rawlog::GnssEncoding,
-) -> Result<crate::samplegen::LogTruth> {
-    let mut w = crate::mcapio::rawlog::RawLogWriter::create(dest, &spec.customer, &spec.vehicle, &spec.log_id, gnss)?;
-    let mut err = None;
-    let truth = crate::samplegen::generate(spec, lib, &mut |item| {
-        if err.is_none()
-            && let Err(e) = w.item(&item)
-        {
-            err = Some(e);
-        }
-    })?;
-    if let Some(e) = err {
-        return Err(e.into());
-    }
-    w.finish()?;
-    Ok(truth)
-}
-
-/// GNSS encoding used per customer in the sample fleet: `baltic-freight`'s loggers write
-/// protobuf `foxglove.LocationFix`, everyone else ROS 2 `NavSatFix`.
-pub fn sample_gnss_encoding(customer: &str) -> crate::mcapio::rawlog::GnssEncoding {
-    if customer == "baltic-freight" { crate::mcapio::rawlog::GnssEncoding::LocationFix } else { crate::mcapio::rawlog::GnssEncoding::NavSatFix }
-}
-
-/// The pipeline TOML: one table per stage.
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Pipeline {
-    /// Ingest settings.
-    #[serde(default)]
-    pub ingest: IngestConfig,
-    /// Estimate settings (`[estimate.weather]`, `[estimate.traffic]`, ...).
-    #[serde(default)]
-    pub estimate: crate::stages::estimate::EstimateConfig,
-    /// Bird's-eye-view settings.
-    #[serde(default)]
-    pub classify: crate::bev::ClassifyConfig,
-}
-
-/// Reads and validates a pipeline TOML.
-pub fn load_pipeline(path: Option<&Path>) -> Result<(Pipeline, PathBuf)> {
-    let Some(path) = path else {
-        return Ok((Pipeline::default(), PathBuf::from(".")));
-    };
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the pipeline", path.display()))?;
-    let p: Pipeline = toml::from_str(&text).with_context(|| format!("{}: invalid pipeline TOML", path.display()))?;
-    p.ingest.validate().with_context(|| format!("{}", path.display()))?;
-    p.estimate.validate().with_context(|| format!("{}", path.display()))?;
-    p.classify.validate().with_context(|| format!("{}", path.display()))?;
-    Ok((p, path.parent().map(Path::to_path_buf).unwrap_or_default()))
-}
-
-/// Outcome of a command, mapped to the exit code in one place.
-pub enum Outcome {
-    /// Everything succeeded.
-    Success,
-    /// Some inputs failed; the others were processed.
-    Partial,
-}
-
-impl Outcome {
-    /// `Success` when every input succeeded, else `Partial`.
-    pub fn from_all_ok(all_ok: bool) -> Outcome {
-        if all_ok { Outcome::Success } else { Outcome::Partial }
-    }
-}
-
 /// Entry point used by `main`.
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+            return if e.use_stderr() { ExitCode::from(ERROR_EXIT) } else { ExitCode::SUCCESS };
         }
     };
     match run(cli) {
-        Ok(Outcome::Success) => ExitCode::SUCCESS,
-        Ok(Outcome::Partial) => ExitCode::from(1),
+        Ok(o) => ExitCode::from(o.exit_code()),
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            ExitCode::from(ERROR_EXIT)
         }
     }
 }
@@ -237,7 +152,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
             Ok(if rep.failed.is_empty() { Outcome::Success } else { Outcome::Partial })
         }
         Command::Convert { input, out, customer, vehicle, log_id, start, format } => {
-            use crate::ingest::convert::{CanTextFormat, Identity, convert, parse_start};
+            use crate::convert::{CanTextFormat, Identity, convert, parse_start};
             let start_ns = match start {
                 Some(s) => Some(parse_start(&s).with_context(|| format!("--start {s:?}: use Unix seconds or RFC 3339 like 2021-06-01T12:02:33Z"))?),
                 None => None,
@@ -264,8 +179,8 @@ pub fn run(cli: Cli) -> Result<Outcome> {
             }
             Ok(Outcome::Success)
         }
-        Command::Classify(a) => Ok(crate::stages::classify::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.classify)?),
-        Command::ImportVecto(a) => Ok(crate::stages::import_vecto::run(&a)?),
+        Command::Classify(a) => Ok(crate::classify::run::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.classify)?),
+        Command::ImportVecto(a) => Ok(crate::import_vecto::run::run(&a)?),
         Command::GenBench { out, duration_s, shared } => {
             if !(duration_s.is_finite() && duration_s > 0.0) {
                 bail!("--duration-s must be positive");
@@ -278,38 +193,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
         }
         Command::Estimate { what } => {
             let (p, _) = load_pipeline(what.pipeline())?;
-            Ok(if crate::stages::estimate::run(&what, &p.estimate)? { Outcome::Success } else { Outcome::Partial })
+            Ok(if crate::estimate::run(&what, &p.estimate)? { Outcome::Success } else { Outcome::Partial })
         }
-    }
-}
-
-/// Writes JSON to `path` through a temporary file and a rename (see [`crate::atomic`]).
-pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
-    crate::atomic::write_json(path, value).with_context(|| format!("{}: cannot write", path.display()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_commented_default_pipeline_is_the_defaults() {
-        let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/default.toml"));
-        let (p, base) = load_pipeline(Some(path)).unwrap();
-        assert_eq!(p.ingest, IngestConfig::default());
-        assert!(base.ends_with("pipelines"));
-    }
-
-    #[test]
-    fn invalid_pipelines_name_the_file_and_field() {
-        let dir = std::env::temp_dir().join(format!("opcycle-cli-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("bad.toml");
-        std::fs::write(&p, "[ingest]\ngrid_spacing_m = -1\n").unwrap();
-        let e = format!("{:#}", load_pipeline(Some(&p)).unwrap_err());
-        assert!(e.contains("bad.toml") && e.contains("grid_spacing_m"), "{e}");
-        std::fs::write(&p, "[ingest]\ngrid_spacing = 5\n").unwrap();
-        let e = format!("{:#}", load_pipeline(Some(&p)).unwrap_err());
-        assert!(e.contains("bad.toml") && e.contains("unknown field"), "{e}");
     }
 }

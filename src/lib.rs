@@ -2,17 +2,25 @@
 //! missions (L. Romano, "Mathematical modelling of operating cycles for road vehicles",
 //! Chalmers 2021), on three levels: bird's-eye view, stochastic OC (sOC), deterministic OC (dOC).
 //!
-//! See `ARCHITECTURE.md` for the code map and the invariants.
+//! See `ARCHITECTURE.md` for the code map, the allowed dependency arrows and the invariants.
 
-pub mod atomic;
-pub mod bev;
-pub mod cli;
-pub mod estimate;
-pub mod ingest;
-pub mod inputs;
+// Shared layers, below the stages.
+pub mod formats;
+pub mod io;
 pub mod mcapio;
+pub mod models;
 pub mod oc;
-pub mod samplegen;
+
+// Stages: each a pure core, its `config.rs` and a runner (`run.rs`).
+pub mod classify;
+pub mod convert;
+pub mod estimate;
+pub mod import_vecto;
+pub mod ingest;
 pub mod sim;
-pub mod stages;
 pub mod synth;
+
+// Tools and glue.
+pub mod cli;
+pub mod pipeline;
+pub mod samplegen;

@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use opcycle::bev::{ClassifyConfig, GtaClass};
-use opcycle::estimate::road::grid::{distance_weighted_moments, resample_piecewise_constant};
+use opcycle::classify::{ClassifyConfig, GtaClass};
+use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
 use opcycle::ingest::{IngestConfig, discover, ingest_all};
-use opcycle::stages::classify::{ClassifyReport, classify_files};
-use opcycle::stages::import_vecto::{ImportVectoArgs, run as import_vecto};
+use opcycle::classify::run::{ClassifyReport, classify_files};
+use opcycle::import_vecto::run::{ImportVectoArgs, run as import_vecto};
 
 fn import_args(cycle: &str, out: PathBuf) -> ImportVectoArgs {
     ImportVectoArgs {
@@ -47,7 +47,7 @@ fn vecto_cycles_classify_p_flat() {
         let m = rep.classified.iter().find(|x| x.mission.id.log == c).unwrap_or_else(|| panic!("{c} missing"));
         let t = m.mission.topography.as_ref().unwrap_or_else(|| panic!("{c}: {}", m.mission.topography_note));
         let text = std::fs::read_to_string(common::shared().join("data/vecto/cycles").join(format!("{c}.vdri"))).unwrap();
-        let pts = opcycle::ingest::vecto::parse_vdri(&text).unwrap();
+        let pts = opcycle::formats::vecto::parse_vdri(&text).unwrap();
         let s: Vec<f64> = pts.iter().map(|p| p.s_m).collect();
         let g: Vec<f64> = pts.iter().map(|p| p.grade_pct).collect();
         let (_, raw) = distance_weighted_moments(&s, &g).unwrap();
@@ -80,7 +80,7 @@ fn fleet() -> &'static (PathBuf, ClassifyReport) {
         let files = discover(&[PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/sample_logs"))]).unwrap();
         let rep = ingest_all(&files, &IngestConfig::default(), &[], &dir.join("missions"));
         assert!(rep.failed.is_empty(), "{:?}", rep.failed);
-        let inputs = opcycle::stages::classify::discover(&[dir.join("missions")]).unwrap();
+        let inputs = opcycle::classify::run::discover(&[dir.join("missions")]).unwrap();
         assert_eq!(inputs.len(), 8);
         let rep = classify_files(&inputs, &ClassifyConfig::default(), &dir.join("missions")).unwrap();
         (dir, rep)
@@ -94,7 +94,7 @@ fn true_variance(profile: &[(f64, f64)], distance_m: f64) -> f64 {
     s.push(distance_m.max(s[s.len() - 1]));
     g.push(g[g.len() - 1]);
     let grid = resample_piecewise_constant(&s, &g, 10.0).unwrap();
-    opcycle::bev::mission::topography_ar1(&grid, 10.0).unwrap().variance_pct2
+    opcycle::classify::mission::topography_ar1(&grid, 10.0).unwrap().variance_pct2
 }
 
 /// Classes from the ingested (noisy GNSS) grade against the classes of the true profiles. A mission whose
@@ -103,7 +103,7 @@ fn true_variance(profile: &[(f64, f64)], distance_m: f64) -> f64 {
 #[test]
 fn sample_fleet_classes_match_the_true_profiles() {
     let (_, rep) = fleet();
-    let lib = opcycle::cli::load_library(&common::shared()).unwrap();
+    let lib = opcycle::samplegen::run::load_library(&common::shared()).unwrap();
     let (mut exact, mut ranged) = (0, 0);
     for spec in opcycle::samplegen::sample_fleet() {
         let truth = opcycle::samplegen::generate(&spec, &lib, &mut |_| {}).unwrap();
@@ -183,12 +183,12 @@ fn tables_read_in_pandas_and_polars() {
 fn bad_files_are_skipped_with_a_reason() {
     let (dir, _) = fleet();
     let bad = common::tmpdir("classify-bad");
-    let good: Vec<PathBuf> = opcycle::stages::classify::discover(&[dir.join("missions/nordic-gravel")]).unwrap();
+    let good: Vec<PathBuf> = opcycle::classify::run::discover(&[dir.join("missions/nordic-gravel")]).unwrap();
     std::fs::write(bad.join("broken.oc.mcap"), b"\x89MCAP0\r\nnot really").unwrap();
     std::fs::write(bad.join("empty.oc.mcap"), b"").unwrap();
     std::fs::copy(&good[0], bad.join("copy.oc.mcap")).unwrap();
     let mut inputs = good.clone();
-    inputs.extend(opcycle::stages::classify::discover(std::slice::from_ref(&bad)).unwrap());
+    inputs.extend(opcycle::classify::run::discover(std::slice::from_ref(&bad)).unwrap());
     let rep = classify_files(&inputs, &ClassifyConfig::default(), &bad.join("out")).unwrap();
     assert_eq!(rep.classified.len(), good.len());
     assert_eq!(rep.skipped.len(), 3, "{:?}", rep.skipped);

@@ -6,10 +6,10 @@ mod common;
 #[path = "viewer/mod.rs"]
 mod viewer;
 
-use opcycle::bev::ClassifyConfig;
-use opcycle::mcapio::bev::{BEV_METADATA, MATRIX_METADATA, read_summary};
-use opcycle::stages::classify::classify_files;
-use opcycle::stages::import_vecto::{ImportVectoArgs, run as import_vecto};
+use opcycle::classify::ClassifyConfig;
+use opcycle::classify::run::view::{BEV_METADATA, MATRIX_METADATA, read_summary};
+use opcycle::classify::run::classify_files;
+use opcycle::import_vecto::run::{ImportVectoArgs, run as import_vecto};
 
 #[test]
 fn classify_outputs_open_in_rerun() {

@@ -6,7 +6,7 @@
 mod common;
 
 use opcycle::ingest::config::DbcMapping;
-use opcycle::ingest::convert::{CanTextFormat, Identity, convert, parse_start};
+use opcycle::convert::{CanTextFormat, Identity, convert, parse_start};
 use opcycle::ingest::{IngestConfig, ingest_file, load_dbc};
 use opcycle::mcapio::contract::read_mission;
 use opcycle::oc::Signal;
@@ -86,7 +86,7 @@ fn candump_logs_convert_and_bad_lines_are_named() {
     // 60 s at 10 Hz of CCVS1 at 36 km/h from a real-looking bus: 600 m.
     for i in 0..600u64 {
         let t = 1_436_509_052.0 + i as f64 * 0.1;
-        let f = opcycle::ingest::j1939::encode_ccvs1(Some(10.0));
+        let f = opcycle::formats::can::j1939::encode_ccvs1(Some(10.0));
         let hex: String = f.iter().map(|b| format!("{b:02X}")).collect();
         text.push_str(&format!("({t:.6}) can0 18FEF100#{hex}\n"));
     }

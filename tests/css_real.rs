@@ -7,9 +7,9 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use opcycle::ingest::cantext::css_csv_frames;
-use opcycle::ingest::dbc::Dbc;
-use opcycle::ingest::j1939::{
+use opcycle::formats::can::cantext::css_csv_frames;
+use opcycle::formats::can::dbc::Dbc;
+use opcycle::formats::can::j1939::{
     J1939Id, PGN_AMB, PGN_CCVS1, PGN_EEC1, PGN_ETC2, PGN_LFE1, PGN_VDHR, SpnValue, decode_frame,
     pgn_acronym,
 };

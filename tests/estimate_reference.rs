@@ -6,12 +6,12 @@
 #[path = "weather_common/mod.rs"]
 mod common;
 
-use opcycle::estimate::ar1::{Ar1, fit_ols, fit_ols_segments, fit_yule_walker, simulate};
-use opcycle::estimate::arima::{Arima, fit_arima, simulate_arima};
-use opcycle::estimate::gamma::{GammaFit, fit_gamma, simulate_gamma};
-use opcycle::estimate::season::finite_runs;
-use opcycle::estimate::var::{Var, fit_var, select_order_aic, simulate_var};
-use opcycle::estimate::wind::{WindRepresentation, mean_direction_deg, var_variables};
+use opcycle::models::ar1::{Ar1, fit_ols, fit_ols_segments, fit_yule_walker, simulate};
+use opcycle::models::arima::{Arima, fit_arima, simulate_arima};
+use opcycle::models::gamma::{GammaFit, fit_gamma, simulate_gamma};
+use opcycle::models::season::finite_runs;
+use opcycle::models::var::{Var, fit_var, select_order_aic, simulate_var};
+use opcycle::models::wind::{WindRepresentation, mean_direction_deg, var_variables};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde_json::{Map, Value, json};

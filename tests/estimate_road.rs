@@ -9,12 +9,12 @@ mod viewer;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use opcycle::estimate::road::topography::fit_topography_segments;
-use opcycle::estimate::road::Fit;
+use opcycle::models::road::topography::fit_topography_segments;
+use opcycle::models::road::Fit;
 use opcycle::ingest::{discover as ingest_discover, ingest_all, IngestConfig};
 use opcycle::mcapio::contract::read_mission;
 use opcycle::oc::{EventKind, GridSignal};
-use opcycle::stages::road::{discover, run, EstimateRoadConfig, RoadReport, RoadSocDocument};
+use opcycle::estimate::road::{discover, run, EstimateRoadConfig, RoadReport, RoadSocDocument};
 use serde_json::Value;
 
 /// The sample fleet ingested once per test binary: (mission OC folder, estimate output folder, report).
@@ -50,7 +50,7 @@ fn same(a: &Value, b: &Value) -> bool {
     }
 }
 
-fn status<'a>(doc: &'a RoadSocDocument, model: &str) -> &'a opcycle::stages::road::doc::ModelStatus {
+fn status<'a>(doc: &'a RoadSocDocument, model: &str) -> &'a opcycle::estimate::road::doc::ModelStatus {
     doc.models.iter().find(|m| m.model == model).unwrap_or_else(|| panic!("no model {model} in {:?}", doc.models))
 }
 
@@ -184,7 +184,9 @@ fn bad_inputs_are_reported_and_skipped_missing_data_is_not_fitted() {
 #[test]
 fn command_line_and_pipeline_table() {
     use clap::Parser;
-    use opcycle::cli::{run as cli_run, Cli, Outcome, Pipeline};
+    use opcycle::cli::{run as cli_run, Cli};
+    use opcycle::io::report::Outcome;
+    use opcycle::pipeline::Pipeline;
     let (oc, _, _) = fleet();
     let dir = common::temp_dir("estimate_road_cli");
     let pipe = dir.join("p.toml");
@@ -213,7 +215,7 @@ fn command_line_and_pipeline_table() {
 #[test]
 fn commented_pipeline_example_is_the_defaults() {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/estimate-road.toml")).unwrap();
-    let p: opcycle::cli::Pipeline = toml::from_str(&text).unwrap();
+    let p: opcycle::pipeline::Pipeline = toml::from_str(&text).unwrap();
     p.estimate.road.validate().unwrap();
     assert_eq!(p.estimate.road, EstimateRoadConfig::default());
 }

@@ -8,8 +8,8 @@ mod common;
 
 use opcycle::mcapio::contract::write_mission;
 use opcycle::oc::{DistanceGrid, Event, EventKind, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
-use opcycle::estimate::road::PointEventKind;
-use opcycle::stages::road::{run, EstimateRoadConfig, RoadSocDocument};
+use opcycle::models::road::PointEventKind;
+use opcycle::estimate::road::{run, EstimateRoadConfig, RoadSocDocument};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -84,7 +84,7 @@ fn mission(seed: u64, index: usize, length_m: f64) -> MissionOc {
 }
 
 fn check(doc: &RoadSocDocument, tag: &str) {
-    let truth_topo = opcycle::estimate::road::topography::topography_from_hill(400.0, 2.5, 0.0, 10.0);
+    let truth_topo = opcycle::models::road::topography::topography_from_hill(400.0, 2.5, 0.0, 10.0);
     let t = doc.road.topography.params().unwrap_or_else(|| panic!("{tag}: {:?}", doc.road.topography));
     let n = doc.road.topography_n();
     let p = truth_topo.phi;
@@ -135,10 +135,10 @@ fn check(doc: &RoadSocDocument, tag: &str) {
 trait TopoN {
     fn topography_n(&self) -> f64;
 }
-impl TopoN for opcycle::estimate::road::RoadSoc {
+impl TopoN for opcycle::models::road::RoadSoc {
     fn topography_n(&self) -> f64 {
         match &self.topography {
-            opcycle::estimate::road::Fit::Fitted { n_used, .. } => *n_used as f64,
+            opcycle::models::road::Fit::Fitted { n_used, .. } => *n_used as f64,
             _ => 0.0,
         }
     }

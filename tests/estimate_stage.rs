@@ -72,9 +72,9 @@ fn reproduce(kind: &str, input: &str, toml: &str, name: &str) -> PathBuf {
     // The shipped file reads back into the serde structs (editable, machine-readable).
     let back = std::fs::read_to_string(&path).unwrap();
     if kind == "weather" {
-        serde_json::from_str::<opcycle::stages::weather::WeatherSocFile>(&back).expect("weather sOC JSON");
+        serde_json::from_str::<opcycle::estimate::weather::run::WeatherSocFile>(&back).expect("weather sOC JSON");
     } else {
-        serde_json::from_str::<opcycle::stages::traffic::TrafficSocFile>(&back).expect("traffic sOC JSON");
+        serde_json::from_str::<opcycle::estimate::traffic::run::TrafficSocFile>(&back).expect("traffic sOC JSON");
     }
     same(&read_json(&out.join(format!("{name}.json"))), &shipped, name);
     out
@@ -267,7 +267,7 @@ fn mcap_topics_as_input_match_csv() {
         let js = serde_json::json!({"air": {"p_kpa": p_hpa / 10.0}});
         w.write(cp, (t0 + h * 3600) * 1_000_000_000, js.to_string().as_bytes()).unwrap();
         let mean_c = temp.iter().sum::<f64>() / 6.0;
-        let (_, mo, d) = opcycle::estimate::season::civil_from_unix_s((t0 + h * 3600 + 3600) as i64);
+        let (_, mo, d) = opcycle::models::season::civil_from_unix_s((t0 + h * 3600 + 3600) as i64);
         let hour = (h + 1) % 24;
         csv += &format!("2013-{mo:02}-{d:02},{hour},{},{},0,1\n", mean_c * 9.0 / 5.0 + 32.0, p_hpa);
     }

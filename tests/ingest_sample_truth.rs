@@ -9,7 +9,7 @@ use opcycle::oc::{EventKind, GridSignal};
 use opcycle::samplegen::{StopCause, generate, sample_fleet};
 
 fn lib() -> opcycle::samplegen::CycleLibrary {
-    opcycle::cli::load_library(&common::shared()).unwrap()
+    opcycle::samplegen::run::load_library(&common::shared()).unwrap()
 }
 
 #[test]
@@ -80,7 +80,7 @@ fn committed_sample_logs_are_what_the_generator_makes() {
     for spec in sample_fleet() {
         let rel = std::path::Path::new(&spec.customer).join(&spec.vehicle).join(format!("{}.mcap", spec.log_id));
         let dest = dir.join(&rel);
-        opcycle::cli::write_generated(&spec, &lib, &dest, opcycle::cli::sample_gnss_encoding(&spec.customer)).unwrap();
+        opcycle::samplegen::run::write_generated(&spec, &lib, &dest, opcycle::samplegen::run::sample_gnss_encoding(&spec.customer)).unwrap();
         let committed = std::fs::read(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sample_logs")).join(&rel)).unwrap();
         assert!(std::fs::read(&dest).unwrap() == committed, "{} differs from `opcycle gen-samples` output: regenerate sample_logs", rel.display());
     }

@@ -4,11 +4,11 @@
 #[path = "road_common/mod.rs"]
 mod common;
 
-use opcycle::estimate::ar1;
-use opcycle::estimate::road::curviness::{fit_curves, simulate_curves, CurveRules};
-use opcycle::estimate::road::events::fit_intensity;
-use opcycle::estimate::road::topography::{fit_topography, fit_topography_segments, simulate_topography, topography_from_hill};
-use opcycle::estimate::road::Fit;
+use opcycle::models::ar1;
+use opcycle::models::road::curviness::{fit_curves, simulate_curves, CurveRules};
+use opcycle::models::road::events::fit_intensity;
+use opcycle::models::road::topography::{fit_topography, fit_topography_segments, simulate_topography, topography_from_hill};
+use opcycle::models::road::Fit;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde_json::{json, Value};

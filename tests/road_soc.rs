@@ -3,7 +3,7 @@
 #[path = "road_common/mod.rs"]
 mod common;
 
-use opcycle::estimate::road::{fit_road_soc, Fit, RoadEstimateError, RoadFitConfig, RoadGrid, RoadSoc, Standstill};
+use opcycle::models::road::{fit_road_soc, Fit, RoadEstimateError, RoadFitConfig, RoadGrid, RoadSoc, Standstill};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde_json::Value;

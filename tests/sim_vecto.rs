@@ -1,7 +1,7 @@
 //! Simulation on the real VECTO data (`../shared/data/vecto/`, VECTO by the European Commission,
 //! EUPL-1.1; cycles via TUMFTM/TruckBatteryDesign, vehicles via CLIMA-VECTO/vecto-sim).
 
-use opcycle::ingest::vecto::parse_vdri;
+use opcycle::formats::vecto::parse_vdri;
 use opcycle::sim::driver::DriveOptions;
 use opcycle::sim::{AccelLimits, DrivingCycle, TruckParams, VectoTruckTexts, parse_truck, simulate_cycle};
 use std::path::PathBuf;

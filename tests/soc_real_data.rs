@@ -4,10 +4,10 @@
 #[path = "weather_common/mod.rs"]
 mod common;
 
-use opcycle::estimate::fit::Fit;
-use opcycle::estimate::season::Season;
-use opcycle::estimate::traffic::{TrafficSoc, fit_road_type};
-use opcycle::estimate::weather::{WeatherConfig, WeatherRecord, WeatherSoc, fit_weather_soc};
+use opcycle::models::fit::Fit;
+use opcycle::models::season::Season;
+use opcycle::models::traffic::{TrafficSoc, fit_road_type};
+use opcycle::models::weather::{WeatherConfig, WeatherRecord, WeatherSoc, fit_weather_soc};
 
 fn record(w: &common::Weather, utc_offset_s: i64) -> WeatherRecord<'_> {
     WeatherRecord {

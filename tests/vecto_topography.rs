@@ -7,9 +7,9 @@
 #[path = "road_common/mod.rs"]
 mod common;
 
-use opcycle::estimate::road::grid::{distance_weighted_moments, resample_piecewise_constant};
-use opcycle::estimate::road::topography::fit_topography;
-use opcycle::estimate::road::Fit;
+use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
+use opcycle::models::road::topography::fit_topography;
+use opcycle::models::road::Fit;
 
 /// Parse a VECTO distance cycle: CSV with BOM, header `<s>,<v>,<grad>,<stop>`; returns (s_m, grade_pct).
 fn read_vdri(name: &str) -> (Vec<f64>, Vec<f64>) {
@@ -61,7 +61,7 @@ fn vecto_grade_variance() {
 fn vecto_long_haul_through_the_stage() {
     use opcycle::mcapio::contract::write_mission;
     use opcycle::oc::{DistanceGrid, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
-    use opcycle::stages::road::{run, EstimateRoadConfig, RoadSocDocument};
+    use opcycle::estimate::road::{run, EstimateRoadConfig, RoadSocDocument};
     let (s, g) = read_vdri("LongHaul.vdri");
     let (_, raw) = distance_weighted_moments(&s, &g).unwrap();
     let grid = resample_piecewise_constant(&s, &g, 10.0).unwrap();

@@ -12,8 +12,8 @@ use std::collections::HashMap;
 
 use super::accumulate::{Collected, MapAttr, plausible, road_type_code};
 use super::config::{IngestConfig, unit_factor};
-use super::dbc::DbcSignal;
-use super::j1939::{self, SpnValue};
+use crate::formats::can::dbc::DbcSignal;
+use crate::formats::can::j1939::{self, SpnValue};
 use crate::mcapio::read::Msg;
 use crate::mcapio::{protobuf, ros2};
 use crate::oc::{EventKind, GnssFix, Signal};

@@ -8,7 +8,6 @@
 //!   by ingest and read back by the later stages.
 //! - [`soc`]: the sOC files of the estimate stages, and numeric topic fields as input series.
 
-pub mod bev;
 pub mod cdr;
 pub mod contract;
 mod error;

@@ -1,7 +1,7 @@
 //! The parsed VECTO inputs the generator needs: cycles by name, trucks, driver limits.
 
 use super::types::GenError;
-use crate::ingest::vecto::{VectoPoint, parse_vdri};
+use crate::formats::vecto::{VectoPoint, parse_vdri};
 use crate::sim::{AccelLimits, TruckParams, VectoTruckTexts, parse_truck};
 use std::collections::BTreeMap;
 

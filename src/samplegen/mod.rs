@@ -14,6 +14,7 @@ pub mod j1939_encode;
 mod library;
 mod mapdata;
 mod route;
+pub mod run;
 mod timeline;
 mod types;
 

@@ -1,7 +1,7 @@
 //! Plain-data types of the sample generator: specification in, items and truth out.
 
 use super::library::TruckChoice;
-use crate::ingest::vecto::VectoError;
+use crate::formats::vecto::VectoError;
 use crate::oc::{CanFrame, GnssFix};
 use crate::sim::SimError;
 

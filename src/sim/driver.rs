@@ -15,7 +15,7 @@
 use super::SimError;
 use super::maps::AccelLimits;
 use super::vehicle::{StepInput, StepOutput, TruckParams, TruckState, step};
-use crate::ingest::vecto::VectoPoint;
+use crate::formats::vecto::VectoPoint;
 
 /// A point where the truck must stand still.
 #[derive(Clone, Copy, Debug, PartialEq)]

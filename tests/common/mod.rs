@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use opcycle::ingest::j1939::{self, J1939Id};
+use opcycle::formats::can::j1939::{self, J1939Id};
 use opcycle::mcapio::ros2;
 use opcycle::mcapio::write::{OutMcap, OutOptions};
 use opcycle::oc::{CanFrame, GnssFix};

@@ -5,11 +5,11 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use opcycle::estimate::road::curviness::{curves_to_grid, simulate_curves, CurveRules, Curviness};
-use opcycle::estimate::road::events::{simulate_point_events, PointEventModel, PoissonIntensity, UniformBounds};
-use opcycle::estimate::road::markov::{runs_to_grid, simulate_chain, MarkovChain};
-use opcycle::estimate::road::topography::{simulate_topography, topography_from_hill};
-use opcycle::estimate::road::{Fit, PointEvent, PointEventKind, Standstill, UsedUnit};
+use opcycle::models::road::curviness::{curves_to_grid, simulate_curves, CurveRules, Curviness};
+use opcycle::models::road::events::{simulate_point_events, PointEventModel, PoissonIntensity, UniformBounds};
+use opcycle::models::road::markov::{runs_to_grid, simulate_chain, MarkovChain};
+use opcycle::models::road::topography::{simulate_topography, topography_from_hill};
+use opcycle::models::road::{Fit, PointEvent, PointEventKind, Standstill, UsedUnit};
 use rand::Rng;
 
 /// `$OPCYCLE_SHARED`, default `<manifest>/../shared`.

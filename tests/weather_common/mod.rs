@@ -3,7 +3,7 @@
 //! Arizona DOT loop detectors via Xiangyongluo/Traffic-Flow-Fundamental-Diagram (MIT).
 #![allow(dead_code)]
 
-use opcycle::estimate::season::unix_s_from_civil;
+use opcycle::models::season::unix_s_from_civil;
 use std::path::PathBuf;
 
 /// Root of the shared data: env `OPCYCLE_SHARED`, default `<manifest>/../shared`.
@@ -122,7 +122,7 @@ pub fn nyc(origin: &str) -> Weather {
     w.month = w
         .t_s
         .iter()
-        .map(|&t| opcycle::estimate::season::civil_from_unix_s(t - 5 * 3600).1)
+        .map(|&t| opcycle::models::season::civil_from_unix_s(t - 5 * 3600).1)
         .collect();
     for (t, v) in rows {
         let k = ((t - t0) / 3600) as usize;

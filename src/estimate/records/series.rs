@@ -1,0 +1,288 @@
+//! Time-series inputs of the estimate stages: the readers of CSV columns and MCAP topic fields
+//! (mapped by [`super::mapping`]), unit conversion, plausibility drops and order checks.
+//!
+//! Rules (docs/estimate-weather-traffic.md): a missing-value marker or an empty field is a missing
+//! sample; a number outside the plausible range is dropped (becomes missing) and reported as a
+//! warning; a time equal to or before the previous sample's is an error naming the file, the line
+//! (or topic and message) and both times. Nothing is interpolated.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::estimate::StageError;
+use super::csv::{iso_utc, parse_time, split_line, strip_bom};
+pub use super::mapping::{CsvColumn, CsvSource, CsvTime, Mapping, RowFilter, TopicField, validate_csv, validate_mapping};
+use super::mapping::resolved_range;
+use super::units::Quantity;
+use crate::mcapio::soc::{FieldReadError, read_fields};
+
+/// A variable to read: its name, quantity and mapping.
+pub struct VarSpec<'a, M> {
+    /// Variable name (`temperature`, `density`, ...).
+    pub name: &'static str,
+    /// Quantity (units, plausible range).
+    pub quantity: Quantity,
+    /// Where it comes from.
+    pub map: &'a M,
+}
+
+/// One sample: time (Unix s, UTC), value in the canonical unit (NaN = missing), and where it was
+/// read (CSV line or MCAP message number, 1-based).
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    /// Unix seconds, UTC.
+    pub t_s: f64,
+    /// Value, canonical unit; NaN when missing or dropped.
+    pub v: f64,
+    /// Line (CSV) or message number on the topic (MCAP).
+    pub at: u32,
+}
+
+/// What was read of one variable (serialised into the sOC JSON).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VarReport {
+    /// Variable.
+    pub variable: String,
+    /// Source description.
+    pub source: String,
+    /// Canonical unit of the values used.
+    pub unit: String,
+    /// Samples (rows or messages) read.
+    pub samples: usize,
+    /// Missing values (markers, empty fields, JSON null).
+    pub missing: usize,
+    /// Values that were not numbers (dropped).
+    pub unparseable: usize,
+    /// Values outside `valid_range` (dropped).
+    pub implausible: usize,
+    /// Plausible range used, canonical unit.
+    pub valid_range: [f64; 2],
+    /// Gaps on the estimation grid (weather: hourly), filled in by the stage.
+    pub gaps: Option<super::grid::GapReport>,
+}
+
+/// A variable read from a file.
+pub struct RawVar {
+    /// Name.
+    pub name: &'static str,
+    /// Quantity.
+    pub quantity: Quantity,
+    /// Samples in file order (times strictly increasing).
+    pub samples: Vec<Sample>,
+    /// What was read.
+    pub report: VarReport,
+}
+
+struct Cleaner {
+    factor: f64,
+    offset: f64,
+    lo: f64,
+    hi: f64,
+    first_bad: Option<String>,
+    first_unparseable: Option<String>,
+}
+
+impl Cleaner {
+    fn new(m: &dyn Mapping, q: Quantity) -> Cleaner {
+        let (factor, offset) = q.conversion(m.unit()).unwrap_or((f64::NAN, 0.0));
+        let (lo, hi) = resolved_range(m, q);
+        Cleaner { factor, offset, lo, hi, first_bad: None, first_unparseable: None }
+    }
+
+    fn value(&mut self, raw: f64, rep: &mut VarReport, at: &str, t_s: f64) -> f64 {
+        let v = self.factor * raw + self.offset;
+        if v >= self.lo && v <= self.hi {
+            return v;
+        }
+        rep.implausible += 1;
+        if self.first_bad.is_none() {
+            self.first_bad = Some(format!("{at} ({}): {raw} {} = {v:.4} {}", iso_utc(t_s), rep.source_unit(), rep.unit));
+        }
+        f64::NAN
+    }
+
+    fn warnings(&self, rep: &VarReport, out: &mut Vec<String>) {
+        if let Some(b) = &self.first_bad {
+            out.push(format!(
+                "{}: {} value(s) outside the plausible range [{}, {}] {} dropped (set valid_min/valid_max to change); first at {b}",
+                rep.variable, rep.implausible, self.lo, self.hi, rep.unit
+            ));
+        }
+        if let Some(b) = &self.first_unparseable {
+            out.push(format!("{}: {} value(s) are not numbers and were dropped; first at {b}", rep.variable, rep.unparseable));
+        }
+    }
+}
+
+impl VarReport {
+    fn new(name: &str, m: &dyn Mapping, q: Quantity) -> VarReport {
+        let (lo, hi) = resolved_range(m, q);
+        VarReport {
+            variable: name.to_string(),
+            source: m.describe(),
+            unit: q.canonical().to_string(),
+            samples: 0,
+            missing: 0,
+            unparseable: 0,
+            implausible: 0,
+            valid_range: [lo, hi],
+            gaps: None,
+        }
+    }
+
+    fn source_unit(&self) -> &str {
+        self.source.rsplit_once('[').map(|(_, u)| u.trim_end_matches(']')).unwrap_or("")
+    }
+}
+
+fn order_check(path: &Path, prev: Option<(f64, String)>, t: f64, at: &str) -> Result<(), StageError> {
+    if let Some((pt, pat)) = prev
+        && t <= pt
+    {
+        return Err(StageError::TimeOrder {
+            path: path.to_path_buf(),
+            at: at.to_string(),
+            time: iso_utc(t),
+            kind: if t == pt { "equal to" } else { "before" },
+            previous: iso_utc(pt),
+            previous_at: pat,
+        });
+    }
+    Ok(())
+}
+
+/// Reads the mapped columns of a CSV file. Returns the variables and warnings.
+pub fn read_csv<V>(path: &Path, src: &CsvSource<V>, vars: &[VarSpec<'_, CsvColumn>]) -> Result<(Vec<RawVar>, Vec<String>), StageError> {
+    let bytes = std::fs::read(path).map_err(|source| StageError::Io { path: path.to_path_buf(), source })?;
+    let text = String::from_utf8_lossy(&bytes);
+    let mut lines = text.lines().enumerate();
+    let header = loop {
+        match lines.next() {
+            Some((_, l)) if l.trim().is_empty() => continue,
+            Some((_, l)) => break split_line(strip_bom(l), src.delimiter),
+            None => return Err(StageError::Unusable { path: path.to_path_buf(), detail: "the file is empty".into() }),
+        }
+    };
+    let header: Vec<String> = header.iter().map(|h| h.trim().to_string()).collect();
+    let col = |name: &str, variable: &str| -> Result<usize, StageError> {
+        header.iter().position(|h| h == name).ok_or_else(|| StageError::MissingColumn {
+            path: path.to_path_buf(),
+            column: name.to_string(),
+            variable: variable.to_string(),
+            available: header.join(", "),
+        })
+    };
+    let time_cols: Vec<usize> = src.time.columns.iter().map(|c| col(c, "time")).collect::<Result<_, _>>()?;
+    let filter = match &src.filter {
+        Some(f) => Some((col(&f.column, "filter")?, f.equals.as_str())),
+        None => None,
+    };
+    let var_cols: Vec<usize> = vars.iter().map(|v| col(&v.map.column, v.name)).collect::<Result<_, _>>()?;
+    let need = time_cols.iter().chain(&var_cols).chain(filter.iter().map(|f| &f.0)).copied().max().unwrap_or(0) + 1;
+    let offset_s = src.time.utc_offset_h * 3600.0;
+    let mut out: Vec<RawVar> = vars
+        .iter()
+        .map(|v| RawVar { name: v.name, quantity: v.quantity, samples: Vec::new(), report: VarReport::new(v.name, v.map, v.quantity) })
+        .collect();
+    let mut cleaners: Vec<Cleaner> = vars.iter().map(|v| Cleaner::new(v.map, v.quantity)).collect();
+    let mut prev: Option<(f64, String)> = None;
+    for (i, line) in lines {
+        let lineno = i + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f = split_line(line, src.delimiter);
+        if f.len() < need {
+            return Err(StageError::BadLine { path: path.to_path_buf(), line: lineno, detail: format!("{} field(s), the mapping needs {need}", f.len()) });
+        }
+        if let Some((c, want)) = filter
+            && f[c].trim() != want
+        {
+            continue;
+        }
+        let ttext = time_cols.iter().map(|&c| f[c].trim()).collect::<Vec<_>>().join(" ");
+        let t_local = parse_time(&ttext, &src.time.format).ok_or_else(|| StageError::BadLine {
+            path: path.to_path_buf(),
+            line: lineno,
+            detail: format!("time `{ttext}` does not match the format `{}`", src.time.format),
+        })?;
+        let t = t_local - offset_s;
+        let at = format!("line {lineno}");
+        order_check(path, prev.take(), t, &at)?;
+        prev = Some((t, at.clone()));
+        for (k, v) in vars.iter().enumerate() {
+            let field = f[var_cols[k]].trim();
+            let rep = &mut out[k].report;
+            rep.samples += 1;
+            let value = if field.is_empty() || src.missing.iter().chain(&v.map.missing).any(|m| m == field) {
+                rep.missing += 1;
+                f64::NAN
+            } else {
+                match field.parse::<f64>() {
+                    Ok(x) if x.is_finite() => cleaners[k].value(x, rep, &at, t),
+                    _ => {
+                        rep.unparseable += 1;
+                        if cleaners[k].first_unparseable.is_none() {
+                            cleaners[k].first_unparseable = Some(format!("{at}: `{field}`"));
+                        }
+                        f64::NAN
+                    }
+                }
+            };
+            out[k].samples.push(Sample { t_s: t, v: value, at: lineno as u32 });
+        }
+    }
+    let mut warnings = Vec::new();
+    for (k, c) in cleaners.iter().enumerate() {
+        c.warnings(&out[k].report, &mut warnings);
+    }
+    if out.first().is_some_and(|v| v.samples.is_empty()) {
+        let what = if src.filter.is_some() { "no data rows match the filter" } else { "no data rows" };
+        return Err(StageError::Unusable { path: path.to_path_buf(), detail: what.into() });
+    }
+    Ok((out, warnings))
+}
+
+/// Reads the mapped topic fields of an MCAP file (time = log time).
+pub fn read_mcap(path: &Path, vars: &[VarSpec<'_, TopicField>]) -> Result<(Vec<RawVar>, Vec<String>), StageError> {
+    let fields: Vec<(&str, &str)> = vars.iter().map(|v| (v.map.topic.as_str(), v.map.field.as_str())).collect();
+    let read = read_fields(path, &fields).map_err(|e| match e {
+        FieldReadError::Mcap(m) => StageError::Mcap(m),
+        FieldReadError::Decode { path, topic, t_ns, detail } => StageError::Decode { path, topic, t_ns, detail },
+    })?;
+    let mut warnings: Vec<String> = read.truncated.into_iter().collect();
+    let mut out = Vec::new();
+    for (k, v) in vars.iter().enumerate() {
+        let mut rep = VarReport::new(v.name, v.map, v.quantity);
+        let mut cl = Cleaner::new(v.map, v.quantity);
+        let mut samples = Vec::with_capacity(read.values[k].len());
+        let mut prev: Option<(f64, String)> = None;
+        for (i, &(t_ns, x)) in read.values[k].iter().enumerate() {
+            let t = t_ns as f64 * 1e-9;
+            let at = format!("topic {} message {}", v.map.topic, i + 1);
+            order_check(path, prev.take(), t, &at)?;
+            prev = Some((t, at.clone()));
+            rep.samples += 1;
+            let value = if x.is_nan() {
+                rep.missing += 1;
+                f64::NAN
+            } else if !x.is_finite() {
+                rep.unparseable += 1;
+                f64::NAN
+            } else {
+                cl.value(x, &mut rep, &at, t)
+            };
+            samples.push(Sample { t_s: t, v: value, at: (i + 1) as u32 });
+        }
+        if samples.is_empty() {
+            warnings.push(format!("{}: no messages with field {} on topic {}", v.name, v.map.field, v.map.topic));
+        }
+        cl.warnings(&rep, &mut warnings);
+        out.push(RawVar { name: v.name, quantity: v.quantity, samples, report: rep });
+    }
+    if out.iter().all(|v| v.samples.is_empty()) {
+        return Err(StageError::Unusable { path: path.to_path_buf(), detail: "none of the mapped topics has messages".into() });
+    }
+    Ok((out, warnings))
+}

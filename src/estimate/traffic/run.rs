@@ -1,0 +1,295 @@
+//! `opcycle estimate traffic`: detector records (CSV or MCAP topics), one road type each, become
+//! the traffic part T_s of the sOC (thesis Sect. 2.3.4, eq. 2.37-2.39): density per road type and
+//! season (mean, daily sinusoid, AR(1) residual) and the Greenshields diagram per road type.
+
+pub mod view;
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::estimate::StageError;
+use crate::estimate::records::csv::iso_utc;
+use crate::estimate::records::grid::common_times;
+use crate::estimate::records::series::{CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv, validate_mapping};
+use crate::estimate::records::units::Quantity;
+use crate::models::season::{Season, civil_from_unix_s};
+use crate::models::traffic::{RoadTypeTraffic, TrafficSoc, fit_road_type};
+
+/// The traffic variables (per lane) and where each comes from. Density may be left out when
+/// flow and speed are given (density = flow / speed), speed when flow and density are.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrafficColumns<C> {
+    /// Density (`veh/km`, `veh/mi`), per lane.
+    pub density: Option<C>,
+    /// Space-mean speed (`km/h`, `mph`, `m/s`).
+    pub speed: Option<C>,
+    /// Flow (`veh/h`, `veh/min`), per lane.
+    pub flow: Option<C>,
+}
+
+impl<C> TrafficColumns<C> {
+    fn specs(&self) -> Vec<VarSpec<'_, C>> {
+        [("density", Quantity::Density, &self.density), ("speed", Quantity::TrafficSpeed, &self.speed), ("flow", Quantity::Flow, &self.flow)]
+            .into_iter()
+            .filter_map(|(name, quantity, m)| m.as_ref().map(|map| VarSpec { name, quantity, map }))
+            .collect()
+    }
+}
+
+/// The `[estimate.traffic]` table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrafficStageConfig {
+    /// Local standard time of the detectors, h from UTC (hour of day of eq. 2.37, season). Default 0.
+    #[serde(default)]
+    pub local_utc_offset_h: f64,
+    /// Mapping for `.csv` (and any non-`.mcap`) inputs.
+    pub csv: Option<CsvSource<TrafficColumns<CsvColumn>>>,
+    /// Mapping for `.mcap` inputs.
+    pub mcap: Option<TrafficColumns<TopicField>>,
+}
+
+fn check_columns<C: Mapping>(c: &TrafficColumns<C>, table: &str) -> Result<(), StageError> {
+    for s in c.specs() {
+        validate_mapping(s.map, s.quantity, table, s.name)?;
+    }
+    let n = [c.density.is_some(), c.speed.is_some(), c.flow.is_some()].iter().filter(|b| **b).count();
+    if n < 2 {
+        return Err(StageError::Config {
+            table: table.into(),
+            field: "density".into(),
+            problem: "map two of density, speed and flow (the third is derived: flow = density x speed)".into(),
+        });
+    }
+    Ok(())
+}
+
+impl TrafficStageConfig {
+    /// Checks everything before any file is read.
+    pub fn validate(&self) -> Result<(), StageError> {
+        if !(self.local_utc_offset_h.abs() <= 14.0) {
+            return Err(StageError::Config {
+                table: "estimate.traffic".into(),
+                field: "local_utc_offset_h".into(),
+                problem: format!("{} h is not a UTC offset (-14..14)", self.local_utc_offset_h),
+            });
+        }
+        if self.csv.is_none() && self.mcap.is_none() {
+            return Err(StageError::Config { table: "estimate.traffic".into(), field: "csv".into(), problem: "give a [estimate.traffic.csv] or [estimate.traffic.mcap] mapping".into() });
+        }
+        if let Some(c) = &self.csv {
+            validate_csv(c, "estimate.traffic.csv")?;
+            check_columns(&c.columns, "estimate.traffic.csv.columns")?;
+        }
+        if let Some(c) = &self.mcap {
+            check_columns(c, "estimate.traffic.mcap")?;
+        }
+        Ok(())
+    }
+}
+
+/// Arguments of `opcycle estimate traffic`.
+#[derive(clap::Args, Debug)]
+pub struct TrafficArgs {
+    /// Detector records, one road type each: `ROAD_TYPE=FILE` or `FILE` (road type = file stem).
+    #[arg(required = true)]
+    pub inputs: Vec<String>,
+    /// Output folder: <NAME>.json (the sOC) and <NAME>.mcap (for Rerun).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Pipeline TOML with the [estimate.traffic] table.
+    #[arg(long)]
+    pub pipeline: PathBuf,
+    /// Output name (default traffic.soc).
+    #[arg(long, default_value = "traffic.soc")]
+    pub name: String,
+}
+
+/// Splits `ROAD_TYPE=FILE` (or `FILE`).
+pub fn road_input(arg: &str) -> (String, PathBuf) {
+    match arg.split_once('=') {
+        Some((r, p)) if !r.is_empty() && !r.contains(['/', '\\']) => (r.to_string(), PathBuf::from(p)),
+        _ => {
+            let p = PathBuf::from(arg);
+            (p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(), p)
+        }
+    }
+}
+
+/// What was read for one road type.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RoadInput {
+    /// Road type.
+    pub road_type: String,
+    /// Input file name.
+    pub input: String,
+    /// Samples (time steps).
+    pub samples: usize,
+    /// Modal sampling step, s (the AR(1) phi belongs to it).
+    pub step_s: f64,
+    /// First sample, ISO 8601 UTC.
+    pub first_utc: String,
+    /// Last sample.
+    pub last_utc: String,
+    /// Time jumps longer than the step (e.g. nights of a 06:00-21:00 record): AR(1) segment breaks.
+    pub time_jumps: usize,
+    /// Longest time jump, h.
+    pub longest_jump_h: f64,
+    /// Which variable was derived from the other two, if any.
+    pub derived: Option<String>,
+    /// What was read per variable.
+    pub inputs: Vec<VarReport>,
+    /// Data warnings.
+    pub warnings: Vec<String>,
+}
+
+/// The traffic sOC file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrafficSocFile {
+    /// Format tag, `opcycle.soc.traffic/1`.
+    pub format: String,
+    /// Local standard time used, h from UTC.
+    pub local_utc_offset_h: f64,
+    /// Per road type, what was read.
+    pub road_inputs: Vec<RoadInput>,
+    /// One line per fitted model.
+    pub fitted: Vec<String>,
+    /// One line per model not fitted: why.
+    pub not_fitted: Vec<String>,
+    /// The parameters (thesis Table 2.1, traffic).
+    pub soc: TrafficSoc,
+}
+
+/// Format tag of [`TrafficSocFile`].
+pub const TRAFFIC_FORMAT: &str = "opcycle.soc.traffic/1";
+
+/// One road type's record on its own time base (density, speed, flow in canonical units).
+pub struct RoadRecord {
+    /// Unix s (UTC).
+    pub t_s: Vec<f64>,
+    /// Density veh/km, speed km/h, flow veh/h.
+    pub cols: [Vec<f64>; 3],
+    /// Local hours since 1970 (the sinusoid time).
+    pub t_h: Vec<f64>,
+    /// Season per sample.
+    pub seasons: Vec<Season>,
+    /// What was read.
+    pub input: RoadInput,
+}
+
+/// Reads one road type's input.
+pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<RoadRecord, StageError> {
+    let is_mcap = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    let (vars, mut warnings): (Vec<RawVar>, Vec<String>) = if is_mcap {
+        let m = cfg.mcap.as_ref().ok_or_else(|| StageError::NoMapping { path: path.to_path_buf(), table: "estimate.traffic.mcap".into() })?;
+        read_mcap(path, &m.specs())?
+    } else {
+        let c = cfg.csv.as_ref().ok_or_else(|| StageError::NoMapping { path: path.to_path_buf(), table: "estimate.traffic.csv".into() })?;
+        read_csv(path, c, &c.columns.specs())?
+    };
+    let (t_s, cols_in) = common_times(&vars);
+    let n = t_s.len();
+    let mut cols: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; n]);
+    let mut have = [false; 3];
+    for (v, c) in vars.iter().zip(cols_in) {
+        let k = ["density", "speed", "flow"].iter().position(|x| *x == v.name).unwrap_or(0);
+        cols[k] = c;
+        have[k] = true;
+    }
+    let derived = if !have[0] {
+        cols[0] = cols[2].iter().zip(&cols[1]).map(|(q, v)| if *v > 0.0 { q / v } else { f64::NAN }).collect();
+        Some("density = flow / speed".to_string())
+    } else if !have[1] {
+        cols[1] = cols[2].iter().zip(&cols[0]).map(|(q, k)| if *k > 0.0 { q / k } else { f64::NAN }).collect();
+        Some("speed = flow / density".to_string())
+    } else if !have[2] {
+        cols[2] = cols[0].iter().zip(&cols[1]).map(|(k, v)| k * v).collect();
+        Some("flow = density x speed".to_string())
+    } else {
+        None
+    };
+    let d: Vec<f64> = t_s.windows(2).map(|w| w[1] - w[0]).collect();
+    let samples: Vec<crate::estimate::records::series::Sample> = t_s.iter().map(|&t| crate::estimate::records::series::Sample { t_s: t, v: 0.0, at: 0 }).collect();
+    let step_s = crate::estimate::records::grid::modal_step_s(&samples).ok_or_else(|| StageError::Unusable { path: path.to_path_buf(), detail: "fewer than two samples".into() })?;
+    let jumps: Vec<f64> = d.iter().copied().filter(|&x| x > 1.01 * step_s).collect();
+    let off_s = cfg.local_utc_offset_h * 3600.0;
+    let t_h: Vec<f64> = t_s.iter().map(|t| (t + off_s) / 3600.0).collect();
+    let seasons: Vec<Season> = t_s
+        .iter()
+        .map(|&t| Season::from_month(civil_from_unix_s((t + off_s).floor() as i64).1).unwrap_or(Season::Djf))
+        .collect();
+    if step_s > 3600.0 {
+        warnings.push(format!("{road}: sampled every {step_s} s: the daily sinusoid of eq. 2.37 needs several samples per day"));
+    }
+    let input = RoadInput {
+        road_type: road.to_string(),
+        input: path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        samples: n,
+        step_s,
+        first_utc: iso_utc(t_s[0]),
+        last_utc: iso_utc(t_s[n - 1]),
+        time_jumps: jumps.len(),
+        longest_jump_h: jumps.iter().copied().fold(0.0, f64::max) / 3600.0,
+        derived,
+        inputs: vars.into_iter().map(|v| v.report).collect(),
+        warnings,
+    };
+    Ok(RoadRecord { t_s, cols, t_h, seasons, input })
+}
+
+/// Fits one road type.
+pub fn fit_road(path: &Path, rec: &RoadRecord) -> Result<RoadTypeTraffic, StageError> {
+    fit_road_type(&rec.input.road_type, &rec.t_h, &rec.seasons, &rec.cols[0], &rec.cols[1], rec.input.step_s / 3600.0)
+        .map_err(|source| StageError::Estimate { path: path.to_path_buf(), source })
+}
+
+/// Result of a traffic run.
+pub struct TrafficRun {
+    /// Written files (JSON, MCAP) when at least one road type was fitted.
+    pub written: Option<(PathBuf, PathBuf)>,
+    /// Road types done (road, input).
+    pub done: Vec<(String, PathBuf)>,
+    /// Failed inputs.
+    pub failed: Vec<(PathBuf, StageError)>,
+    /// The file written.
+    pub file: Option<TrafficSocFile>,
+}
+
+/// Reads every road type, fits, writes `<out>/<name>.json` and `.mcap`. Bad inputs are reported
+/// and skipped.
+pub fn run(inputs: &[(String, PathBuf)], cfg: &TrafficStageConfig, out: &Path, name: &str) -> Result<TrafficRun, StageError> {
+    let mut recs = Vec::new();
+    let mut run = TrafficRun { written: None, done: Vec::new(), failed: Vec::new(), file: None };
+    for (road, path) in inputs {
+        match read_road(road, path, cfg).and_then(|r| fit_road(path, &r).map(|f| (r, f))) {
+            Ok((r, f)) => {
+                run.done.push((road.clone(), path.clone()));
+                recs.push((r, f));
+            }
+            Err(e) => run.failed.push((path.clone(), e)),
+        }
+    }
+    if recs.is_empty() {
+        return Ok(run);
+    }
+    let soc = TrafficSoc { road_types: recs.iter().map(|r| r.1.clone()).collect() };
+    let (fitted, not_fitted) = view::summarise(&soc);
+    let file = TrafficSocFile {
+        format: TRAFFIC_FORMAT.into(),
+        local_utc_offset_h: cfg.local_utc_offset_h,
+        road_inputs: recs.iter().map(|r| r.0.input.clone()).collect(),
+        fitted,
+        not_fitted,
+        soc,
+    };
+    let json = out.join(format!("{name}.json"));
+    crate::estimate::write_json_atomic(&json, &file)?;
+    let mcap = out.join(format!("{name}.mcap"));
+    let recs_only: Vec<&RoadRecord> = recs.iter().map(|r| &r.0).collect();
+    crate::mcapio::soc::write_soc(&mcap, &view::mcap_contents(&recs_only, &file))?;
+    run.written = Some((json, mcap));
+    run.file = Some(file);
+    Ok(run)
+}

@@ -1,0 +1,3 @@
+//! The weather part of the sOC from external records (see [`run`]).
+
+pub mod run;

@@ -1,0 +1,189 @@
+//! A VECTO distance-based cycle as a mission OC (the dOC of Table 2.2 that `classify` and the estimators
+//! read), for `opcycle import-vecto`. Pure: parsed rows in, a [`MissionOc`] out.
+//!
+//! Rules (docs/classify.md):
+//! - grid: cell k covers `[s_0 + k L, s_0 + (k+1) L)`; its grade is the overlap-weighted mean of the rows'
+//!   grades (`estimate::road::grid::resample_piecewise_constant`), stored at grid point k;
+//! - altitude by integration: `h_0` given, `h_{k+1} = h_k + grade_k / 100 * L`;
+//! - speed limit: the target speed of the row holding at the grid point (a stop row's 0 is replaced by the
+//!   next non-zero target speed);
+//! - time: nominal, driving each row at its target speed (no acceleration) and standing for its stop time;
+//!   a stop is a road stop, or a mission stop when it lasts at least `mission_stop_min_s`;
+//! - summary: distance of the cycle, grade noise 0 (the profile is exact), `distance_source = "vecto"`.
+
+pub mod run;
+
+use crate::models::road::RoadEstimateError;
+use crate::models::road::grid::resample_piecewise_constant;
+use crate::formats::vecto::VectoPoint;
+use crate::oc::{DistanceGrid, Event, EventKind, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
+
+/// Why a cycle cannot become a mission.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VectoMissionError {
+    /// The cycle is shorter than two grid cells.
+    #[error("VECTO cycle covers {length_m} m, less than two grid cells of {spacing_m} m; use a smaller --spacing-m")]
+    TooShort {
+        /// Cycle length, m.
+        length_m: f64,
+        /// Grid spacing, m.
+        spacing_m: f64,
+    },
+    /// The cycle never moves (every target speed is 0).
+    #[error("VECTO cycle has no row with a target speed above 0")]
+    NoSpeed,
+    /// Resampling failed.
+    #[error(transparent)]
+    Grid(#[from] RoadEstimateError),
+}
+
+/// Settings of the conversion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VectoImport {
+    /// Identity written into the summary.
+    pub id: MissionId,
+    /// Start time, ns since the Unix epoch.
+    pub start_ns: u64,
+    /// Grid spacing L, m.
+    pub spacing_m: f64,
+    /// Altitude at the start, m.
+    pub start_alt_m: f64,
+    /// A stop at least this long is a mission stop, s (ingest's default: 180).
+    pub mission_stop_min_s: f64,
+}
+
+/// Converts parsed VECTO rows into a mission OC (rules in the module doc).
+pub fn vecto_mission(points: &[VectoPoint], imp: &VectoImport) -> Result<MissionOc, VectoMissionError> {
+    let l = imp.spacing_m;
+    let (s0, s_last) = (points.first().map_or(0.0, |p| p.s_m), points.last().map_or(0.0, |p| p.s_m));
+    if l.is_nan() || l <= 0.0 || s_last - s0 < 2.0 * l {
+        return Err(VectoMissionError::TooShort { length_m: s_last - s0, spacing_m: l });
+    }
+    let s: Vec<f64> = points.iter().map(|p| p.s_m).collect();
+    let g: Vec<f64> = points.iter().map(|p| p.grade_pct).collect();
+    let grade = resample_piecewise_constant(&s, &g, l)?;
+    let n = grade.len();
+    // Effective driving speed per row: its target, or the next non-zero one after a stop row.
+    let mut v_eff = vec![0.0; points.len()];
+    let mut next = f64::NAN;
+    for i in (0..points.len()).rev() {
+        if points[i].v_kmh > 0.0 {
+            next = points[i].v_kmh;
+        }
+        v_eff[i] = next;
+    }
+    if v_eff.iter().all(|v| v.is_nan()) {
+        return Err(VectoMissionError::NoSpeed);
+    }
+    let last_v = points.iter().rev().find(|p| p.v_kmh > 0.0).map_or(f64::NAN, |p| p.v_kmh);
+    let v_eff: Vec<f64> = v_eff.into_iter().map(|v| if v.is_nan() { last_v } else { v }).collect();
+    // Arrival time (s from start) at each row, and the time it leaves the row (after its stop).
+    let mut arrive = vec![0.0; points.len()];
+    let mut leave = vec![0.0; points.len()];
+    let mut moving_s = 0.0;
+    for i in 0..points.len() {
+        if i > 0 {
+            let dt = (s[i] - s[i - 1]) / (v_eff[i - 1] / 3.6);
+            moving_s += dt;
+            arrive[i] = leave[i - 1] + dt;
+        }
+        leave[i] = arrive[i] + points[i].stop_s;
+    }
+    let mut t_ns = Vec::with_capacity(n);
+    let mut limit = Vec::with_capacity(n);
+    let mut alt = Vec::with_capacity(n);
+    let mut h = imp.start_alt_m;
+    let mut j = 0usize;
+    for (k, gk) in grade.iter().enumerate() {
+        let x = s0 + k as f64 * l;
+        while j + 1 < points.len() && s[j + 1] <= x {
+            j += 1;
+        }
+        let t = leave[j] + (x - s[j]) / (v_eff[j] / 3.6);
+        t_ns.push(imp.start_ns + (t * 1e9).round() as u64);
+        limit.push(v_eff[j] / 3.6);
+        alt.push(h);
+        h += gk / 100.0 * l;
+    }
+    let mut events = Vec::new();
+    let (mut road_stops, mut mission_stops) = (0, 0);
+    for (i, p) in points.iter().enumerate().filter(|(_, p)| p.stop_s > 0.0) {
+        let kind = if p.stop_s >= imp.mission_stop_min_s { EventKind::MissionStop } else { EventKind::RoadStop };
+        match kind {
+            EventKind::MissionStop => mission_stops += 1,
+            _ => road_stops += 1,
+        }
+        events.push(Event {
+            kind,
+            start_ns: imp.start_ns + (arrive[i] * 1e9).round() as u64,
+            duration_s: p.stop_s,
+            dist_m: p.s_m - s0,
+            lat_deg: f64::NAN,
+            lon_deg: f64::NAN,
+        });
+    }
+    let end_s = leave[points.len() - 1];
+    let summary = MissionSummary {
+        id: imp.id.clone(),
+        start_ns: imp.start_ns,
+        end_ns: imp.start_ns + (end_s * 1e9).round() as u64,
+        distance_m: s_last - s0,
+        distance_wheel_m: f64::NAN,
+        distance_odometer_m: f64::NAN,
+        distance_gnss_m: f64::NAN,
+        distance_source: "vecto".into(),
+        moving_s,
+        road_stops,
+        mission_stops,
+        grade_noise_var_pct2: 0.0,
+        end_reason: "end_of_log".into(),
+        warnings: vec!["imported from a VECTO cycle: times are nominal (target speed, no acceleration); no speed, GNSS or CAN signals".into()],
+    };
+    let grid = DistanceGrid {
+        spacing_m: l,
+        t_ns,
+        signals: vec![(GridSignal::AltitudeM, alt), (GridSignal::GradePct, grade), (GridSignal::SpeedLimitMps, limit)],
+    };
+    Ok(MissionOc { summary, grid, time: TimeSeries { step_s: 1.0, ..Default::default() }, events, track: Vec::new() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(s_m: f64, v_kmh: f64, grade_pct: f64, stop_s: f64) -> VectoPoint {
+        VectoPoint { s_m, v_kmh, grade_pct, stop_s }
+    }
+
+    #[test]
+    fn known_small_cycle() {
+        // 0: stop 10 s, then 36 km/h (10 m/s) at 2 % to 100 m, 72 km/h at -1 % to 200 m, stop 200 s at 200 m.
+        let pts = [p(0.0, 0.0, 2.0, 10.0), p(1.0, 36.0, 2.0, 0.0), p(100.0, 72.0, -1.0, 0.0), p(200.0, 0.0, -1.0, 200.0), p(201.0, 72.0, 0.0, 0.0)];
+        let id = MissionId { customer: "c".into(), vehicle: "v".into(), log: "cyc".into(), index: 0 };
+        let imp = VectoImport { id, start_ns: 1_000_000_000_000, spacing_m: 10.0, start_alt_m: 50.0, mission_stop_min_s: 180.0 };
+        let oc = vecto_mission(&pts, &imp).unwrap();
+        assert_eq!(oc.grid.len(), 20);
+        let g = oc.grid.get(GridSignal::GradePct).unwrap();
+        assert_eq!((g[0], g[9], g[10], g[19]), (2.0, 2.0, -1.0, -1.0));
+        let h = oc.grid.get(GridSignal::AltitudeM).unwrap();
+        assert!((h[10] - 52.0).abs() < 1e-12 && (h[19] - 51.1).abs() < 1e-12);
+        let v = oc.grid.get(GridSignal::SpeedLimitMps).unwrap();
+        assert!((v[0] - 10.0).abs() < 1e-12 && (v[10] - 20.0).abs() < 1e-12);
+        // Point 10 (100 m): 10 s stop + 1 m and 99 m at 10 m/s = 20 s.
+        assert_eq!(oc.grid.t_ns[10] - imp.start_ns, 20_000_000_000);
+        assert_eq!((oc.summary.road_stops, oc.summary.mission_stops), (1, 1));
+        assert_eq!(oc.events[1].kind, EventKind::MissionStop);
+        assert_eq!(oc.events[1].start_ns - imp.start_ns, 25_000_000_000);
+        assert!((oc.summary.duration_s() - (25.0 + 200.0 + 0.05)).abs() < 1e-6);
+        assert!((oc.summary.moving_s - 15.05).abs() < 1e-9);
+        assert_eq!(oc.summary.distance_m, 201.0);
+    }
+
+    #[test]
+    fn rejects_short_or_still_cycles() {
+        let id = MissionId { customer: "c".into(), vehicle: "v".into(), log: "cyc".into(), index: 0 };
+        let imp = VectoImport { id, start_ns: 0, spacing_m: 10.0, start_alt_m: 0.0, mission_stop_min_s: 180.0 };
+        assert!(matches!(vecto_mission(&[p(0.0, 50.0, 0.0, 0.0), p(15.0, 50.0, 0.0, 0.0)], &imp), Err(VectoMissionError::TooShort { .. })));
+        assert!(matches!(vecto_mission(&[p(0.0, 0.0, 0.0, 0.0), p(50.0, 0.0, 0.0, 0.0)], &imp), Err(VectoMissionError::NoSpeed)));
+    }
+}

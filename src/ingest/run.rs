@@ -1,0 +1,323 @@
+//! The ingest runner: discovers logs, reads each in one streaming pass through `mcapio`, calls the
+//! pure core and writes each mission's OC file through `mcapio::contract`; one report line per file.
+
+
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::config::IngestConfig;
+use super::{accumulate, gnss, mission, timeline};
+
+use crate::mcapio::read::{self, Item, ReadError};
+use crate::mcapio::{McapIoError, contract};
+use crate::oc::{MissionId, Signal};
+use super::decode::{ChannelError, DbcExtra, Decoder};
+
+/// Why a log could not be ingested. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum IngestError {
+    /// The MCAP could not be read.
+    #[error(transparent)]
+    Mcap(#[from] McapIoError),
+    /// A topic the pipeline maps cannot be decoded.
+    #[error("{path}: topic {topic}: {detail}")]
+    Channel {
+        /// The file.
+        path: PathBuf,
+        /// The topic.
+        topic: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// Nothing in the file gives speed, distance or position.
+    #[error("{path}: no usable vehicle data: {detail}")]
+    NoData {
+        /// The file.
+        path: PathBuf,
+        /// What was found instead and what is needed.
+        detail: String,
+    },
+    /// The log's samples span more time than one log can (a logger clock jump, or merged logs).
+    #[error("{path}: samples span {days:.1} days, from log time {first_s:.3} s to {last_s:.3} s (more than 7 days: a logger clock jump? split the log, or fix its timestamps)")]
+    TimeSpan {
+        /// The file.
+        path: PathBuf,
+        /// First sample time, s since the epoch.
+        first_s: f64,
+        /// Last sample time, s since the epoch.
+        last_s: f64,
+        /// The span, days.
+        days: f64,
+    },
+    /// A DBC file named in the pipeline could not be used.
+    #[error("DBC {path}: {detail}")]
+    Dbc {
+        /// The DBC file.
+        path: PathBuf,
+        /// What is wrong.
+        detail: String,
+    },
+    /// An output could not be written.
+    #[error("{path}: {source}")]
+    Output {
+        /// The input file whose output failed.
+        path: PathBuf,
+        /// The writer's error.
+        source: McapIoError,
+    },
+}
+
+/// The longest time a single log may span: the dense per-bin timeline of a week at 1 s bins
+/// holds about 0.6 M bins per signal (under 100 MB in all).
+pub const MAX_SPAN_DAYS: f64 = 7.0;
+
+/// One mission written.
+#[derive(Clone, Debug, Serialize)]
+pub struct MissionReport {
+    /// Output file.
+    pub output: PathBuf,
+    /// Mission index in the log.
+    pub index: usize,
+    /// Distance, m.
+    pub distance_m: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Why the mission ended.
+    pub end_reason: String,
+    /// Number of events.
+    pub events: usize,
+}
+
+/// What ingesting one file did.
+#[derive(Clone, Debug, Serialize)]
+pub struct FileReport {
+    /// Input file.
+    pub input: PathBuf,
+    /// Customer, vehicle and log identity used.
+    pub customer: String,
+    /// Vehicle identity.
+    pub vehicle: String,
+    /// Log identity.
+    pub log: String,
+    /// Where the identity came from: `metadata`, `folders` or `default`.
+    pub identity_source: String,
+    /// Missions written.
+    pub missions: Vec<MissionReport>,
+    /// Warnings (documented recoveries).
+    pub warnings: Vec<String>,
+    /// Per-topic statistics.
+    pub topics: std::collections::BTreeMap<String, accumulate::TopicStats>,
+    /// Messages read.
+    pub messages: u64,
+}
+
+/// Loads the DBC signals named in the config (paths relative to `base`).
+pub fn load_dbc(cfg: &IngestConfig, base: &Path) -> Result<Vec<DbcExtra>, IngestError> {
+    let mut out = Vec::new();
+    for m in &cfg.dbc {
+        let path = base.join(&m.file);
+        let bytes = std::fs::read(&path).map_err(|e| IngestError::Dbc { path: path.clone(), detail: e.to_string() })?;
+        let dbc = crate::formats::can::dbc::Dbc::parse_bytes(&bytes).map_err(|e| IngestError::Dbc { path: path.clone(), detail: e.to_string() })?;
+        let found = dbc.messages.iter().find_map(|msg| msg.signal(&m.signal).map(|s| (msg.id, s.clone())));
+        let Some((message_id, signal)) = found else {
+            return Err(IngestError::Dbc { path, detail: format!("no signal named {:?}", m.signal) });
+        };
+        let canonical = Signal::from_name(&m.canonical)
+            .ok_or_else(|| IngestError::Dbc { path: path.clone(), detail: format!("unknown canonical signal {:?}", m.canonical) })?;
+        out.push(DbcExtra { message_id, signal, canonical, scale: m.scale });
+    }
+    Ok(out)
+}
+
+/// Identity from the folder layout `<root>/<customer>/<vehicle>/.../<file>`.
+fn folder_identity(path: &Path, root: Option<&Path>) -> Option<(String, String)> {
+    let rel: Vec<String> = match root {
+        Some(r) => path.strip_prefix(r).ok()?.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect(),
+        None => {
+            let parent = path.parent()?;
+            let v = parent.file_name()?.to_string_lossy().into_owned();
+            let c = parent.parent()?.file_name()?.to_string_lossy().into_owned();
+            vec![c, v, String::new()]
+        }
+    };
+    if rel.len() >= 3 { Some((rel[0].clone(), rel[1].clone())) } else { None }
+}
+
+/// Ingests one log: reads it in one pass, splits it into missions and writes each mission's OC
+/// to `<out>/<customer>/<vehicle>/<log>.m<k>.oc.mcap`.
+pub fn ingest_file(
+    path: &Path,
+    root: Option<&Path>,
+    cfg: &IngestConfig,
+    dbc: &[DbcExtra],
+    out: &Path,
+) -> Result<FileReport, IngestError> {
+    let mut dec = Decoder::new(cfg, dbc);
+    let res = read::for_each(path, |item| -> Result<(), ChannelError> {
+        match item {
+            Item::Message(m) => dec.message(&m),
+            Item::Metadata { name, map } => {
+                dec.metadata(name, map);
+                Ok(())
+            }
+        }
+    });
+    let stats = match res {
+        Ok(s) => s,
+        Err(ReadError::Mcap(e)) => return Err(e.into()),
+        Err(ReadError::Callback(c)) => return Err(IngestError::Channel { path: path.to_path_buf(), topic: c.topic, detail: c.detail }),
+    };
+    let c = dec.out;
+    let mut warnings = Vec::new();
+    if let Some(t) = &stats.truncated {
+        warnings.push(format!("{}: {t}", path.display()));
+    }
+    for (topic, st) in &c.topics {
+        let skipped = st.undecodable + st.out_of_range + st.backwards;
+        if skipped > 0 {
+            warnings.push(format!(
+                "topic {topic}: skipped {} undecodable, {} out-of-range or non-finite, {} time-going-backwards samples (first at log time {:.3} s)",
+                st.undecodable,
+                st.out_of_range,
+                st.backwards,
+                st.first_problem_ns.unwrap_or(0) as f64 * 1e-9
+            ));
+        }
+    }
+    // Identity.
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "log".into());
+    let (ident_meta, folders) = (c.identity.clone(), folder_identity(path, root));
+    let (customer, vehicle, log, identity_source) = match (&ident_meta, &folders) {
+        (Some((Some(cu), Some(ve), lg)), _) => (cu.clone(), ve.clone(), lg.clone().unwrap_or(stem.clone()), "metadata"),
+        (_, Some((cu, ve))) => (cu.clone(), ve.clone(), stem.clone(), "folders"),
+        _ => {
+            warnings.push(format!(
+                "{}: no {} metadata and no <customer>/<vehicle>/ folders: identity set to unknown/unknown",
+                path.display(),
+                crate::mcapio::IDENTITY_METADATA
+            ));
+            ("unknown".into(), "unknown".into(), stem.clone(), "default")
+        }
+    };
+    let has_motion = c.signals.contains_key(&Signal::WheelSpeedMps) || c.signals.contains_key(&Signal::TotalDistanceM) || c.fixes.iter().any(|f| f.valid);
+    if !has_motion {
+        let seen: Vec<String> = c.topics.iter().map(|(t, s)| format!("{t} ({})", if s.schema.is_empty() { "no schema" } else { &s.schema })).collect();
+        return Err(IngestError::NoData {
+            path: path.to_path_buf(),
+            detail: format!(
+                "no wheel speed (J1939 CCVS1), odometer (VDHR) or GNSS fix found; topics seen: [{}]; \
+                 log raw CAN as can_msgs/msg/Frame, GNSS as sensor_msgs/msg/NavSatFix or foxglove.LocationFix, \
+                 or map decoded topics in the pipeline TOML ([[ingest.decoded]])",
+                seen.join(", ")
+            ),
+        });
+    }
+    if let Some((first, last)) = timeline::span_ns(&c) {
+        let days = (last - first) as f64 / 86_400e9;
+        if days > MAX_SPAN_DAYS {
+            return Err(IngestError::TimeSpan { path: path.to_path_buf(), first_s: first as f64 * 1e-9, last_s: last as f64 * 1e-9, days });
+        }
+    }
+    let Some(tl) = timeline::Timeline::build(&c, cfg) else {
+        return Err(IngestError::NoData { path: path.to_path_buf(), detail: "no samples".into() });
+    };
+    warnings.extend(tl.warnings.iter().cloned());
+    let track = gnss::clean_track(&c.fixes, cfg.gnss_jump_margin_m, |a, b| {
+        let ka = tl.bin_of(a);
+        let kb = tl.bin_of(b);
+        if tl.distance_source == "gnss" { f64::NAN } else { tl.dist_inc[ka..=kb.max(ka)].iter().sum::<f64>() + 2.0 }
+    });
+    if !track.jumps.is_empty() {
+        warnings.push(format!(
+            "GNSS: {} fixes rejected as jumps (first at log time {:.3} s); see gnss_jump events",
+            track.jumps.len(),
+            track.jumps[0].t_ns as f64 * 1e-9
+        ));
+    }
+    for t in &track.reanchored {
+        warnings.push(format!("GNSS: track re-anchored at log time {:.3} s after consistent fixes disagreed with it", *t as f64 * 1e-9));
+    }
+    let mut report = FileReport {
+        input: path.to_path_buf(),
+        customer: customer.clone(),
+        vehicle: vehicle.clone(),
+        log: log.clone(),
+        identity_source: identity_source.into(),
+        missions: Vec::new(),
+        warnings: Vec::new(),
+        topics: c.topics.clone(),
+        messages: stats.messages,
+    };
+    let mut index = 0;
+    for (s, e, reason) in tl.missions(cfg) {
+        let d: f64 = tl.dist_inc[s..e].iter().sum();
+        if d < cfg.min_mission_m {
+            if d > 0.0 {
+                warnings.push(format!(
+                    "stretch from log time {:.0} s to {:.0} s covers only {d:.0} m (< min_mission_m): not a mission",
+                    tl.bin_start_ns(s) as f64 * 1e-9,
+                    tl.bin_start_ns(e) as f64 * 1e-9
+                ));
+            }
+            continue;
+        }
+        let id = MissionId { customer: customer.clone(), vehicle: vehicle.clone(), log: log.clone(), index };
+        let oc = mission::build_mission(id, &tl, &c, &track, s, e, reason, cfg, &warnings);
+        let dest = out.join(safe(&customer)).join(safe(&vehicle)).join(format!("{}.oc.mcap", safe(&oc.summary.id.stem())));
+        contract::write_mission(&dest, &oc).map_err(|source| IngestError::Output { path: path.to_path_buf(), source })?;
+        report.missions.push(MissionReport {
+            output: dest,
+            index,
+            distance_m: oc.summary.distance_m,
+            duration_s: oc.summary.duration_s(),
+            end_reason: reason.into(),
+            events: oc.events.len(),
+        });
+        index += 1;
+    }
+    if report.missions.is_empty() {
+        warnings.push(format!("{}: no mission of at least {} m found", path.display(), cfg.min_mission_m));
+    }
+    report.warnings = warnings;
+    Ok(report)
+}
+
+/// Makes an identity safe as a path component.
+fn safe(s: &str) -> String {
+    let t: String = s.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect();
+    if t.is_empty() || t.starts_with('.') { format!("_{t}") } else { t }
+}
+
+/// The `.mcap` files under each input (a file or a folder, searched recursively, sorted),
+/// with the folder they were found under.
+pub fn discover(inputs: &[PathBuf]) -> Result<Vec<(PathBuf, Option<PathBuf>)>, std::io::Error> {
+    crate::io::inputs::discover(inputs, ".mcap")
+}
+
+/// Result of a fleet run: per-file reports and failures.
+#[derive(Debug, Default, Serialize)]
+pub struct FleetReport {
+    /// Files ingested.
+    pub ingested: Vec<FileReport>,
+    /// Files that failed, with the reason.
+    pub failed: Vec<(PathBuf, String)>,
+}
+
+/// Ingests many files in parallel; a failed file is reported and the others carry on.
+pub fn ingest_all(files: &[(PathBuf, Option<PathBuf>)], cfg: &IngestConfig, dbc: &[DbcExtra], out: &Path) -> FleetReport {
+    let results: Vec<_> = files
+        .par_iter()
+        .map(|(p, root)| (p.clone(), ingest_file(p, root.as_deref(), cfg, dbc, out)))
+        .collect();
+    let mut rep = FleetReport::default();
+    for (p, r) in results {
+        match r {
+            Ok(f) => rep.ingested.push(f),
+            Err(e) => rep.failed.push((p, e.to_string())),
+        }
+    }
+    rep
+}

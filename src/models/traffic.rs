@@ -1,0 +1,295 @@
+//! Secondary traffic model, thesis Sect. 2.3.4: density rho_t per road type and season (eq. 2.37:
+//! mean + daily sinusoid + AR(1) residual, eq. 2.38) and the Greenshields fundamental diagram
+//! (eq. 2.39).
+//!
+//! Eq. (2.39) reads v_e = v_f (1 - rho / rho_c) and calls rho_c the "critical density"; in that form
+//! v_e = 0 at rho = rho_c, so the thesis' rho_c is what traffic-flow texts call the *jam density* k_j.
+//! The density at capacity (maximum flow), often called critical density, is k_j / 2 with capacity
+//! q_max = v_f k_j / 4. Both are reported.
+//!
+//! Units: density veh/km/lane, speed km/h, flow veh/h/lane, time in hours.
+
+use crate::models::EstimateError;
+use crate::models::ar1::{Ar1, fit_ols_segments};
+use crate::models::fit::{Fit, PerSeason};
+use crate::models::season::Season;
+use crate::models::sinusoid::{Sinusoids, fit_sinusoids};
+use rand_distr::{Distribution, StandardNormal};
+
+/// Density model of one road type and season (eq. 2.37-2.38).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DensityModel {
+    /// mu_rho, daily harmonic rho_d, phi_rho_d (no annual term), veh/km/lane.
+    pub deterministic: Sinusoids,
+    /// AR(1) of the residual, at the sampling step `step_h`.
+    pub residual: Ar1,
+    /// Sampling step of the record the AR(1) was fitted on, h (phi depends on it).
+    pub step_h: f64,
+}
+
+/// Greenshields fundamental diagram v = v_f (1 - k / k_j) (eq. 2.39).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Greenshields {
+    /// Free-flow speed v_f, km/h.
+    pub free_flow_speed_kmph: f64,
+    /// Jam density k_j (= rho_c of thesis eq. 2.39), veh/km/lane.
+    pub jam_density_veh_per_km: f64,
+    /// Density at capacity k_j / 2, veh/km/lane.
+    pub capacity_density_veh_per_km: f64,
+    /// Capacity q_max = v_f k_j / 4, veh/h/lane.
+    pub capacity_veh_per_h: f64,
+    /// Residual standard deviation of the speed regression, km/h.
+    pub speed_residual_sd_kmph: f64,
+    /// Samples used.
+    pub n: usize,
+}
+
+impl Greenshields {
+    /// Equilibrium speed at density k, km/h (clipped at 0 beyond jam density).
+    pub fn speed_kmph(&self, density_veh_per_km: f64) -> f64 {
+        (self.free_flow_speed_kmph * (1.0 - density_veh_per_km / self.jam_density_veh_per_km))
+            .max(0.0)
+    }
+}
+
+/// Least squares of speed on density (speed = a + b k; v_f = a, k_j = -a / b), over samples where
+/// both are finite. Errors: fewer than 3 samples, no density spread, or a non-negative slope (no
+/// speed drop with density: `Singular`).
+pub fn fit_greenshields(
+    density_veh_per_km: &[f64],
+    speed_kmph: &[f64],
+) -> Result<Greenshields, EstimateError> {
+    const MODEL: &str = "greenshields";
+    if density_veh_per_km.len() != speed_kmph.len() {
+        return Err(EstimateError::InvalidInput {
+            model: MODEL,
+            what: "speed_kmph",
+            detail: "length differs from density".into(),
+        });
+    }
+    let pts: Vec<(f64, f64)> = density_veh_per_km
+        .iter()
+        .zip(speed_kmph)
+        .filter(|(k, v)| k.is_finite() && v.is_finite())
+        .map(|(&k, &v)| (k, v))
+        .collect();
+    let n = pts.len();
+    if n < 3 {
+        return Err(EstimateError::TooFewSamples {
+            model: MODEL,
+            needed: 3,
+            got: n,
+        });
+    }
+    let nf = n as f64;
+    let (mk, mv) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / nf,
+        pts.iter().map(|p| p.1).sum::<f64>() / nf,
+    );
+    let skk: f64 = pts.iter().map(|p| (p.0 - mk).powi(2)).sum();
+    let skv: f64 = pts.iter().map(|p| (p.0 - mk) * (p.1 - mv)).sum();
+    if !(skk > 0.0) {
+        return Err(EstimateError::Singular {
+            model: MODEL,
+            detail: "density has no spread".into(),
+        });
+    }
+    let b = skv / skk;
+    let a = mv - b * mk;
+    if !(b < 0.0) || !(a > 0.0) {
+        return Err(EstimateError::Singular {
+            model: MODEL,
+            detail: format!("speed does not fall with density (intercept {a}, slope {b})"),
+        });
+    }
+    let kj = -a / b;
+    let ssr: f64 = pts.iter().map(|p| (p.1 - a - b * p.0).powi(2)).sum();
+    Ok(Greenshields {
+        free_flow_speed_kmph: a,
+        jam_density_veh_per_km: kj,
+        capacity_density_veh_per_km: kj / 2.0,
+        capacity_veh_per_h: a * kj / 4.0,
+        speed_residual_sd_kmph: (ssr / (nf - 2.0)).sqrt(),
+        n,
+    })
+}
+
+/// Fit the density model on samples at times `t_h` (hours since 1970 local, increasing), NaN =
+/// missing. Consecutive samples are those `step_h` apart (within 1 %); any larger time jump (e.g.
+/// overnight in a 06:00-21:00 record) or a NaN starts a new AR(1) segment: nothing is interpolated.
+pub fn fit_density(
+    t_h: &[f64],
+    density_veh_per_km: &[f64],
+    step_h: f64,
+) -> Result<DensityModel, EstimateError> {
+    if !(step_h > 0.0) {
+        return Err(EstimateError::InvalidInput {
+            model: "traffic",
+            what: "step_h",
+            detail: format!("{step_h} must be > 0"),
+        });
+    }
+    let det = fit_sinusoids(t_h, density_veh_per_km, false)?;
+    let resid = det.residuals(t_h, density_veh_per_km);
+    let mut segs: Vec<&[f64]> = Vec::new();
+    let mut start = 0;
+    for i in 0..=resid.len() {
+        let brk = i == resid.len()
+            || !resid[i].is_finite()
+            || (i > start && ((t_h[i] - t_h[i - 1]) - step_h).abs() > 0.01 * step_h);
+        if brk {
+            if i > start + 1 {
+                segs.push(&resid[start..i]);
+            }
+            start = if i < resid.len() && resid[i].is_finite() {
+                i
+            } else {
+                i + 1
+            };
+        }
+    }
+    let residual = fit_ols_segments(&segs)?;
+    Ok(DensityModel {
+        deterministic: det,
+        residual,
+        step_h,
+    })
+}
+
+/// Traffic of one road type: the fundamental diagram and the density per season.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RoadTypeTraffic {
+    /// Road type label (e.g. speed-limit class).
+    pub road_type: String,
+    /// Greenshields diagram (depends on the road type only).
+    pub fundamental: Fit<Greenshields>,
+    /// Density model per season.
+    pub density: PerSeason<Fit<DensityModel>>,
+}
+
+/// The traffic sOC T_s (eq. 2.14): one entry per road type.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrafficSoc {
+    /// Per road type.
+    pub road_types: Vec<RoadTypeTraffic>,
+}
+
+/// Fit one road type from a record with per-sample season, density and speed.
+pub fn fit_road_type(
+    road_type: &str,
+    t_h: &[f64],
+    season: &[Season],
+    density_veh_per_km: &[f64],
+    speed_kmph: &[f64],
+    step_h: f64,
+) -> Result<RoadTypeTraffic, EstimateError> {
+    if season.len() != t_h.len() || density_veh_per_km.len() != t_h.len() {
+        return Err(EstimateError::InvalidInput {
+            model: "traffic",
+            what: "season",
+            detail: "lengths differ".into(),
+        });
+    }
+    let density = PerSeason::from_fn(|s| {
+        let x: Vec<f64> = density_veh_per_km
+            .iter()
+            .zip(season)
+            .map(|(&d, &ss)| if ss == s { d } else { f64::NAN })
+            .collect();
+        Fit::from_result(fit_density(t_h, &x, step_h), |m| m.deterministic.n)
+    });
+    Ok(RoadTypeTraffic {
+        road_type: road_type.to_string(),
+        fundamental: Fit::from_result(fit_greenshields(density_veh_per_km, speed_kmph), |g| g.n),
+        density,
+    })
+}
+
+/// Simulate densities at times `t_h` (assumed `model.step_h` apart): sinusoid + AR(1) residual
+/// started at 0. Negative densities are clipped to 0.
+pub fn simulate_density<R: rand::Rng + ?Sized>(
+    model: &DensityModel,
+    t_h: &[f64],
+    rng: &mut R,
+) -> Vec<f64> {
+    let a = &model.residual;
+    let sd = a.sigma2_e.max(0.0).sqrt();
+    let mut r = 0.0;
+    t_h.iter()
+        .enumerate()
+        .map(|(k, &t)| {
+            if k > 0 {
+                let e: f64 = StandardNormal.sample(rng);
+                r = a.c + a.phi * r + sd * e;
+            }
+            (model.deterministic.eval(t) + r).max(0.0)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::sinusoid::Harmonic;
+    use rand::SeedableRng;
+    use rand::rngs::StdRng;
+
+    #[test]
+    fn greenshields_exact_and_noisy() {
+        let k: Vec<f64> = (0..50).map(|i| i as f64).collect();
+        let v: Vec<f64> = k.iter().map(|&x| 100.0 * (1.0 - x / 120.0)).collect();
+        let g = fit_greenshields(&k, &v).unwrap();
+        assert!(
+            (g.free_flow_speed_kmph - 100.0).abs() < 1e-9
+                && (g.jam_density_veh_per_km - 120.0).abs() < 1e-9
+        );
+        assert!((g.capacity_veh_per_h - 3000.0).abs() < 1e-6);
+        assert!(fit_greenshields(&k, &vec![1.0; 50]).is_err());
+    }
+
+    #[test]
+    fn density_known_truth() {
+        // 60 days of 5-min samples 06:00-21:00; tolerance 4 se: se(phi) ~ sqrt((1-phi^2)/m) ~ 0.003.
+        let truth = DensityModel {
+            deterministic: Sinusoids {
+                mean: 20.0,
+                daily: Harmonic {
+                    amplitude: 8.0,
+                    phase_rad: -1.5,
+                },
+                annual: None,
+                n: 0,
+            },
+            residual: Ar1 {
+                c: 0.0,
+                phi: 0.9,
+                sigma2_e: 1.0,
+                n: 0,
+            },
+            step_h: 1.0 / 12.0,
+        };
+        for seed in [1u64, 2, 3] {
+            let mut rng = StdRng::seed_from_u64(seed);
+            let mut t = Vec::new();
+            let mut x = Vec::new();
+            for day in 0..60 {
+                let tt: Vec<f64> = (0..180)
+                    .map(|i| 24.0 * (19_000 + day) as f64 + 6.0 + i as f64 / 12.0)
+                    .collect();
+                x.extend(simulate_density(&truth, &tt, &mut rng));
+                t.extend(tt);
+            }
+            let fit = fit_density(&t, &x, 1.0 / 12.0).unwrap();
+            let m = x.len() as f64;
+            assert!(
+                (fit.residual.phi - 0.9).abs() < 4.0 * (0.19 / m).sqrt() + 0.01,
+                "{fit:?}"
+            );
+            assert!(
+                (fit.deterministic.daily.amplitude - 8.0).abs() < 0.5,
+                "{fit:?}"
+            );
+            assert!((fit.deterministic.mean - 20.0).abs() < 0.5);
+        }
+    }
+}

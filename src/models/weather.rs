@@ -1,0 +1,262 @@
+//! Assembly of the weather part of the sOC, W_s in thesis eq. (2.14), Sect. 2.3.3 and Table 2.1:
+//! seasonality (primary), temperature and humidity (eq. 2.27-2.29), pressure (eq. 2.30), precipitation
+//! (eq. 2.31-2.34) and wind (eq. 2.35-2.36).
+//!
+//! Per season (Fig. 2.3): the AR(1) residual parameters of temperature and humidity, precipitation and
+//! wind. Over the whole record: the deterministic sinusoids (as the thesis says) and the pressure ARIMA
+//! (eq. 2.30 lists no seasonal dependence; a per-season fit is possible with
+//! [`crate::models::arima::fit_arima`] on a copy with other seasons set to NaN).
+//! Gaps are never interpolated: AR/VAR fits pool the gap-free runs, the ARIMA Kalman filter skips
+//! missing steps, Markov counts skip pairs with a missing value.
+
+use crate::models::EstimateError;
+use crate::models::ar1::{Ar1, fit_ols_segments};
+use crate::models::arima::{ArimaSelection, Criterion, select_arima};
+use crate::models::fit::{Fit, PerSeason};
+use crate::models::gamma::{GammaFit, fit_gamma};
+use crate::models::markov2::{
+    DEFAULT_WET_THRESHOLD_MM, DryWetChain, fit_dry_wet_segments, is_wet,
+};
+use crate::models::season::{Season, SeasonShares, finite_runs, fit_season_shares, season_runs};
+use crate::models::sinusoid::{Sinusoids, fit_sinusoids};
+use crate::models::wind::{WindModel, WindRepresentation, fit_wind};
+use std::ops::Range;
+
+/// Hourly weather record on a regular grid (consecutive samples exactly 3600 s apart; missing = NaN).
+#[derive(Clone, Copy, Debug)]
+pub struct WeatherRecord<'a> {
+    /// Unix time of each sample, s (UTC).
+    pub t_s: &'a [i64],
+    /// Local offset from UTC, s (for hour of day and season).
+    pub utc_offset_s: i64,
+    /// Air temperature, deg C.
+    pub temp_c: &'a [f64],
+    /// Relative humidity, %.
+    pub rh_pct: &'a [f64],
+    /// Atmospheric pressure, hPa.
+    pub pressure_hpa: &'a [f64],
+    /// Precipitation amount per hour, mm.
+    pub precip_mm: &'a [f64],
+    /// Wind speed, m/s.
+    pub wind_speed_mps: &'a [f64],
+    /// Wind direction (from), deg; `None` when the record has none.
+    pub wind_dir_deg: Option<&'a [f64]>,
+}
+
+/// Options of [`fit_weather_soc`] (the `[estimate.weather.model]` table of a pipeline TOML).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WeatherConfig {
+    /// Wet threshold, mm/h (see [`DEFAULT_WET_THRESHOLD_MM`]).
+    pub wet_threshold_mm: f64,
+    /// Largest AR and MA orders of the pressure ARIMA grid (each <= 3).
+    pub arima_max_p: usize,
+    /// Largest MA order.
+    pub arima_max_q: usize,
+    /// Criterion of the ARIMA order selection.
+    pub arima_criterion: Criterion,
+    /// Largest VAR order tried for wind (AIC).
+    pub var_maxlags: usize,
+    /// How wind enters the VAR.
+    pub wind_representation: WindRepresentation,
+    /// Gap-free runs shorter than this are not used by the AR(1) fits.
+    pub min_run_len: usize,
+}
+
+impl Default for WeatherConfig {
+    fn default() -> Self {
+        Self {
+            wet_threshold_mm: DEFAULT_WET_THRESHOLD_MM,
+            arima_max_p: 3,
+            arima_max_q: 3,
+            arima_criterion: Criterion::Bic,
+            var_maxlags: 8,
+            wind_representation: WindRepresentation::SpeedRelativeDirection,
+            min_run_len: 3,
+        }
+    }
+}
+
+/// Deterministic sinusoids (whole record) + AR(1) residual per season (eq. 2.27-2.29).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SinusoidAr1 {
+    /// mu, daily and annual harmonics (time: hours since 1970-01-01 local).
+    pub deterministic: Sinusoids,
+    /// AR(1) of the residual per season.
+    pub residual: PerSeason<Fit<Ar1>>,
+}
+
+/// Precipitation of one season (eq. 2.31-2.34).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Precipitation {
+    /// Dry/wet chain.
+    pub occurrence: DryWetChain,
+    /// Gamma distribution of wet-hour amounts, mm/h.
+    pub amount: Fit<GammaFit>,
+}
+
+/// The weather sOC W_s.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WeatherSoc {
+    /// Options used.
+    pub config: WeatherConfig,
+    /// Seasonality (primary model): share of hours per season.
+    pub seasons: Fit<SeasonShares>,
+    /// Air temperature, deg C.
+    pub temperature: Fit<SinusoidAr1>,
+    /// Relative humidity, %.
+    pub humidity: Fit<SinusoidAr1>,
+    /// Pressure ARIMA, hPa.
+    pub pressure: Fit<ArimaSelection>,
+    /// Precipitation per season.
+    pub precipitation: PerSeason<Fit<Precipitation>>,
+    /// Wind per season ("absent" when the record has no direction).
+    pub wind: PerSeason<Fit<WindModel>>,
+}
+
+fn check(rec: &WeatherRecord<'_>) -> Result<(), EstimateError> {
+    let n = rec.t_s.len();
+    let lens = [
+        rec.temp_c.len(),
+        rec.rh_pct.len(),
+        rec.pressure_hpa.len(),
+        rec.precip_mm.len(),
+        rec.wind_speed_mps.len(),
+    ];
+    if lens.iter().any(|&l| l != n) || rec.wind_dir_deg.is_some_and(|d| d.len() != n) {
+        return Err(EstimateError::InvalidInput {
+            model: "weather",
+            what: "record",
+            detail: format!("series lengths {lens:?} differ from {n} timestamps"),
+        });
+    }
+    if let Some(i) = rec.t_s.windows(2).position(|w| w[1] - w[0] != 3600) {
+        return Err(EstimateError::InvalidInput {
+            model: "weather",
+            what: "t_s",
+            detail: format!(
+                "samples {i} and {} are not 3600 s apart: put the record on an hourly grid with NaN gaps",
+                i + 1
+            ),
+        });
+    }
+    Ok(())
+}
+
+fn sinusoid_ar1(
+    t_h: &[f64],
+    x: &[f64],
+    runs: &[(Season, Range<usize>)],
+    min_run: usize,
+) -> Fit<SinusoidAr1> {
+    let det = match fit_sinusoids(t_h, x, true) {
+        Ok(d) => d,
+        Err(e) => {
+            return Fit::NotFitted {
+                reason: e.to_string(),
+            };
+        }
+    };
+    let resid = det.residuals(t_h, x);
+    let residual = PerSeason::from_fn(|s| {
+        let segs: Vec<&[f64]> = runs
+            .iter()
+            .filter(|(rs, _)| *rs == s)
+            .flat_map(|(_, r)| finite_runs(&resid, r.clone(), min_run))
+            .map(|r| &resid[r])
+            .collect();
+        Fit::from_result(fit_ols_segments(&segs), |a| a.n)
+    });
+    let n_used = det.n;
+    Fit::Fitted {
+        params: SinusoidAr1 {
+            deterministic: det,
+            residual,
+        },
+        n_used,
+    }
+}
+
+/// Fit the whole weather sOC. Only a malformed record (lengths, time grid) is an error; every
+/// sub-model that cannot be estimated is reported as `NotFitted` with its reason.
+pub fn fit_weather_soc(
+    rec: &WeatherRecord<'_>,
+    cfg: &WeatherConfig,
+) -> Result<WeatherSoc, EstimateError> {
+    check(rec)?;
+    let seasons: Vec<Season> = rec
+        .t_s
+        .iter()
+        .map(|&t| Season::from_unix_s(t, rec.utc_offset_s))
+        .collect();
+    let runs = season_runs(&seasons);
+    let t_h: Vec<f64> = rec
+        .t_s
+        .iter()
+        .map(|&t| (t + rec.utc_offset_s) as f64 / 3600.0)
+        .collect();
+    let season_ranges = |s: Season| {
+        runs.iter()
+            .filter(|(rs, _)| *rs == s)
+            .map(|(_, r)| r.clone())
+            .collect::<Vec<_>>()
+    };
+
+    let precipitation = PerSeason::from_fn(|s| {
+        let ranges = season_ranges(s);
+        let segs: Vec<&[f64]> = ranges.iter().map(|r| &rec.precip_mm[r.clone()]).collect();
+        match fit_dry_wet_segments(&segs, cfg.wet_threshold_mm) {
+            Ok(occurrence) => {
+                let wet: Vec<f64> = segs
+                    .iter()
+                    .flat_map(|s| s.iter().copied())
+                    .filter(|&v| is_wet(v, cfg.wet_threshold_mm) == Some(true))
+                    .collect();
+                let n_used =
+                    (occurrence.f_h11 + occurrence.f_h12 + occurrence.f_h21 + occurrence.f_h22)
+                        as usize;
+                let amount = Fit::from_result(fit_gamma(&wet), |g| g.n);
+                Fit::Fitted {
+                    params: Precipitation { occurrence, amount },
+                    n_used,
+                }
+            }
+            Err(e) => Fit::NotFitted {
+                reason: e.to_string(),
+            },
+        }
+    });
+    let wind = PerSeason::from_fn(|s| match rec.wind_dir_deg {
+        None => Fit::NotFitted {
+            reason: "absent: the record has no wind direction".into(),
+        },
+        Some(dir) => Fit::from_result(
+            fit_wind(
+                rec.wind_speed_mps,
+                Some(dir),
+                &season_ranges(s),
+                cfg.wind_representation,
+                cfg.var_maxlags,
+            ),
+            |w| w.n_used,
+        ),
+    });
+    Ok(WeatherSoc {
+        config: *cfg,
+        seasons: Fit::from_result(fit_season_shares(&seasons), |s| s.n.iter().sum()),
+        temperature: sinusoid_ar1(&t_h, rec.temp_c, &runs, cfg.min_run_len),
+        humidity: sinusoid_ar1(&t_h, rec.rh_pct, &runs, cfg.min_run_len),
+        pressure: Fit::from_result(
+            select_arima(
+                rec.pressure_hpa,
+                cfg.arima_max_p,
+                cfg.arima_max_q,
+                None,
+                cfg.arima_criterion,
+            ),
+            |s| s.best.n_obs,
+        ),
+        precipitation,
+        wind,
+    })
+}
