@@ -40,8 +40,7 @@ fn ingest(path: &Path, out: &Path) -> f64 {
 }
 
 fn generate(hours: f64, dir: &Path) -> PathBuf {
-    let shared = opcycle::samplegen::run::shared_dir(None);
-    let lib = opcycle::samplegen::run::load_library(&shared).unwrap();
+    let lib = opcycle::samplegen::run::load_library(&opcycle::io::data::data_dir()).unwrap();
     let path = dir.join(format!("bench-{hours}h.mcap"));
     if !path.exists() {
         let spec = opcycle::samplegen::bench_log(hours * 3600.0);

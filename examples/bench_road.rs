@@ -5,7 +5,7 @@
 //!
 //! Run: `OPCYCLE_PYTHON=/work/venv-main/bin/python cargo run --release --example bench_road`
 
-#[path = "../tests/road_common/mod.rs"]
+#[path = "../tests/it/support/road.rs"]
 mod common;
 
 use std::time::Instant;

@@ -3,7 +3,7 @@
 //! the whole sOC (16-model ARIMA grid included), the chosen pressure ARIMA alone and a VAR(4)
 //! alone, each against statsmodels/scipy on the same series in the same run
 //! (tests/python/bench_weather.py, with OPCYCLE_PYTHON, default python3).
-//! Run: OPCYCLE_SHARED=/work/shared cargo run --release --example bench_weather
+//! Run: cargo run --release --example bench_weather
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,8 +25,7 @@ struct Estimate {
 
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let shared = std::env::var_os("OPCYCLE_SHARED").map(PathBuf::from).unwrap_or_else(|| root.join("../shared"));
-    let input = shared.join("data/weather/fmi_jokioinen/FMI_jokioinen.csv");
+    let input = opcycle::io::data::data_dir().join("weather/fmi_jokioinen/FMI_jokioinen.csv");
     let toml_text = std::fs::read_to_string(root.join("examples/soc/weather_jokioinen.toml")).expect("pipeline");
     let cfg = toml::from_str::<Pipeline>(&toml_text).expect("pipeline TOML").estimate.weather;
     cfg.validate().expect("valid pipeline");

@@ -10,15 +10,11 @@ if [ ! -x "$VENV/bin/python" ] || ! cmp -s "$REQ" "$VENV/.opcycle-requirements";
     "$VENV/bin/pip" install --quiet --disable-pip-version-check -r "$REQ"
     cp "$REQ" "$VENV/.opcycle-requirements"
 fi
-# The shared data (../shared/data): $OPCYCLE_SHARED, else the nearest `shared/` beside an ancestor.
-if [ -z "${OPCYCLE_SHARED:-}" ]; then
-    d="$(pwd)"
-    while [ "$d" != "/" ]; do
-        d="$(dirname "$d")"
-        if [ -f "$d/shared/data/SOURCES.md" ]; then export OPCYCLE_SHARED="$d/shared"; break; fi
-    done
-fi
 export OPCYCLE_PYTHON="$VENV/bin/python"
 export OPCYCLE_RERUN="$VENV/bin/rerun"
 export CI=1   # turns Rerun's analytics off
+# Format, lints and the allowed dependency arrows first: they fail in seconds.
+cargo fmt --check
+cargo clippy --release --all-targets --quiet -- -D warnings
+python3 scripts/check_arrows.py
 cargo test --release --no-fail-fast "$@"

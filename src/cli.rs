@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 use crate::ingest;
 use crate::io::report::{ERROR_EXIT, Outcome, write_json_atomic};
 use crate::pipeline::load_pipeline;
-use crate::samplegen::run::{load_library, sample_gnss_encoding, shared_dir, write_generated};
+use crate::samplegen::run::{load_library, sample_gnss_encoding, write_generated};
 
 /// opcycle: truck logs (MCAP) to operating cycles.
 #[derive(Parser, Debug)]
@@ -69,14 +69,15 @@ pub enum Command {
         #[arg(long, value_parser = ["candump", "css-csv"])]
         format: Option<String>,
     },
-    /// Regenerate the sample fleet logs (deterministic) from the VECTO cycles in the shared data.
+    /// Regenerate the sample fleet logs (deterministic) from the VECTO cycles in the data folder.
     GenSamples {
         /// Output folder (logs go to <out>/<customer>/<vehicle>/<log_id>.mcap).
         #[arg(long, default_value = "sample_logs")]
         out: PathBuf,
-        /// The shared data folder (default: $OPCYCLE_SHARED or ../shared).
+        /// The data folder with the VECTO cycles and trucks (default: $OPCYCLE_DATA, else the
+        /// repository's `data/`).
         #[arg(long)]
-        shared: Option<PathBuf>,
+        data: Option<PathBuf>,
     },
     /// Generate one long benchmark log (about 3.3 million CAN frames per hour).
     GenBench {
@@ -86,15 +87,19 @@ pub enum Command {
         /// Duration of driving to simulate, s.
         #[arg(long, default_value_t = 3600.0)]
         duration_s: f64,
-        /// The shared data folder (default: $OPCYCLE_SHARED or ../shared).
+        /// The data folder with the VECTO cycles and trucks (default: $OPCYCLE_DATA, else the
+        /// repository's `data/`).
         #[arg(long)]
-        shared: Option<PathBuf>,
+        data: Option<PathBuf>,
     },
 
 }
 
 /// Entry point used by `main`.
 pub fn main() -> ExitCode {
+    if let Err(e) = crate::io::atomic::install_interrupt_cleanup() {
+        eprintln!("warning: cannot install the Ctrl-C handler ({e}); an interrupted run may leave temporary files");
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -163,8 +168,8 @@ pub fn run(cli: Cli) -> Result<Outcome> {
             println!("wrote {n} CAN frames to {}", out.display());
             Ok(Outcome::Success)
         }
-        Command::GenSamples { out, shared } => {
-            let lib = load_library(&shared_dir(shared))?;
+        Command::GenSamples { out, data } => {
+            let lib = load_library(&crate::io::data::data_dir_or(data))?;
             for spec in crate::samplegen::sample_fleet() {
                 let dest = out.join(&spec.customer).join(&spec.vehicle).join(format!("{}.mcap", spec.log_id));
                 let truth = write_generated(&spec, &lib, &dest, sample_gnss_encoding(&spec.customer))?;
@@ -181,11 +186,11 @@ pub fn run(cli: Cli) -> Result<Outcome> {
         }
         Command::Classify(a) => Ok(crate::classify::run::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.classify)?),
         Command::ImportVecto(a) => Ok(crate::import_vecto::run::run(&a)?),
-        Command::GenBench { out, duration_s, shared } => {
+        Command::GenBench { out, duration_s, data } => {
             if !(duration_s.is_finite() && duration_s > 0.0) {
                 bail!("--duration-s must be positive");
             }
-            let lib = load_library(&shared_dir(shared))?;
+            let lib = load_library(&crate::io::data::data_dir_or(data))?;
             let spec = crate::samplegen::bench_log(duration_s);
             let truth = write_generated(&spec, &lib, &out, crate::mcapio::rawlog::GnssEncoding::NavSatFix)?;
             println!("wrote {}: {} CAN frames, {:.1} km", out.display(), truth.can_frames, truth.total_distance_m / 1000.0);

@@ -115,7 +115,7 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, ClassifyError> {
 
 /// Where a mission's bird's-eye view goes.
 pub fn bev_path(out: &Path, m: &MissionClass) -> PathBuf {
-    out.join(&m.id.customer).join(&m.id.vehicle).join(format!("{}.bev.mcap", m.id.stem()))
+    crate::io::paths::mission_file(out, &m.id, ".bev.mcap")
 }
 
 fn f1(x: f64, digits: usize) -> String {
@@ -237,7 +237,7 @@ pub fn classify_files(files: &[PathBuf], cfg: &ClassifyConfig, out: &Path) -> Re
         for (k, &i) in idx.iter().enumerate() {
             roles[i] = reference_role(&matrix, k);
         }
-        let dir = out.join(name);
+        let dir = crate::io::paths::customer_dir(out, name);
         let mut files = Vec::new();
         let recs: Vec<_> = idx.iter().map(|&i| mission_record(&classified[i].mission, cfg, &roles[i])).collect();
         files.extend(write_tables(&recs, &dir.join("missions"))?);

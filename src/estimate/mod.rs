@@ -88,9 +88,10 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
             if a.name.is_some() && a.inputs.len() > 1 {
                 return Err(StageError::Config { table: "command line".into(), field: "--name".into(), problem: "give --name with a single input only".into() });
             }
+            check_name(a.name.as_deref())?;
             let mut failed = 0;
             for input in &a.inputs {
-                let name = a.name.clone().unwrap_or_else(|| format!("{}.weather.soc", stem(input)));
+                let name = a.name.clone().unwrap_or_else(|| format!("{}.weather.soc", crate::io::paths::component(&stem(input))));
                 match weather::run::run_one(input, w, &a.out, &name) {
                     Ok(d) => {
                         println!("ok   {}: {} hours -> {} and {}", input.display(), d.soc.hours, d.json.display(), d.mcap.display());
@@ -107,6 +108,7 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
         }
         EstimateWhat::Traffic(a) => {
             let t = cfg.traffic.as_ref().ok_or_else(|| missing("estimate.traffic"))?;
+            check_name(Some(&a.name))?;
             let inputs: Vec<(String, PathBuf)> = a.inputs.iter().map(|s| road_input(s)).collect();
             let run = traffic::run::run(&inputs, t, &a.out, &a.name)?;
             for (road, p) in &run.done {
@@ -124,6 +126,15 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
             }
             Ok(run.failed.is_empty())
         }
+    }
+}
+
+/// `--name` becomes a file name: it must be one safe path component ([`crate::io::paths`]).
+fn check_name(name: Option<&str>) -> Result<(), StageError> {
+    match name {
+        Some(n) => crate::io::paths::check_file_name("--name", n)
+            .map_err(|problem| StageError::Config { table: "command line".into(), field: "--name".into(), problem }),
+        None => Ok(()),
     }
 }
 

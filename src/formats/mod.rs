@@ -3,4 +3,5 @@
 //! distance-based driving cycles.
 
 pub mod can;
+pub mod time;
 pub mod vecto;

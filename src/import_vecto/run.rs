@@ -84,7 +84,7 @@ pub fn run(args: &ImportVectoArgs) -> Result<Outcome, ImportVectoError> {
         return Err(ImportVectoError::Argument("--start-alt-m must be finite".into()));
     }
     let start_ns = match &args.start {
-        Some(s) => crate::convert::parse_start(s)
+        Some(s) => crate::formats::time::parse_start(s)
             .ok_or_else(|| ImportVectoError::Argument(format!("--start {s:?}: use Unix seconds or RFC 3339 like 2021-06-01T12:02:33Z")))?,
         None => DEFAULT_START_NS,
     };

@@ -1,13 +1,13 @@
 //! Ingest stage: truck logs (MCAP) become mission operating cycles (road signals over distance
 //! and time, events, summary).
 //!
-//! Core: one streaming pass per file ([`decode`] into [`accumulate`]), then the dense [`timeline`],
+//! Core: one streaming pass per file (the runner's `run::decode`, the only part that knows the MCAP
+//! message codecs, feeds [`accumulate`]), then the dense [`timeline`],
 //! the split into missions and their [`mission`] OCs with the [`road`] grid; [`gnss`] cleans the
 //! track. [`config`] is the `[ingest]` table; [`run`] reads and writes the files.
 
 pub mod accumulate;
 pub mod config;
-pub mod decode;
 pub mod gnss;
 pub mod mission;
 pub mod road;

@@ -1,6 +1,8 @@
 //! The ingest runner: discovers logs, reads each in one streaming pass through `mcapio`, calls the
 //! pure core and writes each mission's OC file through `mcapio::contract`; one report line per file.
 
+pub mod decode;
+
 
 
 use std::path::{Path, PathBuf};
@@ -14,7 +16,7 @@ use super::{accumulate, gnss, mission, timeline};
 use crate::mcapio::read::{self, Item, ReadError};
 use crate::mcapio::{McapIoError, contract};
 use crate::oc::{MissionId, Signal};
-use super::decode::{ChannelError, DbcExtra, Decoder};
+use decode::{ChannelError, DbcExtra, Decoder};
 
 /// Why a log could not be ingested. Every variant names the file.
 #[derive(Debug, thiserror::Error)]
@@ -59,6 +61,16 @@ pub enum IngestError {
         path: PathBuf,
         /// What is wrong.
         detail: String,
+    },
+    /// Two or more inputs carry the same identity, so they would write the same mission files.
+    #[error("{path}: identity {identity} is also claimed by {others}; none of these files was ingested (two logs must not write the same missions): give each log its own log_id in its opcycle.identity metadata (or its own file name under <customer>/<vehicle>/)")]
+    DuplicateIdentity {
+        /// The file.
+        path: PathBuf,
+        /// customer/vehicle/log.
+        identity: String,
+        /// The other inputs with that identity.
+        others: String,
     },
     /// An output could not be written.
     #[error("{path}: {source}")]
@@ -155,6 +167,18 @@ pub fn ingest_file(
     dbc: &[DbcExtra],
     out: &Path,
 ) -> Result<FileReport, IngestError> {
+    let meta = read::metadata_named(path, crate::mcapio::IDENTITY_METADATA)?;
+    ingest_with_identity(path, &resolve_identity(path, root, meta.as_ref()), cfg, dbc, out)
+}
+
+/// [`ingest_file`] with the identity already decided (see [`plan_identities`]).
+pub fn ingest_with_identity(
+    path: &Path,
+    ident: &InputIdentity,
+    cfg: &IngestConfig,
+    dbc: &[DbcExtra],
+    out: &Path,
+) -> Result<FileReport, IngestError> {
     let mut dec = Decoder::new(cfg, dbc);
     let res = read::for_each(path, |item| -> Result<(), ChannelError> {
         match item {
@@ -187,21 +211,10 @@ pub fn ingest_file(
             ));
         }
     }
-    // Identity.
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "log".into());
-    let (ident_meta, folders) = (c.identity.clone(), folder_identity(path, root));
-    let (customer, vehicle, log, identity_source) = match (&ident_meta, &folders) {
-        (Some((Some(cu), Some(ve), lg)), _) => (cu.clone(), ve.clone(), lg.clone().unwrap_or(stem.clone()), "metadata"),
-        (_, Some((cu, ve))) => (cu.clone(), ve.clone(), stem.clone(), "folders"),
-        _ => {
-            warnings.push(format!(
-                "{}: no {} metadata and no <customer>/<vehicle>/ folders: identity set to unknown/unknown",
-                path.display(),
-                crate::mcapio::IDENTITY_METADATA
-            ));
-            ("unknown".into(), "unknown".into(), stem.clone(), "default")
-        }
-    };
+    let InputIdentity { customer, vehicle, log, source: identity_source, warning } = ident.clone();
+    if let Some(w) = warning {
+        warnings.push(w);
+    }
     let has_motion = c.signals.contains_key(&Signal::WheelSpeedMps) || c.signals.contains_key(&Signal::TotalDistanceM) || c.fixes.iter().any(|f| f.valid);
     if !has_motion {
         let seen: Vec<String> = c.topics.iter().map(|(t, s)| format!("{t} ({})", if s.schema.is_empty() { "no schema" } else { &s.schema })).collect();
@@ -266,7 +279,7 @@ pub fn ingest_file(
         }
         let id = MissionId { customer: customer.clone(), vehicle: vehicle.clone(), log: log.clone(), index };
         let oc = mission::build_mission(id, &tl, &c, &track, s, e, reason, cfg, &warnings);
-        let dest = out.join(safe(&customer)).join(safe(&vehicle)).join(format!("{}.oc.mcap", safe(&oc.summary.id.stem())));
+        let dest = crate::io::paths::mission_file(out, &oc.summary.id, ".oc.mcap");
         contract::write_mission(&dest, &oc).map_err(|source| IngestError::Output { path: path.to_path_buf(), source })?;
         report.missions.push(MissionReport {
             output: dest,
@@ -285,12 +298,6 @@ pub fn ingest_file(
     Ok(report)
 }
 
-/// Makes an identity safe as a path component.
-fn safe(s: &str) -> String {
-    let t: String = s.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect();
-    if t.is_empty() || t.starts_with('.') { format!("_{t}") } else { t }
-}
-
 /// The `.mcap` files under each input (a file or a folder, searched recursively, sorted),
 /// with the folder they were found under.
 pub fn discover(inputs: &[PathBuf]) -> Result<Vec<(PathBuf, Option<PathBuf>)>, std::io::Error> {
@@ -306,11 +313,96 @@ pub struct FleetReport {
     pub failed: Vec<(PathBuf, String)>,
 }
 
-/// Ingests many files in parallel; a failed file is reported and the others carry on.
+/// The identity an input's missions are written under, decided before any output is written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputIdentity {
+    /// Customer.
+    pub customer: String,
+    /// Vehicle.
+    pub vehicle: String,
+    /// Log.
+    pub log: String,
+    /// `metadata`, `folders` or `default`.
+    pub source: &'static str,
+    /// Set when no identity was found (`unknown/unknown`).
+    pub warning: Option<String>,
+}
+
+impl InputIdentity {
+    /// The output folder and file-name stem this identity claims, as path components.
+    fn key(&self) -> (String, String, String) {
+        use crate::io::paths::component;
+        (component(&self.customer), component(&self.vehicle), component(&self.log))
+    }
+}
+
+/// The identity of one input: its `opcycle.identity` metadata (customer and vehicle both given;
+/// log id defaulting to the file stem), else the folder layout `<customer>/<vehicle>/`, else
+/// `unknown/unknown` with a warning.
+pub fn resolve_identity(path: &Path, root: Option<&Path>, meta: Option<&std::collections::BTreeMap<String, String>>) -> InputIdentity {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "log".into());
+    if let Some(m) = meta
+        && let (Some(cu), Some(ve)) = (m.get("customer"), m.get("vehicle"))
+    {
+        let log = m.get("log_id").cloned().unwrap_or(stem);
+        return InputIdentity { customer: cu.clone(), vehicle: ve.clone(), log, source: "metadata", warning: None };
+    }
+    if let Some((cu, ve)) = folder_identity(path, root) {
+        return InputIdentity { customer: cu, vehicle: ve, log: stem, source: "folders", warning: None };
+    }
+    InputIdentity {
+        customer: "unknown".into(),
+        vehicle: "unknown".into(),
+        log: stem,
+        source: "default",
+        warning: Some(format!(
+            "{}: no {} metadata and no <customer>/<vehicle>/ folders: identity set to unknown/unknown",
+            path.display(),
+            crate::mcapio::IDENTITY_METADATA
+        )),
+    }
+}
+
+/// Reads every input's identity (from the summary's metadata index where the file has one) and
+/// refuses inputs that would claim the same outputs: each of them fails, naming the others, and
+/// nothing is written for them. The others carry on.
+pub fn plan_identities(files: &[(PathBuf, Option<PathBuf>)]) -> Vec<Result<InputIdentity, IngestError>> {
+    let mut idents: Vec<Result<InputIdentity, IngestError>> = files
+        .par_iter()
+        .map(|(p, root)| {
+            let meta = read::metadata_named(p, crate::mcapio::IDENTITY_METADATA)?;
+            Ok(resolve_identity(p, root.as_deref(), meta.as_ref()))
+        })
+        .collect();
+    let mut by_key: std::collections::BTreeMap<(String, String, String), Vec<usize>> = std::collections::BTreeMap::new();
+    for (i, r) in idents.iter().enumerate() {
+        if let Ok(id) = r {
+            by_key.entry(id.key()).or_default().push(i);
+        }
+    }
+    for group in by_key.values().filter(|g| g.len() > 1) {
+        for &i in group {
+            let Ok(id) = &idents[i] else { continue };
+            let others: Vec<PathBuf> = group.iter().filter(|&&j| j != i).map(|&j| files[j].0.clone()).collect();
+            let err = IngestError::DuplicateIdentity {
+                path: files[i].0.clone(),
+                identity: format!("{}/{}/{}", id.customer, id.vehicle, id.log),
+                others: others.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+            };
+            idents[i] = Err(err);
+        }
+    }
+    idents
+}
+
+/// Ingests many files in parallel; a failed file is reported and the others carry on. Inputs
+/// that claim the same identity fail before anything is written ([`plan_identities`]).
 pub fn ingest_all(files: &[(PathBuf, Option<PathBuf>)], cfg: &IngestConfig, dbc: &[DbcExtra], out: &Path) -> FleetReport {
+    let idents = plan_identities(files);
     let results: Vec<_> = files
         .par_iter()
-        .map(|(p, root)| (p.clone(), ingest_file(p, root.as_deref(), cfg, dbc, out)))
+        .zip(idents.into_par_iter())
+        .map(|((p, _), id)| (p.clone(), id.and_then(|id| ingest_with_identity(p, &id, cfg, dbc, out))))
         .collect();
     let mut rep = FleetReport::default();
     for (p, r) in results {

@@ -5,3 +5,5 @@
 pub mod atomic;
 pub mod inputs;
 pub mod report;
+pub mod paths;
+pub mod data;

@@ -1,4 +1,4 @@
-//! Writes generated raw truck logs (`samplegen::LogItem`) as MCAP in the form ingest accepts:
+//! Writes generated raw truck logs (`oc::rawlog::LogItem`, made by the sample generator) as MCAP in the form ingest accepts:
 //! CAN on `/can0/frames` (`can_msgs/msg/Frame`), GNSS on `/gnss/fix` (`sensor_msgs/msg/NavSatFix`)
 //! or `/gnss/location` (protobuf `foxglove.LocationFix`), map attributes on `/map/attributes` and
 //! map events on `/map/events` (JSON), the identity as `opcycle.identity` metadata.
@@ -8,7 +8,7 @@ use std::path::Path;
 
 use super::write::{OutMcap, OutOptions};
 use super::{IDENTITY_METADATA, McapIoError, protobuf, ros2};
-use crate::samplegen::LogItem;
+use crate::oc::rawlog::LogItem;
 
 /// How the logger encodes GNSS.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

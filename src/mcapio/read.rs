@@ -191,3 +191,53 @@ pub enum ReadError<E> {
     /// The callback stopped the pass.
     Callback(E),
 }
+
+/// The key/value pairs of the last metadata record named `name`, or `None` when the file has none.
+///
+/// A file with a summary section is answered from its metadata index (a few small reads of a
+/// memory map); a file without one (a logger that died) is read linearly, metadata records only.
+/// Used before the real pass, e.g. to learn every input's identity before anything is written.
+pub fn metadata_named(path: &Path, name: &str) -> Result<Option<std::collections::BTreeMap<String, String>>, McapIoError> {
+    let io_err = |source| McapIoError::Io { path: path.to_path_buf(), source };
+    let file = File::open(path).map_err(io_err)?;
+    // SAFETY: the map is only read; a file truncated by another process meanwhile could fault, as
+    // with any memory-mapped reader; inputs are not written while a run reads them.
+    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(io_err)?;
+    if map.len() < 8 || &map[..8] != mcap::MAGIC {
+        return Err(McapIoError::NotMcap { path: path.to_path_buf() });
+    }
+    // A summary without any metadata index may come from a writer that does not index metadata:
+    // then only a linear pass can tell.
+    if let Ok(Some(summary)) = mcap::read::Summary::read(&map)
+        && !summary.metadata_indexes.is_empty()
+    {
+        let mut found = None;
+        let mut indexes: Vec<_> = summary.metadata_indexes.iter().filter(|m| m.name == name).collect();
+        indexes.sort_by_key(|m| m.offset);
+        if let Some(last) = indexes.last() {
+            match mcap::read::metadata(&map, last) {
+                Ok(m) => found = Some(m.metadata),
+                Err(_) => return linear_metadata(path, name),
+            }
+        }
+        return Ok(found);
+    }
+    linear_metadata(path, name)
+}
+
+fn linear_metadata(path: &Path, name: &str) -> Result<Option<std::collections::BTreeMap<String, String>>, McapIoError> {
+    let mut found = None;
+    let res = for_each(path, |item| -> Result<(), ()> {
+        if let Item::Metadata { name: n, map } = item
+            && n == name
+        {
+            found = Some(map.clone());
+        }
+        Ok(())
+    });
+    match res {
+        Ok(_) => Ok(found),
+        Err(ReadError::Mcap(e)) => Err(e),
+        Err(ReadError::Callback(())) => Ok(found),
+    }
+}

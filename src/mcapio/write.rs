@@ -17,6 +17,7 @@ pub struct OutMcap {
     writer: Option<mcap::Writer<BufWriter<File>>>,
     schemas: HashMap<String, u16>,
     seq: u32,
+    committed: bool,
 }
 
 /// Compression and chunking choice for an output.
@@ -43,9 +44,14 @@ impl OutMcap {
         if let Some(parent) = dest.parent() {
             std::fs::create_dir_all(parent).map_err(|e| werr(e.to_string()))?;
         }
-        let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let tmp = dest.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-        let file = File::create(&tmp).map_err(|e| werr(e.to_string()))?;
+        let tmp = crate::io::atomic::temp_path(dest);
+        let file = match File::create(&tmp) {
+            Ok(f) => f,
+            Err(e) => {
+                crate::io::atomic::discard_temp(&tmp);
+                return Err(werr(e.to_string()));
+            }
+        };
         let writer = mcap::WriteOptions::new()
             .compression(if opts.zstd { Some(mcap::Compression::Zstd) } else { None })
             .compression_threads(0)
@@ -54,8 +60,11 @@ impl OutMcap {
             .profile("ros2")
             .library(concat!("opcycle/", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(1 << 16, file))
-            .map_err(|e| werr(e.to_string()))?;
-        Ok(OutMcap { dest: dest.to_path_buf(), tmp, writer: Some(writer), schemas: HashMap::new(), seq: 0 })
+            .map_err(|e| {
+                crate::io::atomic::discard_temp(&tmp);
+                werr(e.to_string())
+            })?;
+        Ok(OutMcap { dest: dest.to_path_buf(), tmp, writer: Some(writer), schemas: HashMap::new(), seq: 0, committed: false })
     }
 
     fn err(&self, e: impl std::fmt::Display) -> McapIoError {
@@ -116,17 +125,19 @@ impl OutMcap {
         let file = buf.into_inner().map_err(|e| self.err(e.error()))?;
         file.sync_all().map_err(|e| self.err(e))?;
         drop(file);
-        std::fs::rename(&self.tmp, &self.dest).map_err(|e| self.err(e))?;
+        crate::io::atomic::commit_temp(&self.tmp, &self.dest).map_err(|e| self.err(e))?;
+        self.committed = true;
         Ok(self.dest.clone())
     }
 }
 
 impl Drop for OutMcap {
     fn drop(&mut self) {
-        if self.writer.take().is_some() {
-            // Abandoned: never leave the temporary file behind. The writer's own Drop may try to
-            // finish into the temp file; it is removed right after.
-            let _ = std::fs::remove_file(&self.tmp);
+        if !self.committed {
+            // Abandoned or failed: never leave the temporary file behind. The writer's own Drop
+            // may try to finish into the temp file; it is removed right after.
+            drop(self.writer.take());
+            crate::io::atomic::discard_temp(&self.tmp);
         }
     }
 }

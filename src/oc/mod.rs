@@ -7,8 +7,10 @@
 
 mod events;
 mod mission;
+pub mod rawlog;
 mod series;
 mod signal;
+pub mod time;
 
 pub use events::{Event, EventKind};
 pub use mission::{MissionId, MissionSummary};

@@ -1,7 +1,7 @@
 //! Which J1939 messages the generator sends, from which source address, how often.
 //!
 //! Rates follow SAE J1939-71's default transmission rates and what the real truck logs in
-//! `../shared/data/can/css/` show (EEC1 every 10 ms, EEC2 50 ms, CCVS1/LFE1/ETC2/EBC1 100 ms, EEC3
+//! `data/can/css/` show (EEC1 every 10 ms, EEC2 50 ms, CCVS1/LFE1/ETC2/EBC1 100 ms, EEC3
 //! 250 ms, AMB/VDHR/ET1 1 s). Deviations: EEC1 every 20 ms (J1939-71: engine-speed dependent; the CSS
 //! log has 10 ms) and VDC2 every 100 ms (real: 10 ms) to keep the sample logs small; VP every 5 s
 //! (J1939-71 default); CVW is "on request" in J1939-71, sent here every 1 s while the key is on, as

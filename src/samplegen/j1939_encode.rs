@@ -5,7 +5,7 @@
 //! Checked against a public J1939 signal table derived from a DBC (nelisbrink/TopDrywer
 //! `signals_j1939.h`: EEC1, EEC2, EEC3, ETC2, LFE, AMB, VDC2, EBC1, CCVS, EBC2 start bits and scalings
 //! agree with the ones below) and, for CVW, a J1939 C header (SPN 1585 bytes 1-2, SPN 1760 bytes 3-4,
-//! 10 kg/bit); the CSS Electronics demo DBC in `../shared/data/can/css/` agrees for SPN 190 and SPN 84.
+//! 10 kg/bit); the CSS Electronics demo DBC in `data/can/css/` agrees for SPN 190 and SPN 84.
 
 /// Preferred source addresses (J1939 Appendix B) used by the generator.
 pub mod sa {

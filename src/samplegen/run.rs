@@ -1,18 +1,13 @@
 //! The sample generator's runner: loads the VECTO library from the data folder and writes the
 //! generated logs through `mcapio::rawlog`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::Result;
 
-/// The shared data folder: `--shared`, else `$OPCYCLE_SHARED`, else `../shared`.
-pub fn shared_dir(arg: Option<PathBuf>) -> PathBuf {
-    arg.or_else(|| std::env::var_os("OPCYCLE_SHARED").map(PathBuf::from)).unwrap_or_else(|| PathBuf::from("../shared"))
-}
-
 /// Loads the VECTO cycles and trucks the generator needs.
-pub fn load_library(shared: &Path) -> Result<crate::samplegen::CycleLibrary> {
-    let base = shared.join("data/vecto");
+pub fn load_library(data: &Path) -> Result<crate::samplegen::CycleLibrary> {
+    let base = data.join("vecto");
     let lib = crate::samplegen::CycleLibrary::load(&mut |rel| {
         std::fs::read(base.join(rel)).map(|b| String::from_utf8_lossy(&b).into_owned()).map_err(|e| format!("{}: {e}", base.join(rel).display()))
     })?;

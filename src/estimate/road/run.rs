@@ -129,18 +129,9 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, RoadStageError> {
     Ok(found.into_iter().map(|(p, _)| p).collect())
 }
 
-/// A path component from untrusted identity text: `[A-Za-z0-9._-]` kept, anything else `_`.
-fn component(s: &str) -> String {
-    let c: String = s.chars().map(|ch| if ch.is_ascii_alphanumeric() || "._-".contains(ch) { ch } else { '_' }).collect();
-    if c.is_empty() || c.chars().all(|ch| ch == '.') { "_".into() } else { c }
-}
-
 /// Checks a pool name (it becomes a file name).
 pub fn check_pool_name(name: &str) -> Result<(), RoadStageError> {
-    if name.is_empty() || component(name) != name || name.starts_with('.') {
-        return Err(RoadStageError::Usage(format!("--pooled {name:?}: use letters, digits, '.', '_' or '-' (it becomes a file name)")));
-    }
-    Ok(())
+    crate::io::paths::check_file_name("--pooled", name).map_err(RoadStageError::Usage)
 }
 
 /// Writes JSON through a temporary file and a rename (see [`crate::io::atomic`]).
@@ -191,7 +182,7 @@ pub fn run(files: &[PathBuf], out: &Path, pooled: Option<&str>, cfg: &EstimateRo
     for (i, r) in read.into_iter().enumerate() {
         plan.push(r.and_then(|inp| {
             let s = &inp.sources[0];
-            let base = out.join(component(&s.customer)).join(component(&s.vehicle)).join(format!("{}.road.soc", component(&inp.name)));
+            let base = crate::io::paths::vehicle_dir(out, &s.customer, &s.vehicle).join(format!("{}.road.soc", crate::io::paths::component(&inp.name)));
             if let Some(&j) = dest.get(&base) {
                 return Err(RoadStageError::Pool {
                     path: files[i].clone(),

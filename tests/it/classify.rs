@@ -1,0 +1,227 @@
+//! End-to-end checks of the bird's-eye view: VECTO cycles imported and classified, the sample fleet's
+//! classes against the generator's true grade profiles, the tables read by pandas and polars, bad files
+//! skipped. Reads the bundled VECTO data and `OPCYCLE_PYTHON` (pandas, pyarrow, polars).
+
+use crate::support::logs as common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use opcycle::classify::{ClassifyConfig, GtaClass};
+use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
+use opcycle::ingest::{IngestConfig, discover, ingest_all};
+use opcycle::classify::run::{ClassifyReport, classify_files};
+use opcycle::import_vecto::run::{ImportVectoArgs, run as import_vecto};
+
+fn import_args(cycle: &str, out: PathBuf) -> ImportVectoArgs {
+    ImportVectoArgs {
+        input: crate::support::data().join("vecto/cycles").join(format!("{cycle}.vdri")),
+        out,
+        spacing_m: 10.0,
+        customer: "vecto".into(),
+        vehicle: "cycles".into(),
+        log_id: None,
+        start: Some("2024-03-01T08:00:00Z".into()),
+        start_alt_m: 100.0,
+    }
+}
+
+/// The three VECTO cycles become mission files, classify P-FLAT, and their AR(1) sigma_Y^2 agrees with the
+/// distance-weighted grade variance (notes sect. 6: 2.36, 3.06, 5.03 %^2) within 1.5 %: the AR(1) implied
+/// variance of a long series equals its sample variance up to end effects, and the 10 m cells average out
+/// only sub-10 m grade steps (measured differences in docs/classify.md).
+#[test]
+fn vecto_cycles_classify_p_flat() {
+    let dir = common::tmpdir("classify-vecto");
+    let cycles = [("LongHaul", 2.36), ("RegionalDelivery", 3.06), ("UrbanDelivery", 5.03)];
+    let mut files = Vec::new();
+    for (c, _) in cycles {
+        let out = dir.join("oc").join(format!("{c}.m0.oc.mcap"));
+        import_vecto(&import_args(c, out.clone())).unwrap();
+        files.push(out);
+    }
+    let rep = classify_files(&files, &ClassifyConfig::default(), &dir.join("bev")).unwrap();
+    assert!(rep.skipped.is_empty(), "{:?}", rep.skipped);
+    for (c, expect) in cycles {
+        let m = rep.classified.iter().find(|x| x.mission.id.log == c).unwrap_or_else(|| panic!("{c} missing"));
+        let t = m.mission.topography.as_ref().unwrap_or_else(|| panic!("{c}: {}", m.mission.topography_note));
+        let text = std::fs::read_to_string(crate::support::data().join("vecto/cycles").join(format!("{c}.vdri"))).unwrap();
+        let pts = opcycle::formats::vecto::parse_vdri(&text).unwrap();
+        let s: Vec<f64> = pts.iter().map(|p| p.s_m).collect();
+        let g: Vec<f64> = pts.iter().map(|p| p.grade_pct).collect();
+        let (_, raw) = distance_weighted_moments(&s, &g).unwrap();
+        println!(
+            "{c}: {} sigma_Y^2 {:.4} %^2 (Yule-Walker, 10 m), OLS {:.4}, distance-weighted {raw:.4} (notes {expect}), \
+             phi {:.5}, L_h {:.0} m, {:.1} km, {:.2} h nominal, {:.2} stops/km",
+            t.class, t.variance_raw_pct2, t.variance_ols_pct2, t.phi, t.hill_length_m, m.mission.distance_km, m.mission.duration_h, m.mission.stops_per_km
+        );
+        assert_eq!(t.class, GtaClass::PFlat, "{c}");
+        assert_eq!(t.noise_var_pct2, 0.0);
+        assert_eq!(t.variance_pct2, t.variance_raw_pct2);
+        assert!((raw - expect).abs() < 0.01, "{c}: distance-weighted {raw} vs {expect}");
+        assert!((t.variance_raw_pct2 - expect).abs() / expect < 0.015, "{c}: sigma_Y^2 {} vs {expect}", t.variance_raw_pct2);
+        assert!((m.mission.distance_km - 100.0).abs() < 0.5, "{c}: {} km", m.mission.distance_km);
+        assert!(m.output.exists());
+    }
+    let vecto = &rep.customers["vecto"];
+    let p_flat: usize = vecto.matrix.cells.iter().filter(|c| c.class == GtaClass::PFlat).map(|c| c.count).sum();
+    assert_eq!((p_flat, vecto.matrix.unclassified), (3, 0));
+    // UrbanDelivery starts at 1 m: 99.999 km, the 50-100 km bin; the others 100 km and more.
+    assert_eq!(vecto.matrix.count(GtaClass::PFlat, 3, 1), 2);
+    assert_eq!(vecto.matrix.count(GtaClass::PFlat, 2, 2), 1);
+}
+
+/// The sample fleet ingested once for the tests below, then classified.
+fn fleet() -> &'static (PathBuf, ClassifyReport) {
+    static F: OnceLock<(PathBuf, ClassifyReport)> = OnceLock::new();
+    F.get_or_init(|| {
+        let dir = common::tmpdir("classify-fleet");
+        let files = discover(&[PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/sample_logs"))]).unwrap();
+        let rep = ingest_all(&files, &IngestConfig::default(), &[], &dir.join("missions"));
+        assert!(rep.failed.is_empty(), "{:?}", rep.failed);
+        let inputs = opcycle::classify::run::discover(&[dir.join("missions")]).unwrap();
+        assert_eq!(inputs.len(), 8);
+        let rep = classify_files(&inputs, &ClassifyConfig::default(), &dir.join("missions")).unwrap();
+        (dir, rep)
+    })
+}
+
+/// The class of the true profile: the generator's grade profile on the same 10 m grid, AR(1) sigma_Y^2.
+fn true_variance(profile: &[(f64, f64)], distance_m: f64) -> f64 {
+    let mut s: Vec<f64> = profile.iter().map(|p| p.0).collect();
+    let mut g: Vec<f64> = profile.iter().map(|p| p.1).collect();
+    s.push(distance_m.max(s[s.len() - 1]));
+    g.push(g[g.len() - 1]);
+    let grid = resample_piecewise_constant(&s, &g, 10.0).unwrap();
+    opcycle::classify::mission::topography_ar1(&grid, 10.0).unwrap().variance_pct2
+}
+
+/// Classes from the ingested (noisy GNSS) grade against the classes of the true profiles. A mission whose
+/// class range (the GNSS noise band) is one class must have the true class; a mission whose range spans
+/// two classes must have the true class inside it. BF-R12's receiver gives no altitude: no class, a note.
+#[test]
+fn sample_fleet_classes_match_the_true_profiles() {
+    let (_, rep) = fleet();
+    let lib = opcycle::samplegen::run::load_library(&crate::support::data()).unwrap();
+    let (mut exact, mut ranged) = (0, 0);
+    for spec in opcycle::samplegen::sample_fleet() {
+        let truth = opcycle::samplegen::generate(&spec, &lib, &mut |_| {}).unwrap();
+        for (k, mt) in truth.missions.iter().enumerate() {
+            let c = rep
+                .classified
+                .iter()
+                .find(|c| c.mission.id.log == spec.log_id && c.mission.id.index == k)
+                .unwrap_or_else(|| panic!("{} m{k} not classified", spec.log_id));
+            let v = true_variance(&mt.grade_profile, mt.distance_m);
+            let want = GtaClass::from_variance(v).unwrap();
+            let Some(t) = &c.mission.topography else {
+                assert!(spec.gnss.altitude_missing, "{}: {}", spec.log_id, c.mission.topography_note);
+                assert!(c.mission.topography_note.contains("no grade"), "{}", c.mission.topography_note);
+                continue;
+            };
+            println!(
+                "{} m{k}: true sigma_Y^2 {v:.3} {want} ({} {:.0}-{:.0} m, {} profile points, {:.0} m); ingested raw {:.3} {} (OLS {:.3}, coverage {:.2}), \
+                 noise {:.3}, corrected {:.3} {}, range {}..{}",
+                spec.log_id, mt.cycle, mt.from_m, mt.to_m, mt.grade_profile.len(), mt.distance_m,
+                t.variance_raw_pct2, t.class_raw, t.variance_ols_pct2, t.coverage,
+                t.noise_var_pct2, t.variance_corrected_pct2, t.class_corrected, t.class_low, t.class_high
+            );
+            assert!(t.class_low <= want && want <= t.class_high, "{} m{k}: true {want} outside {}..{}", spec.log_id, t.class_low, t.class_high);
+            if t.class_low == t.class_high {
+                assert_eq!(t.class, want, "{} m{k}", spec.log_id);
+            }
+            if t.class == want {
+                exact += 1;
+            } else {
+                ranged += 1;
+            }
+        }
+    }
+    println!("{exact} of {} classes equal to the truth, {ranged} only inside the reported range", exact + ranged);
+    assert_eq!(exact + ranged, 6);
+    assert!(exact >= 4, "{exact} exact");
+}
+
+fn python() -> PathBuf {
+    PathBuf::from(std::env::var("OPCYCLE_PYTHON").unwrap_or_else(|_| "python3".into()))
+}
+
+fn check_tables(base: &Path, rows: usize, sums: &[(&str, f64)]) -> String {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_tables.py");
+    let mut cmd = Command::new(python());
+    cmd.arg(script).arg(base).arg(rows.to_string());
+    for (c, s) in sums {
+        cmd.arg(format!("{c}={s}"));
+    }
+    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {} ({e}): set OPCYCLE_PYTHON (scripts/test.sh does)", python().display()));
+    assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// pandas and polars read the Parquet and CSV tables of both customers and agree with each other and with
+/// the report (rows, counts, a numeric column's sum).
+#[test]
+fn tables_read_in_pandas_and_polars() {
+    let (dir, rep) = fleet();
+    for (name, c) in &rep.customers {
+        let base = dir.join("missions").join(name);
+        let ms: Vec<_> = rep.classified.iter().filter(|m| &m.mission.id.customer == name).collect();
+        let km: f64 = ms.iter().map(|m| m.mission.distance_km).sum();
+        println!("{}", check_tables(&base.join("missions"), ms.len(), &[("distance_km", km)]));
+        let counted = c.matrix.cells.iter().map(|c| c.count).sum::<usize>();
+        assert_eq!(counted + c.matrix.unclassified, ms.len());
+        println!("{}", check_tables(&base.join("matrix"), 4 * 5 * 5, &[("count", counted as f64), ("overall_mode", 1.0)]));
+        // One class reference per class present, plus one mode-cell reference.
+        let classes: std::collections::BTreeSet<_> = ms.iter().filter_map(|m| m.mission.class()).collect();
+        assert_eq!(c.matrix.references.len(), classes.len() + 1, "{name}");
+    }
+}
+
+/// A corrupt file and a duplicate are skipped with the reason; the rest are classified.
+#[test]
+fn bad_files_are_skipped_with_a_reason() {
+    let (dir, _) = fleet();
+    let bad = common::tmpdir("classify-bad");
+    let good: Vec<PathBuf> = opcycle::classify::run::discover(&[dir.join("missions/nordic-gravel")]).unwrap();
+    std::fs::write(bad.join("broken.oc.mcap"), b"\x89MCAP0\r\nnot really").unwrap();
+    std::fs::write(bad.join("empty.oc.mcap"), b"").unwrap();
+    std::fs::copy(&good[0], bad.join("copy.oc.mcap")).unwrap();
+    let mut inputs = good.clone();
+    inputs.extend(opcycle::classify::run::discover(std::slice::from_ref(&bad)).unwrap());
+    let rep = classify_files(&inputs, &ClassifyConfig::default(), &bad.join("out")).unwrap();
+    assert_eq!(rep.classified.len(), good.len());
+    assert_eq!(rep.skipped.len(), 3, "{:?}", rep.skipped);
+    let why: Vec<&str> = rep.skipped.iter().map(|s| s.1.as_str()).collect();
+    assert!(why.iter().any(|w| w.contains("duplicate mission")), "{why:?}");
+    assert!(why.iter().filter(|w| w.contains("MCAP") || w.contains("mcap")).count() >= 2, "{why:?}");
+}
+
+/// The command line end to end: import-vecto, classify a folder with a broken file (exit 1, summary counts),
+/// a pipeline with a bad [classify] table (exit 2).
+#[test]
+fn command_line() {
+    let dir = common::tmpdir("classify-cli");
+    let exe = env!("CARGO_BIN_EXE_opcycle");
+    let vdri = crate::support::data().join("vecto/cycles/RegionalDelivery.vdri");
+    let oc = dir.join("in/vecto/rd/RegionalDelivery.m0.oc.mcap");
+    let st = Command::new(exe).args(["import-vecto"]).arg(&vdri).arg("--out").arg(&oc).args(["--customer", "vecto", "--vehicle", "rd", "--spacing-m", "10"]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    std::fs::write(dir.join("in/vecto/rd/junk.oc.mcap"), b"junk").unwrap();
+    let out = Command::new(exe).arg("classify").arg(dir.join("in")).arg("--out").arg(dir.join("out")).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("classified 1 of 2 file(s) (1 with a topography class), 1 skipped"), "{stdout}");
+    assert!(stdout.contains("P-FLAT"), "{stdout}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("junk.oc.mcap"));
+    assert!(dir.join("out/vecto/rd/RegionalDelivery.m0.bev.mcap").exists());
+    assert!(dir.join("out/classify-report.json").exists());
+    for f in ["missions.parquet", "missions.csv", "matrix.parquet", "matrix.csv", "mission-matrix.mcap"] {
+        assert!(dir.join("out/vecto").join(f).exists(), "{f}");
+    }
+    let p = dir.join("p.toml");
+    std::fs::write(&p, "[classify]\ndistance_bins_km = [50, 20]\n").unwrap();
+    let out = Command::new(exe).arg("classify").arg(dir.join("in")).arg("--out").arg(dir.join("out2")).arg("--pipeline").arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("distance_bins_km"), "{}", String::from_utf8_lossy(&out.stderr));
+}

@@ -1,0 +1,23 @@
+//! The one integration-test binary (a cold build links once): one module per area, shared fixtures
+//! in [`support`]. Run with `./scripts/test.sh` (sets the Python venv and the data folder).
+
+mod support;
+
+mod classify;
+mod classify_viewer;
+mod convert_css;
+mod css_real;
+mod estimate_reference;
+mod estimate_road;
+mod estimate_road_truth;
+mod estimate_stage;
+mod ingest_bad_input;
+mod ingest_e2e;
+mod ingest_sample_truth;
+mod ingest_viewer;
+mod ref_road;
+mod road_soc;
+mod samplegen;
+mod sim_vecto;
+mod soc_real_data;
+mod vecto_topography;

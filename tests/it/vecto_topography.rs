@@ -1,0 +1,104 @@
+//! Topography of the VECTO mission cycles (data: EU VECTO cycles, EUPL-1.1, via TUMFTM/TruckBatteryDesign;
+//! see data/SOURCES.md). Reads the bundled `data/` (or `$OPCYCLE_DATA`).
+//!
+//! The raw distance-weighted grade variance (notes sect. 6: LongHaul 2.36, RegionalDelivery 3.06,
+//! UrbanDelivery 5.03 %^2) is compared with the AR(1) amplitude sigma_Y^2 (eq. 2.24) fitted on a 10 m grid.
+
+use crate::support::road as common;
+
+use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
+use opcycle::models::road::topography::fit_topography;
+use opcycle::models::road::Fit;
+
+/// Parse a VECTO distance cycle: CSV with BOM, header `<s>,<v>,<grad>,<stop>`; returns (s_m, grade_pct).
+fn read_vdri(name: &str) -> (Vec<f64>, Vec<f64>) {
+    let p = crate::support::data().join("vecto/cycles").join(name);
+    let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e} (set OPCYCLE_DATA)", p.display()));
+    let mut lines = text.trim_start_matches('\u{feff}').lines();
+    let header = lines.next().expect("header");
+    assert!(header.starts_with("<s>,<v>,<grad>"), "unexpected header {header}");
+    let (mut s, mut g) = (Vec::new(), Vec::new());
+    for (i, l) in lines.enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap_or_else(|_| panic!("line {}: {l}", i + 2))).collect();
+        s.push(f[0]);
+        g.push(f[2]);
+    }
+    (s, g)
+}
+
+/// For each cycle: raw variance within 0.01 of the notes' figure (RegionalDelivery gives 3.0545 with the
+/// forward step convention used here, 3.0560 if each grade is held over the step *before* it; the notes' 3.06
+/// matches the latter rounding, LongHaul and UrbanDelivery match either to 2 decimals); fitted sigma_Y^2 within 5 % of the raw
+/// variance (the AR(1) implied variance of a series equals its sample variance up to end effects and the
+/// 10 m cell averaging: measured 0.3 %, 0.3 %, 1.1 %) and the 10 m grid's own sample variance within 2 % of
+/// the raw one (cell averaging removes sub-10 m variation only: 0.01 %, 0.2 %, 1.1 %; UrbanDelivery has the
+/// shortest, steepest grade steps).
+#[test]
+fn vecto_grade_variance() {
+    for (name, expect) in [("LongHaul.vdri", 2.36), ("RegionalDelivery.vdri", 3.06), ("UrbanDelivery.vdri", 5.03)] {
+        let (s, g) = read_vdri(name);
+        let (mean, raw) = distance_weighted_moments(&s, &g).unwrap();
+        let grid = resample_piecewise_constant(&s, &g, 10.0).unwrap();
+        let Fit::Fitted { params: t, n_used, .. } = fit_topography(&grid, 10.0, 100).unwrap() else { panic!("{name}") };
+        println!(
+            "{name}: raw distance-weighted var {raw:.4} %^2 (mean {mean:.4} %), 10 m grid var {:.4}, AR(1) sigma_Y^2 {:.4} %^2, \
+             phi {:.5}, sigma_e^2 {:.5}, L_h {:.0} m, mean {:.4} %, n {n_used}",
+            t.sample_variance_pct2, t.variance_pct2, t.phi, t.sigma2_e_pct2, t.hill_length_m, t.mean_pct
+        );
+        assert!((raw - expect).abs() < 0.01, "{name}: raw {raw} vs {expect}");
+        assert!((t.sample_variance_pct2 - raw).abs() / raw < 0.02, "{name}: grid var {}", t.sample_variance_pct2);
+        assert!((t.variance_pct2 - raw).abs() / raw < 0.05, "{name}: sigma_Y^2 {} vs raw {raw}", t.variance_pct2);
+    }
+}
+
+/// The same through the whole `estimate road` stage: LongHaul imported as road signals (grade on a 10 m grid
+/// in a mission OC file) gives the same topography as the direct fit, sigma_Y^2 within 5 % of the raw 2.36.
+#[test]
+fn vecto_long_haul_through_the_stage() {
+    use opcycle::mcapio::contract::write_mission;
+    use opcycle::oc::{DistanceGrid, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
+    use opcycle::estimate::road::{run, EstimateRoadConfig, RoadSocDocument};
+    let (s, g) = read_vdri("LongHaul.vdri");
+    let (_, raw) = distance_weighted_moments(&s, &g).unwrap();
+    let grid = resample_piecewise_constant(&s, &g, 10.0).unwrap();
+    let n = grid.len();
+    let t0 = 1_700_000_000_000_000_000u64;
+    let oc = MissionOc {
+        summary: MissionSummary {
+            id: MissionId { customer: "vecto".into(), vehicle: "LongHaul".into(), log: "LongHaul".into(), index: 0 },
+            start_ns: t0,
+            end_ns: t0 + n as u64 * 400_000_000,
+            distance_m: n as f64 * 10.0,
+            distance_wheel_m: f64::NAN,
+            distance_odometer_m: f64::NAN,
+            distance_gnss_m: f64::NAN,
+            distance_source: "wheel".into(),
+            moving_s: 0.0,
+            road_stops: 0,
+            mission_stops: 0,
+            grade_noise_var_pct2: f64::NAN,
+            end_reason: "end_of_log".into(),
+            warnings: vec![],
+        },
+        grid: DistanceGrid { spacing_m: 10.0, t_ns: (0..n as u64).map(|k| t0 + k * 400_000_000).collect(), signals: vec![(GridSignal::GradePct, grid.clone())] },
+        time: TimeSeries { step_s: 1.0, ..Default::default() },
+        events: vec![],
+        track: vec![],
+    };
+    let dir = common::temp_dir("vecto_stage");
+    let p = dir.join("LongHaul.m0.oc.mcap");
+    write_mission(&p, &oc).unwrap();
+    let rep = run(&[p], &dir.join("est"), None, &EstimateRoadConfig::default()).unwrap();
+    assert!(rep.all_ok(), "{rep:?}");
+    let doc: RoadSocDocument = serde_json::from_slice(&std::fs::read(&rep.files[0].outputs[0]).unwrap()).unwrap();
+    let t = doc.road.topography.params().unwrap();
+    let Fit::Fitted { params: direct, .. } = fit_topography(&grid, 10.0, 50).unwrap() else { panic!() };
+    assert_eq!(t, &direct);
+    println!("LongHaul through the stage: sigma_Y^2 {:.4} %^2 vs raw {raw:.4}, L_h {:.0} m at L_s {} m", t.variance_pct2, t.hill_length_m, t.spacing_m);
+    assert!((t.variance_pct2 - raw).abs() / raw < 0.05 && (raw - 2.36).abs() < 0.01);
+    assert!(!doc.road.speed_signs.is_fitted() && !doc.road.curviness.is_fitted());
+    std::fs::remove_dir_all(&dir).ok();
+}
