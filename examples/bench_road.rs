@@ -5,8 +5,9 @@
 //!
 //! Run: `OPCYCLE_PYTHON=/work/venv-main/bin/python cargo run --release --example bench_road`
 
-#[path = "../tests/it/support/road.rs"]
-mod common;
+#[path = "../tests/it/support/mod.rs"]
+mod support;
+use support::road as common;
 
 use std::time::Instant;
 

@@ -16,12 +16,7 @@
 //! file, so both can be opened together). Metadata records: `opcycle.soc` (name, format, sources, L_s) and
 //! one `opcycle.soc.<model>` record per sub-model with its parameters flattened to `key = value` rows.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-use super::McapIoError;
-use super::ros2::{self, LogLevel};
-use super::write::{OutMcap, OutOptions};
+pub use super::soc::{LogLine, ScalarSeries, SocMcap, write_soc};
 
 /// Topic of the grid distance.
 pub const DISTANCE_TOPIC: &str = "/road/distance_m";
@@ -59,67 +54,4 @@ pub fn speed_limit_draw_topic(i: usize) -> String {
 /// Topic of draw `i` of the curvature.
 pub fn curvature_draw_topic(i: usize) -> String {
     format!("/road/curvature/draw_{i}_1pm")
-}
-
-/// One plotted series: `(log time ns, value)` points.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct ScalarSeries {
-    /// Topic.
-    pub topic: String,
-    /// Points (non-finite values are not written).
-    pub points: Vec<(u64, f64)>,
-}
-
-/// One text-log line.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LogLine {
-    /// Log time, ns.
-    pub t_ns: u64,
-    /// Level.
-    pub level: LogLevel,
-    /// Logger name (e.g. the model path).
-    pub name: String,
-    /// Text.
-    pub text: String,
-}
-
-/// Everything an sOC MCAP file holds.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SocMcap {
-    /// Metadata records `(name, key/value rows)`.
-    pub metadata: Vec<(String, BTreeMap<String, String>)>,
-    /// Plotted series.
-    pub series: Vec<ScalarSeries>,
-    /// Text logs `(topic, lines)`.
-    pub logs: Vec<(String, Vec<LogLine>)>,
-}
-
-/// Writes `content` to `dest` atomically; messages of all topics are merged in log-time order.
-pub fn write_soc(dest: &Path, content: &SocMcap) -> Result<PathBuf, McapIoError> {
-    let mut out = OutMcap::create(dest, OutOptions::default())?;
-    for (name, map) in &content.metadata {
-        out.metadata(name, map.clone())?;
-    }
-    // (time, kind 0 = scalar / 1 = log, channel index, item index)
-    let mut rows: Vec<(u64, u8, usize, usize)> = Vec::new();
-    let mut scalar_ch = Vec::new();
-    for (c, s) in content.series.iter().enumerate() {
-        scalar_ch.push(out.ros2_channel(&s.topic, ros2::FLOAT64_MULTI_ARRAY)?);
-        rows.extend(s.points.iter().enumerate().filter(|(_, p)| p.1.is_finite()).map(|(i, p)| (p.0, 0, c, i)));
-    }
-    let mut log_ch = Vec::new();
-    for (c, (topic, lines)) in content.logs.iter().enumerate() {
-        log_ch.push(out.ros2_channel(topic, ros2::LOG)?);
-        rows.extend(lines.iter().enumerate().map(|(i, l)| (l.t_ns, 1, c, i)));
-    }
-    rows.sort_unstable();
-    for (t, kind, c, i) in rows {
-        if kind == 0 {
-            out.write(scalar_ch[c], t, &ros2::encode_f64_array(&[content.series[c].points[i].1]))?;
-        } else {
-            let l = &content.logs[c].1[i];
-            out.write(log_ch[c], t, &ros2::encode_log(t, l.level, &l.name, &l.text))?;
-        }
-    }
-    out.finish()
 }

@@ -1,5 +1,6 @@
 //! MCAP of the estimate stages: reading numeric fields of topics (station or detector series, or a
-//! truck log's ambient signals), and writing an sOC part so that Rerun shows it.
+//! truck log's ambient signals), and the one sOC writer ([`write_soc`], every part: road, mission,
+//! weather, traffic) with the one flattener of parameters into metadata rows ([`flatten_json`]).
 //!
 //! Output layout (see `docs/estimate-weather-traffic.md`):
 //!
@@ -103,89 +104,100 @@ pub fn read_fields(path: &Path, fields: &[(&str, &str)]) -> Result<FieldValues, 
     }
 }
 
-/// One scalar series of an sOC file.
+/// One plotted series: `(log time ns, value)` points.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ScalarSeries {
     /// Topic.
     pub topic: String,
-    /// Times, ns since the epoch (UTC).
-    pub t_ns: Vec<u64>,
-    /// Values (NaN entries are not written).
-    pub values: Vec<f64>,
+    /// Points (non-finite values are not written).
+    pub points: Vec<(u64, f64)>,
 }
 
 /// One text-log line.
+#[derive(Clone, Debug, PartialEq)]
 pub struct LogLine {
-    /// Time, ns.
+    /// Log time, ns.
     pub t_ns: u64,
     /// Level.
     pub level: LogLevel,
-    /// Logger name (the model, e.g. `pressure`).
+    /// Logger name (e.g. the model path).
     pub name: String,
     /// Text.
-    pub msg: String,
+    pub text: String,
 }
 
-/// The contents of an sOC MCAP file.
+/// Everything an sOC MCAP file holds.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct SocMcap {
-    /// Scalar series.
-    pub series: Vec<ScalarSeries>,
-    /// Metadata records (name, key/values).
+    /// Metadata records `(name, key/value rows)`.
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
-    /// Topic of the text log.
-    pub log_topic: String,
-    /// Text-log lines.
-    pub log: Vec<LogLine>,
+    /// Plotted series.
+    pub series: Vec<ScalarSeries>,
+    /// Text logs `(topic, lines)`.
+    pub logs: Vec<(String, Vec<LogLine>)>,
 }
 
-/// Flattens a JSON value into `a.b[0].c = value` rows (for MCAP metadata).
-pub fn flatten_json(v: &serde_json::Value, prefix: &str, out: &mut BTreeMap<String, String>) {
+/// Writes `content` to `dest` atomically; messages of all topics are merged in log-time order.
+pub fn write_soc(dest: &Path, content: &SocMcap) -> Result<PathBuf, McapIoError> {
+    let mut out = OutMcap::create(dest, OutOptions::default())?;
+    for (name, map) in &content.metadata {
+        out.metadata(name, map.clone())?;
+    }
+    // (time, kind 0 = scalar / 1 = log, channel index, item index)
+    let mut rows: Vec<(u64, u8, usize, usize)> = Vec::new();
+    let mut scalar_ch = Vec::new();
+    for (c, s) in content.series.iter().enumerate() {
+        scalar_ch.push(out.ros2_channel(&s.topic, ros2::FLOAT64_MULTI_ARRAY)?);
+        rows.extend(s.points.iter().enumerate().filter(|(_, p)| p.1.is_finite()).map(|(i, p)| (p.0, 0, c, i)));
+    }
+    let mut log_ch = Vec::new();
+    for (c, (topic, lines)) in content.logs.iter().enumerate() {
+        log_ch.push(out.ros2_channel(topic, ros2::LOG)?);
+        rows.extend(lines.iter().enumerate().map(|(i, l)| (l.t_ns, 1, c, i)));
+    }
+    rows.sort_unstable();
+    for (t, kind, c, i) in rows {
+        if kind == 0 {
+            out.write(scalar_ch[c], t, &ros2::encode_f64_array(&[content.series[c].points[i].1]))?;
+        } else {
+            let l = &content.logs[c].1[i];
+            out.write(log_ch[c], t, &ros2::encode_log(t, l.level, &l.name, &l.text))?;
+        }
+    }
+    out.finish()
+}
+
+/// A JSON scalar as a metadata value (strings unquoted, null as `none`).
+pub fn scalar_text(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        serde_json::Value::Null => "none".into(),
+        other => other.to_string(),
+    }
+}
+
+/// Flattens `v` into `prefix.key = value` rows; arrays of scalars (or of arrays of scalars) become one
+/// compact JSON value, arrays of objects are indexed.
+pub fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, String>) {
     let key = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
     match v {
         serde_json::Value::Object(m) => {
             for (k, x) in m {
-                flatten_json(x, &key(k), out);
+                flatten_json(&key(k), x, out);
             }
         }
-        serde_json::Value::Array(a) => {
+        serde_json::Value::Array(a) if a.iter().any(serde_json::Value::is_object) => {
             for (i, x) in a.iter().enumerate() {
-                flatten_json(x, &format!("{prefix}[{i}]"), out);
+                flatten_json(&key(&i.to_string()), x, out);
             }
         }
-        serde_json::Value::String(s) => {
-            out.insert(prefix.to_string(), s.clone());
+        serde_json::Value::Array(_) => {
+            out.insert(prefix.to_string(), v.to_string());
         }
-        other => {
-            out.insert(prefix.to_string(), other.to_string());
-        }
-    }
-}
-
-/// Writes an sOC file atomically; messages in time order.
-pub fn write_soc(dest: &Path, soc: &SocMcap) -> Result<PathBuf, McapIoError> {
-    let mut out = OutMcap::create(dest, OutOptions::default())?;
-    for (name, map) in &soc.metadata {
-        out.metadata(name, map.clone())?;
-    }
-    let mut ch = Vec::new();
-    for s in &soc.series {
-        ch.push(out.ros2_channel(&s.topic, ros2::FLOAT64_MULTI_ARRAY)?);
-    }
-    let log_ch = out.ros2_channel(&soc.log_topic, ros2::LOG)?;
-    let mut rows: Vec<(u64, usize, usize)> = Vec::new();
-    for (k, s) in soc.series.iter().enumerate() {
-        rows.extend(s.t_ns.iter().zip(&s.values).enumerate().filter(|(_, (_, v))| v.is_finite()).map(|(i, (&t, _))| (t, k, i)));
-    }
-    rows.extend(soc.log.iter().enumerate().map(|(i, l)| (l.t_ns, usize::MAX, i)));
-    rows.sort_unstable();
-    for (t, k, i) in rows {
-        if k == usize::MAX {
-            let l = &soc.log[i];
-            out.write(log_ch, t, &ros2::encode_log(t, l.level, &l.name, &l.msg))?;
-        } else {
-            out.write(ch[k], t, &ros2::encode_f64_array(&[soc.series[k].values[i]]))?;
+        _ => {
+            out.insert(prefix.to_string(), scalar_text(v));
         }
     }
-    out.finish()
 }
 
 #[cfg(test)]
@@ -194,13 +206,15 @@ mod tests {
 
     #[test]
     fn flatten() {
-        let v = serde_json::json!({"a": {"b": [1.5, {"c": "x"}]}, "d": null, "e": true});
+        let v = serde_json::json!({"a": {"b": [1.5, {"c": "x"}], "s": [1, 2]}, "d": null, "e": true});
         let mut m = BTreeMap::new();
-        flatten_json(&v, "", &mut m);
-        assert_eq!(m["a.b[0]"], "1.5");
-        assert_eq!(m["a.b[1].c"], "x");
-        assert_eq!(m["d"], "null");
+        flatten_json("", &v, &mut m);
+        assert_eq!(m["a.b.0"], "1.5");
+        assert_eq!(m["a.b.1.c"], "x");
+        assert_eq!(m["a.s"], "[1,2]");
+        assert_eq!(m["d"], "none");
         assert_eq!(m["e"], "true");
+        assert_eq!(m.len(), 5);
         assert_eq!(json_field(&serde_json::json!({"w": {"t": 3}}), "w.t"), 3.0);
         assert!(json_field(&serde_json::json!({"w": null}), "w").is_nan());
         assert!(json_field(&serde_json::json!({"w": "x"}), "w").is_infinite());

@@ -1,45 +1,80 @@
-//! Containers shared by the sOC assemblers: a sub-model is either fitted or not (never defaulted), and
-//! per-season values.
+//! The one "fitted or not" wrapper of every sOC sub-model (road, mission, weather, traffic: one JSON
+//! shape, `{"status": "fitted", "params": ..., "n_used": ..., "unit": ...}` or
+//! `{"status": "not_fitted", "reason": ...}`), and per-season values.
 
-use crate::models::EstimateError;
+use serde::{Deserialize, Serialize};
+
 use crate::models::season::Season;
 
-/// Outcome of estimating one sub-model.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+/// What `n_used` counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UsedUnit {
+    /// Grid cells / samples.
+    Samples,
+    /// Events (signs, curves, stops) or marks.
+    Events,
+    /// State changes of a Markov chain.
+    Transitions,
+    /// Metres of road.
+    Metres,
+}
+
+/// A sub-model of the sOC: either fitted from data, or not fitted with the reason. Never filled with defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
 pub enum Fit<T> {
-    /// Estimated parameters and the number of samples used.
+    /// Estimated from data.
     Fitted {
-        /// Parameters.
+        /// The estimated parameters.
         params: T,
-        /// Samples used.
-        n_used: usize,
+        /// How much data the estimate rests on, in `unit`.
+        n_used: u64,
+        /// What `n_used` counts.
+        unit: UsedUnit,
     },
-    /// Not estimated, with the reason (an error message, or "absent: ..." for data the record lacks).
+    /// Not estimated.
     NotFitted {
-        /// Why.
+        /// Why (missing signal, too few events, ...), with the numbers.
         reason: String,
     },
 }
 
 impl<T> Fit<T> {
-    /// From a result and a sample count function.
-    pub fn from_result(r: Result<T, EstimateError>, n_used: impl FnOnce(&T) -> usize) -> Self {
-        match r {
-            Ok(params) => {
-                let n_used = n_used(&params);
-                Fit::Fitted { params, n_used }
-            }
-            Err(e) => Fit::NotFitted {
-                reason: e.to_string(),
-            },
-        }
-    }
-
-    /// Parameters if fitted.
+    /// The parameters, if fitted.
     pub fn params(&self) -> Option<&T> {
         match self {
             Fit::Fitted { params, .. } => Some(params),
             Fit::NotFitted { .. } => None,
+        }
+    }
+
+    /// True when fitted.
+    pub fn is_fitted(&self) -> bool {
+        matches!(self, Fit::Fitted { .. })
+    }
+
+    /// Shorthand for `Fit::NotFitted`.
+    pub fn not_fitted(reason: impl Into<String>) -> Self {
+        Fit::NotFitted { reason: reason.into() }
+    }
+
+    /// Fitted from `Ok` (with `n_used` counted in `unit`), not fitted with the error's message.
+    pub fn from_result<E: std::fmt::Display>(r: Result<T, E>, unit: UsedUnit, n_used: impl FnOnce(&T) -> usize) -> Self {
+        match r {
+            Ok(params) => {
+                let n = n_used(&params) as u64;
+                Fit::Fitted { params, n_used: n, unit }
+            }
+            Err(e) => Fit::NotFitted { reason: e.to_string() },
+        }
+    }
+
+    /// How much data the fit rests on (0 when not fitted).
+    pub fn n_used(&self) -> u64 {
+        match self {
+            Fit::Fitted { n_used, .. } => *n_used,
+            Fit::NotFitted { .. } => 0,
         }
     }
 }

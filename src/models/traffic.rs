@@ -11,7 +11,7 @@
 
 use crate::models::EstimateError;
 use crate::models::ar1::{Ar1, fit_ols_segments};
-use crate::models::fit::{Fit, PerSeason};
+use crate::models::fit::{Fit, PerSeason, UsedUnit};
 use crate::models::season::Season;
 use crate::models::sinusoid::{Sinusoids, fit_sinusoids};
 use rand_distr::{Distribution, StandardNormal};
@@ -196,11 +196,11 @@ pub fn fit_road_type(
             .zip(season)
             .map(|(&d, &ss)| if ss == s { d } else { f64::NAN })
             .collect();
-        Fit::from_result(fit_density(t_h, &x, step_h), |m| m.deterministic.n)
+        Fit::from_result(fit_density(t_h, &x, step_h), UsedUnit::Samples, |m| m.deterministic.n)
     });
     Ok(RoadTypeTraffic {
         road_type: road_type.to_string(),
-        fundamental: Fit::from_result(fit_greenshields(density_veh_per_km, speed_kmph), |g| g.n),
+        fundamental: Fit::from_result(fit_greenshields(density_veh_per_km, speed_kmph), UsedUnit::Samples, |g| g.n),
         density,
     })
 }

@@ -12,7 +12,7 @@
 use crate::models::EstimateError;
 use crate::models::ar1::{Ar1, fit_ols_segments};
 use crate::models::arima::{ArimaSelection, Criterion, select_arima};
-use crate::models::fit::{Fit, PerSeason};
+use crate::models::fit::{Fit, PerSeason, UsedUnit};
 use crate::models::gamma::{GammaFit, fit_gamma};
 use crate::models::markov2::{
     DEFAULT_WET_THRESHOLD_MM, DryWetChain, fit_dry_wet_segments, is_wet,
@@ -165,7 +165,7 @@ fn sinusoid_ar1(
             .flat_map(|(_, r)| finite_runs(&resid, r.clone(), min_run))
             .map(|r| &resid[r])
             .collect();
-        Fit::from_result(fit_ols_segments(&segs), |a| a.n)
+        Fit::from_result(fit_ols_segments(&segs), UsedUnit::Samples, |a| a.n)
     });
     let n_used = det.n;
     Fit::Fitted {
@@ -173,7 +173,8 @@ fn sinusoid_ar1(
             deterministic: det,
             residual,
         },
-        n_used,
+        n_used: n_used as u64,
+        unit: UsedUnit::Samples,
     }
 }
 
@@ -215,10 +216,11 @@ pub fn fit_weather_soc(
                 let n_used =
                     (occurrence.f_h11 + occurrence.f_h12 + occurrence.f_h21 + occurrence.f_h22)
                         as usize;
-                let amount = Fit::from_result(fit_gamma(&wet), |g| g.n);
+                let amount = Fit::from_result(fit_gamma(&wet), UsedUnit::Samples, |g| g.n);
                 Fit::Fitted {
                     params: Precipitation { occurrence, amount },
-                    n_used,
+                    n_used: n_used as u64,
+                    unit: UsedUnit::Transitions,
                 }
             }
             Err(e) => Fit::NotFitted {
@@ -238,12 +240,13 @@ pub fn fit_weather_soc(
                 cfg.wind_representation,
                 cfg.var_maxlags,
             ),
+            UsedUnit::Samples,
             |w| w.n_used,
         ),
     });
     Ok(WeatherSoc {
         config: *cfg,
-        seasons: Fit::from_result(fit_season_shares(&seasons), |s| s.n.iter().sum()),
+        seasons: Fit::from_result(fit_season_shares(&seasons), UsedUnit::Samples, |s| s.n.iter().sum()),
         temperature: sinusoid_ar1(&t_h, rec.temp_c, &runs, cfg.min_run_len),
         humidity: sinusoid_ar1(&t_h, rec.rh_pct, &runs, cfg.min_run_len),
         pressure: Fit::from_result(
@@ -254,6 +257,7 @@ pub fn fit_weather_soc(
                 None,
                 cfg.arima_criterion,
             ),
+            UsedUnit::Samples,
             |s| s.best.n_obs,
         ),
         precipitation,

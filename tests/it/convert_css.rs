@@ -67,6 +67,7 @@ fn css_exports_convert_ingest_and_agree_with_the_dbc() {
             let (x, y) = (a.time.get(sig), b.time.get(sig));
             assert_eq!(x.is_some(), y.is_some(), "{name} {sig:?}");
             if let (Some(x), Some(y)) = (x, y) {
+                assert_eq!(x.len(), y.len(), "{name} {sig:?}");
                 for (u, v) in x.iter().zip(y) {
                     assert!(u.is_nan() && v.is_nan() || (u - v).abs() < 1e-9, "{name} {sig:?}: native {u} vs DBC {v}");
                 }
@@ -74,6 +75,8 @@ fn css_exports_convert_ingest_and_agree_with_the_dbc() {
         }
         // Engines were off in these logs: 0 rpm throughout (checked frame by frame in css_real.rs).
         if let Some(e) = a.time.get(Signal::EngineSpeedRpm) {
+            let finite = e.iter().filter(|v| v.is_finite()).count();
+            assert!(finite > 0, "{name}: EEC1 is sent at 100 Hz, so some bins have an engine speed");
             assert!(e.iter().filter(|v| v.is_finite()).all(|v| *v == 0.0), "{name}");
         }
     }

@@ -35,8 +35,7 @@ fn longest_finite(x: &[f64]) -> Vec<f64> {
 }
 
 fn run_python(cases: &Map<String, Value>) -> Value {
-    let dir = std::env::temp_dir().join(format!("opcycle_ref_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::tmpdir("ref-weather");
     std::fs::write(
         dir.join("cases.json"),
         serde_json::to_string(cases).unwrap(),

@@ -174,9 +174,12 @@ fn bad_inputs_are_reported_and_skipped_missing_data_is_not_fitted() {
     assert!(!s.fitted && s.reason.as_deref().unwrap().starts_with("0 events"), "{s:?}");
     // A bad configuration stops the run before any file is read.
     let cfg = EstimateRoadConfig { characteristic_speeds_kmh: vec![80.0, 50.0], ..Default::default() };
-    assert!(run(&files, &dir.join("est2"), None, &cfg).is_err());
+    let e = run(&files, &dir.join("est2"), None, &cfg).unwrap_err().to_string();
+    assert!(e.contains("characteristic_speeds_kmh"), "{e}");
     assert!(!dir.join("est2").exists());
-    assert!(run(&files, &dir.join("est3"), Some("../x"), &EstimateRoadConfig::default()).is_err());
+    let e = run(&files, &dir.join("est3"), Some("../x"), &EstimateRoadConfig::default()).unwrap_err().to_string();
+    assert!(e.contains("--pooled \"../x\""), "{e}");
+    assert!(!dir.join("est3").exists() && !dir.join("x.road.soc.json").exists());
 }
 
 #[test]

@@ -16,10 +16,7 @@ fn manifest() -> PathBuf {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("opcycle-estimate-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::support::tmpdir(name)
 }
 
 fn opcycle(args: &[&str]) -> Output {
@@ -190,7 +187,8 @@ fn csv_rules_units_gaps_drops_and_order_errors() {
     assert!(w.contains("wind_speed: 1 value(s) outside") && w.contains("line 102"), "{w}");
     assert!(w.contains("pressure: 1 gap(s) of a day or more, the longest 48 h"), "{w}");
     // Humidity is not mapped: reported as absent, not fitted.
-    assert!(j["soc"]["humidity"]["NotFitted"]["reason"].as_str().unwrap().starts_with("absent"));
+    assert_eq!(j["soc"]["humidity"]["status"], "not_fitted");
+    assert!(j["soc"]["humidity"]["reason"].as_str().unwrap().starts_with("absent"));
     assert!(j["not_fitted"].as_array().unwrap().iter().any(|v| v.as_str().unwrap().starts_with("humidity: absent")));
     // Units converted (50 F, 0.01 in, 5 mph in the first row) and nothing interpolated: the MCAP
     // holds exactly one observed temperature per valid hour.
@@ -274,15 +272,15 @@ fn mcap_topics_as_input_match_csv() {
     }
     let (m, c) = (read_json(&dir.join("m.json")), read_json(&dir.join("c.json")));
     assert_eq!(m["hours"], 720);
-    let tm = &m["soc"]["temperature"]["Fitted"]["params"]["deterministic"];
-    let tc = &c["soc"]["temperature"]["Fitted"]["params"]["deterministic"];
+    let tm = &m["soc"]["temperature"]["params"]["deterministic"];
+    let tc = &c["soc"]["temperature"]["params"]["deterministic"];
     let (a, b) = (tm["mean"].as_f64().unwrap(), tc["mean"].as_f64().unwrap());
     assert!((a - b).abs() < 1e-9, "mean: {a} {b}");
     let (a, b) = (tm["daily"]["amplitude"].as_f64().unwrap(), tc["daily"]["amplitude"].as_f64().unwrap());
     assert!((a - b).abs() < 1e-9 && a > 4.0, "{a} {b}");
-    let pm = &m["soc"]["pressure"]["Fitted"]["params"]["best"];
-    let pc = &c["soc"]["pressure"]["Fitted"]["params"]["best"];
+    let pm = &m["soc"]["pressure"]["params"]["best"];
+    let pc = &c["soc"]["pressure"]["params"]["best"];
     assert_eq!(pm["p"], pc["p"]);
     assert!((pm["sigma2_e"].as_f64().unwrap() - pc["sigma2_e"].as_f64().unwrap()).abs() < 1e-7);
-    assert!(m["soc"]["precipitation"]["djf"]["NotFitted"]["reason"].as_str().unwrap().starts_with("absent"));
+    assert!(m["soc"]["precipitation"]["djf"]["reason"].as_str().unwrap().starts_with("absent"));
 }

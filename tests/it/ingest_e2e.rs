@@ -58,6 +58,9 @@ fn scripted_log_gives_two_missions_with_known_truth() {
     // Passing times increase; curvature is ~0 on the straight road (VDC2 resolution 1/8192 rad/s).
     assert!(a.grid.t_ns.windows(2).all(|w| w[0] <= w[1]));
     let c = a.grid.get(GridSignal::CurvatureInvM).unwrap();
+    // Yaw rate is sent throughout, so nearly every cell has a curvature (all-NaN must fail).
+    let finite = c.iter().filter(|x| x.is_finite()).count();
+    assert!(finite as f64 >= 0.95 * c.len() as f64, "{finite} of {} curvature cells finite", c.len());
     assert!(c.iter().filter(|x| x.is_finite()).all(|x| x.abs() < 1e-4));
     // Time series cover the mission; the track is on the map.
     assert!(a.time.t_ns.len() as f64 >= a.summary.duration_s() - 1.0);
@@ -73,6 +76,8 @@ fn same_input_gives_byte_identical_output() {
     let cfg = IngestConfig::default();
     let r1 = ingest_file(&log, None, &cfg, &[], &dir.join("o1")).unwrap();
     let r2 = ingest_file(&log, None, &cfg, &[], &dir.join("o2")).unwrap();
+    assert_eq!(r1.missions.len(), r2.missions.len());
+    assert!(!r1.missions.is_empty(), "the script has missions: two empty runs must not pass");
     for (a, b) in r1.missions.iter().zip(&r2.missions) {
         assert_eq!(std::fs::read(&a.output).unwrap(), std::fs::read(&b.output).unwrap());
     }
@@ -103,6 +108,9 @@ fn decoded_float64_multi_array_topics_are_mapped_by_index() {
     // 149.5 s at 15 m/s.
     assert!((m.summary.distance_m - 2242.5).abs() < 1.0, "{}", m.summary.distance_m);
     let t = m.time.get(opcycle::oc::Signal::AmbientTempC).unwrap();
+    // 150 s of 2 Hz samples: every 1 s bin of the mission has a temperature (all-NaN must fail).
+    let finite = t.iter().filter(|x| x.is_finite()).count();
+    assert!(finite >= 145, "{finite} finite temperature bins of {}", t.len());
     assert!(t.iter().filter(|x| x.is_finite()).all(|x| (x - 10.0).abs() < 1e-9));
     // A mapped topic with an unreadable encoding is an error naming the topic.
     cfg.decoded[0].topic = "/can0/frames".into();

@@ -3,6 +3,7 @@
 
 mod support;
 
+mod arrows;
 mod classify;
 mod classify_viewer;
 mod convert_css;
@@ -20,4 +21,5 @@ mod road_soc;
 mod samplegen;
 mod sim_vecto;
 mod soc_real_data;
+mod untrusted;
 mod vecto_topography;

@@ -102,10 +102,12 @@ fn bad_grids_are_errors_missing_signals_are_not_fitted() {
     assert!(matches!(fit_road_soc(&bad, &[], &[], &RoadFitConfig::default()), Err(RoadEstimateError::InvalidValue { index: 3, .. })));
     let code = [0.0, 1.5];
     let bad = RoadGrid { spacing_m: 10.0, n_cells: 2, ground_type_code: Some(&code), ..Default::default() };
-    assert!(fit_road_soc(&bad, &[], &[], &RoadFitConfig::default()).is_err());
+    let e = fit_road_soc(&bad, &[], &[], &RoadFitConfig::default()).unwrap_err().to_string();
+    assert!(e.contains("ground") && e.contains("1.5"), "{e}");
     let empty = RoadGrid { spacing_m: 10.0, n_cells: 0, ..Default::default() };
     let soc = fit_road_soc(&empty, &[], &[], &RoadFitConfig::default()).unwrap();
     assert!(!soc.road_type.is_fitted() && !soc.topography.is_fitted() && !soc.curviness.is_fitted());
     assert!(soc.per_road_type.is_empty());
-    assert!(fit_road_soc(&RoadGrid { spacing_m: 0.0, ..Default::default() }, &[], &[], &RoadFitConfig::default()).is_err());
+    let e = fit_road_soc(&RoadGrid { spacing_m: 0.0, ..Default::default() }, &[], &[], &RoadFitConfig::default()).unwrap_err().to_string();
+    assert!(e.contains("spacing"), "{e}");
 }

@@ -148,7 +148,7 @@ pub struct RoadInput {
 /// The traffic sOC file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrafficSocFile {
-    /// Format tag, `opcycle.soc.traffic/1`.
+    /// Format tag, `opcycle.soc.traffic/2`.
     pub format: String,
     /// Local standard time used, h from UTC.
     pub local_utc_offset_h: f64,
@@ -163,7 +163,7 @@ pub struct TrafficSocFile {
 }
 
 /// Format tag of [`TrafficSocFile`].
-pub const TRAFFIC_FORMAT: &str = "opcycle.soc.traffic/1";
+pub const TRAFFIC_FORMAT: &str = "opcycle.soc.traffic/2";
 
 /// One road type's record on its own time base (density, speed, flow in canonical units).
 pub struct RoadRecord {

@@ -132,7 +132,7 @@ pub struct WeatherArgs {
 /// The weather sOC file: what was read, what was (not) fitted and why, and the parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WeatherSocFile {
-    /// Format tag, `opcycle.soc.weather/1`.
+    /// Format tag, `opcycle.soc.weather/2`.
     pub format: String,
     /// Input file name.
     pub input: String,
@@ -155,7 +155,7 @@ pub struct WeatherSocFile {
 }
 
 /// Format tag of [`WeatherSocFile`].
-pub const WEATHER_FORMAT: &str = "opcycle.soc.weather/1";
+pub const WEATHER_FORMAT: &str = "opcycle.soc.weather/2";
 
 /// The hourly record assembled from an input, before fitting.
 pub struct HourlyRecord {

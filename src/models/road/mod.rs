@@ -10,7 +10,7 @@
 pub mod curviness;
 mod error;
 pub mod events;
-mod fit;
+
 pub mod grid;
 mod input;
 pub mod markov;
@@ -20,6 +20,6 @@ pub mod soc;
 pub mod topography;
 
 pub use error::RoadEstimateError;
-pub use fit::{Fit, UsedUnit};
+pub use crate::models::fit::{Fit, UsedUnit};
 pub use input::{PointEvent, PointEventKind, RoadGrid, Standstill};
 pub use soc::{fit_road_soc, RoadFitConfig, RoadSoc, RoadTypeSecondary};

@@ -180,9 +180,6 @@ pub fn write_log(path: &Path, s: &Script, recs: &[Rec]) {
 
 /// A fresh temporary folder for one test.
 pub fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("opcycle-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    super::tmpdir(name)
 }
 

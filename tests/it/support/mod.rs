@@ -19,3 +19,15 @@ pub fn data_file(rel: &str) -> std::path::PathBuf {
     assert!(p.exists(), "{}: missing from the data folder (set OPCYCLE_DATA?)", p.display());
     p
 }
+
+/// A fresh, empty temporary folder, unique per call in this process (the tests of all modules run
+/// in one binary, in parallel, under one process id): the one way the tests make folders.
+pub fn tmpdir(name: &str) -> std::path::PathBuf {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("opcycle-test-{name}-{}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap_or_else(|e| panic!("{}: {e}", d.display()));
+    d
+}

@@ -38,9 +38,7 @@ pub fn run_python(script: &str, args: &[&str]) -> String {
 
 /// A fresh temporary directory for one test.
 pub fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("opcycle_{tag}_{}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    super::tmpdir(tag)
 }
 
 fn bounds(min: f64, max: f64) -> Fit<UniformBounds> {

@@ -21,7 +21,7 @@ fn rerun() -> PathBuf {
 /// Checks `mcap` opens in Rerun with each `(topic, component)` present; panics with the reason.
 pub fn check_viewer(mcap: &Path, expect: &[(&str, &str)]) -> String {
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_viewer.py");
-    let work = std::env::temp_dir().join(format!("opcycle-viewer-{}", std::process::id()));
+    let work = super::tmpdir("viewer");
     let mut cmd = Command::new(python());
     cmd.arg(script).arg(rerun()).arg(mcap).arg(&work).env("CI", "1");
     for (t, c) in expect {

@@ -14,6 +14,7 @@ use crate::models::road::curviness::{curves_to_grid, detect_curves, simulate_cur
 use crate::models::road::markov::{quantise_speed_limit_mps, runs_to_grid, simulate_chain};
 use crate::models::road::topography::simulate_topography;
 use crate::mcapio::road_soc::{self as layout, LogLine, ScalarSeries, SocMcap};
+use crate::mcapio::soc::{flatten_json, scalar_text};
 use crate::mcapio::ros2::LogLevel;
 
 /// Seed of the draws: FNV-1a of the name, mixed with the configured seed.
@@ -32,38 +33,6 @@ fn series(topic: impl Into<String>, t: &[u64], v: &[f64]) -> ScalarSeries {
 fn push(out: &mut Vec<ScalarSeries>, s: ScalarSeries) {
     if !s.points.is_empty() {
         out.push(s);
-    }
-}
-
-fn scalar_text(v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        Value::Null => "none".into(),
-        other => other.to_string(),
-    }
-}
-
-/// Flattens `v` into `prefix.key = value` rows; arrays of scalars (or of arrays of scalars) become one
-/// compact JSON value, arrays of objects are indexed.
-pub fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, String>) {
-    let key = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
-    match v {
-        Value::Object(m) => {
-            for (k, x) in m {
-                flatten(&key(k), x, out);
-            }
-        }
-        Value::Array(a) if a.iter().any(Value::is_object) => {
-            for (i, x) in a.iter().enumerate() {
-                flatten(&key(&i.to_string()), x, out);
-            }
-        }
-        Value::Array(_) => {
-            out.insert(prefix.to_string(), v.to_string());
-        }
-        _ => {
-            out.insert(prefix.to_string(), scalar_text(v));
-        }
     }
 }
 
@@ -87,12 +56,12 @@ fn metadata(doc: &RoadSocDocument) -> Vec<(String, BTreeMap<String, String>)> {
                 for rt in x.as_array().into_iter().flatten() {
                     let name = rt.get("name").and_then(Value::as_str).unwrap_or("?");
                     let mut rows = BTreeMap::new();
-                    flatten("", rt, &mut rows);
+                    flatten_json("", rt, &mut rows);
                     out.push((format!("{}.{root}.per_road_type.{name}", layout::SOC_METADATA), rows));
                 }
             } else if x.is_object() {
                 let mut rows = BTreeMap::new();
-                flatten("", x, &mut rows);
+                flatten_json("", x, &mut rows);
                 out.push((format!("{}.{root}.{k}", layout::SOC_METADATA), rows));
             }
         }

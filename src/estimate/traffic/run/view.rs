@@ -26,7 +26,7 @@ pub fn summarise(soc: &TrafficSoc) -> (Vec<String>, Vec<String>) {
     for rt in &soc.road_types {
         let r = &rt.road_type;
         match &rt.fundamental {
-            Fit::Fitted { params: g, n_used } => ok.push(format!(
+            Fit::Fitted { params: g, n_used, .. } => ok.push(format!(
                 "{r} fundamental diagram: Greenshields v_f {:.2} km/h, jam density {:.2} veh/km (rho_c of eq. 2.39), capacity {:.0} veh/h at {:.2} veh/km, from {n_used} samples",
                 g.free_flow_speed_kmph, g.jam_density_veh_per_km, g.capacity_veh_per_h, g.capacity_density_veh_per_km
             )),
@@ -35,7 +35,7 @@ pub fn summarise(soc: &TrafficSoc) -> (Vec<String>, Vec<String>) {
         for s in Season::ALL {
             let sn = ["DJF", "MAM", "JJA", "SON"][s.index()];
             match rt.density.get(s) {
-                Fit::Fitted { params: d, n_used } => ok.push(format!(
+                Fit::Fitted { params: d, n_used, .. } => ok.push(format!(
                     "{r} density {sn}: mean {:.3} veh/km, daily amplitude {:.3} veh/km, AR(1) phi {:.4} at a {:.1} min step, sigma2_e {:.4}, from {n_used} samples (eq. 2.37-2.38)",
                     d.deterministic.mean,
                     d.deterministic.daily.amplitude,
@@ -56,7 +56,7 @@ pub fn mcap_contents(recs: &[&RoadRecord], file: &TrafficSocFile) -> SocMcap {
     for (rec, rt) in recs.iter().zip(&file.soc.road_types) {
         let t_ns: Vec<u64> = rec.t_s.iter().map(|&t| (t.max(0.0) * 1e9).round() as u64).collect();
         let base = format!("{PREFIX}/{}", topic_name(&rt.road_type));
-        let mut push = |name: &str, values: Vec<f64>| series.push(ScalarSeries { topic: format!("{base}/{name}"), t_ns: t_ns.clone(), values });
+        let mut push = |name: &str, values: Vec<f64>| series.push(ScalarSeries { topic: format!("{base}/{name}"), points: t_ns.iter().copied().zip(values).collect() });
         push("density/observed", rec.cols[0].clone());
         let det: Vec<f64> = rec
             .t_h
@@ -74,16 +74,16 @@ pub fn mcap_contents(recs: &[&RoadRecord], file: &TrafficSocFile) -> SocMcap {
         push("flow/observed", rec.cols[2].clone());
     }
     let mut params = BTreeMap::new();
-    flatten_json(&serde_json::to_value(&file.soc).unwrap_or_default(), "", &mut params);
+    flatten_json("", &serde_json::to_value(&file.soc).unwrap_or_default(), &mut params);
     let mut source = BTreeMap::new();
     let mut head = serde_json::to_value(file).unwrap_or_default();
     if let Some(m) = head.as_object_mut() {
         m.remove("soc");
     }
-    flatten_json(&head, "", &mut source);
+    flatten_json("", &head, &mut source);
     let t0 = recs.iter().filter_map(|r| r.t_s.first()).fold(f64::INFINITY, |a, &b| a.min(b));
     let t0 = if t0.is_finite() { (t0.max(0.0) * 1e9) as u64 } else { 0 };
-    let line = |level, name: &str, msg: String| LogLine { t_ns: t0, level, name: name.to_string(), msg };
+    let line = |level, name: &str, msg: String| LogLine { t_ns: t0, level, name: name.to_string(), text: msg };
     let model_of = |s: &str| s.split(' ').next().unwrap_or("traffic").to_string();
     let mut log = Vec::new();
     log.extend(file.fitted.iter().map(|s| line(LogLevel::Info, &model_of(s), format!("fitted: {s}"))));
@@ -94,7 +94,6 @@ pub fn mcap_contents(recs: &[&RoadRecord], file: &TrafficSocFile) -> SocMcap {
     SocMcap {
         series,
         metadata: vec![("opcycle.soc.traffic".into(), params), ("opcycle.soc.traffic.inputs".into(), source)],
-        log_topic: format!("{PREFIX}/log"),
-        log,
+        logs: vec![(format!("{PREFIX}/log"), log)],
     }
 }

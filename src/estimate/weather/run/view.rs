@@ -20,7 +20,7 @@ fn season_name(s: Season) -> &'static str {
 fn per_season<T>(p: &PerSeason<Fit<T>>, what: &str, eq: &str, ok: &mut Vec<String>, no: &mut Vec<String>, line: impl Fn(&T) -> String) {
     for s in Season::ALL {
         match p.get(s) {
-            Fit::Fitted { params, n_used } => ok.push(format!("{what} {}: {} from {n_used} samples ({eq})", season_name(s), line(params))),
+            Fit::Fitted { params, n_used, .. } => ok.push(format!("{what} {}: {} from {n_used} samples ({eq})", season_name(s), line(params))),
             Fit::NotFitted { reason } => no.push(format!("{what} {}: {reason}", season_name(s))),
         }
     }
@@ -28,7 +28,7 @@ fn per_season<T>(p: &PerSeason<Fit<T>>, what: &str, eq: &str, ok: &mut Vec<Strin
 
 fn sinusoid_lines(f: &Fit<SinusoidAr1>, what: &str, unit: &str, ok: &mut Vec<String>, no: &mut Vec<String>) {
     match f {
-        Fit::Fitted { params, n_used } => {
+        Fit::Fitted { params, n_used, .. } => {
             let d = &params.deterministic;
             let annual = d.annual.map(|a| format!(", annual amplitude {:.3} {unit}", a.amplitude)).unwrap_or_default();
             ok.push(format!("{what}: mean {:.3} {unit}, daily amplitude {:.3} {unit}{annual} from {n_used} hours (eq. 2.27)", d.mean, d.daily.amplitude));
@@ -42,7 +42,7 @@ fn sinusoid_lines(f: &Fit<SinusoidAr1>, what: &str, unit: &str, ok: &mut Vec<Str
 pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
     let (mut ok, mut no) = (Vec::new(), Vec::new());
     match &soc.seasons {
-        Fit::Fitted { params, n_used } => ok.push(format!(
+        Fit::Fitted { params, n_used, .. } => ok.push(format!(
             "seasons: stationary distribution DJF {:.4}, MAM {:.4}, JJA {:.4}, SON {:.4} from {n_used} hours (Sect. 2.3.1)",
             params.share[0], params.share[1], params.share[2], params.share[3]
         )),
@@ -64,7 +64,7 @@ pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
     }
     for s in Season::ALL {
         match soc.precipitation.get(s) {
-            Fit::Fitted { params, n_used } => {
+            Fit::Fitted { params, n_used, .. } => {
                 let o = &params.occurrence;
                 ok.push(format!(
                     "precipitation {}: dry/wet chain p_H11 {:.4}, p_H22 {:.4} from {n_used} transitions (eq. 2.31-2.33)",
@@ -73,7 +73,7 @@ pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
                     o.p_h22
                 ));
                 match &params.amount {
-                    Fit::Fitted { params: g, n_used } => ok.push(format!(
+                    Fit::Fitted { params: g, n_used, .. } => ok.push(format!(
                         "precipitation {} amount: Gamma shape {:.4}, rate {:.4} 1/mm from {n_used} wet hours (eq. 2.34)",
                         season_name(s),
                         g.shape,
@@ -97,7 +97,7 @@ pub fn mcap_contents(rec: &HourlyRecord, file: &WeatherSocFile, cfg: &WeatherSta
     let off_s = (cfg.local_utc_offset_h * 3600.0).round() as i64;
     let t_h: Vec<f64> = rec.t_s.iter().map(|&t| (t + off_s) as f64 / 3600.0).collect();
     let mut series = Vec::new();
-    let mut push = |topic: String, values: Vec<f64>| series.push(ScalarSeries { topic, t_ns: t_ns.clone(), values });
+    let mut push = |topic: String, values: Vec<f64>| series.push(ScalarSeries { topic, points: t_ns.iter().copied().zip(values).collect() });
     let names = ["temperature", "humidity", "pressure", "precipitation", "wind_speed", "wind_direction"];
     let soc = &file.soc;
     for (k, name) in names.iter().enumerate() {
@@ -125,15 +125,15 @@ pub fn mcap_contents(rec: &HourlyRecord, file: &WeatherSocFile, cfg: &WeatherSta
     push(format!("{PREFIX}/season"), season);
 
     let mut params = BTreeMap::new();
-    flatten_json(&serde_json::to_value(soc).unwrap_or_default(), "", &mut params);
+    flatten_json("", &serde_json::to_value(soc).unwrap_or_default(), &mut params);
     let mut source = BTreeMap::new();
     let mut head = serde_json::to_value(file).unwrap_or_default();
     if let Some(m) = head.as_object_mut() {
         m.remove("soc");
     }
-    flatten_json(&head, "", &mut source);
+    flatten_json("", &head, &mut source);
     let t0 = t_ns.first().copied().unwrap_or(0);
-    let line = |level, name: &str, msg: &str| LogLine { t_ns: t0, level, name: name.to_string(), msg: msg.to_string() };
+    let line = |level, name: &str, msg: &str| LogLine { t_ns: t0, level, name: name.to_string(), text: msg.to_string() };
     let model_of = |s: &str| s.split([' ', ':']).next().unwrap_or("weather").to_string();
     let mut log = Vec::new();
     log.extend(file.fitted.iter().map(|s| line(LogLevel::Info, &model_of(s), &format!("fitted: {s}"))));
@@ -142,7 +142,6 @@ pub fn mcap_contents(rec: &HourlyRecord, file: &WeatherSocFile, cfg: &WeatherSta
     SocMcap {
         series,
         metadata: vec![("opcycle.soc.weather".into(), params), ("opcycle.soc.weather.inputs".into(), source)],
-        log_topic: format!("{PREFIX}/log"),
-        log,
+        logs: vec![(format!("{PREFIX}/log"), log)],
     }
 }
