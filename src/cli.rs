@@ -129,21 +129,21 @@ pub fn run(cli: Cli) -> Result<Outcome> {
             let rep = ingest::ingest_all(&files, &p.ingest, &dbc, &out);
             for f in &rep.ingested {
                 let km: f64 = f.missions.iter().map(|m| m.distance_m).sum::<f64>() / 1000.0;
-                println!(
-                    "ok   {}: {}/{}/{}: {} mission(s), {km:.1} km, {} messages",
+                crate::io::report::ok_line(format_args!(
+                    "{}: {}/{}/{}: {} mission(s), {km:.1} km, {} messages",
                     f.input.display(),
                     f.customer,
                     f.vehicle,
                     f.log,
                     f.missions.len(),
                     f.messages
-                );
+                ));
                 for w in &f.warnings {
                     println!("     warning: {w}");
                 }
             }
             for (p, e) in &rep.failed {
-                eprintln!("FAIL {}: {e}", p.display());
+                crate::io::report::fail_line(p.display(), e);
             }
             let missions: usize = rep.ingested.iter().map(|f| f.missions.len()).sum();
             println!(

@@ -272,10 +272,10 @@ pub fn run(args: &ClassifyArgs, cfg: &ClassifyConfig) -> Result<Outcome, Classif
     let rep = classify_files(&files, cfg, &args.out)?;
     for c in &rep.classified {
         let role = reference_role_of(&rep, c);
-        println!("ok   {}", mission_line(&c.mission, &rep.config, &role));
+        crate::io::report::ok_line(mission_line(&c.mission, &rep.config, &role));
     }
     for (path, why) in &rep.skipped {
-        eprintln!("SKIP {}: {why}", path.display());
+        crate::io::report::fail_line(path.display(), why);
     }
     for (name, c) in &rep.customers {
         let members: Vec<&Classified> = rep.classified.iter().filter(|m| &m.mission.id.customer == name).collect();

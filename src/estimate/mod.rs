@@ -94,12 +94,12 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
                 let name = a.name.clone().unwrap_or_else(|| format!("{}.weather.soc", crate::io::paths::component(&stem(input))));
                 match weather::run::run_one(input, w, &a.out, &name) {
                     Ok(d) => {
-                        println!("ok   {}: {} hours -> {} and {}", input.display(), d.soc.hours, d.json.display(), d.mcap.display());
+                        crate::io::report::ok_line(format_args!("{}: {} hours -> {} and {}", input.display(), d.soc.hours, d.json.display(), d.mcap.display()));
                         print_lines(&d.soc.fitted, &d.soc.not_fitted, &d.soc.warnings);
                     }
                     Err(e) => {
                         failed += 1;
-                        eprintln!("FAIL {}: {e}", input.display());
+                        crate::io::report::fail_line(input.display(), e);
                     }
                 }
             }
@@ -112,10 +112,10 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
             let inputs: Vec<(String, PathBuf)> = a.inputs.iter().map(|s| road_input(s)).collect();
             let run = traffic::run::run(&inputs, t, &a.out, &a.name)?;
             for (road, p) in &run.done {
-                println!("ok   {}: road type {road}", p.display());
+                crate::io::report::ok_line(format_args!("{}: road type {road}", p.display()));
             }
             for (p, e) in &run.failed {
-                eprintln!("FAIL {}: {e}", p.display());
+                crate::io::report::fail_line(p.display(), e);
             }
             if let (Some((j, m)), Some(f)) = (&run.written, &run.file) {
                 println!("wrote {} and {}", j.display(), m.display());

@@ -30,6 +30,17 @@ impl Outcome {
     }
 }
 
+/// The one failure line of a per-file report: `FAIL <input>: <why>` on stderr. Every stage reports
+/// a bad input this way and carries on with the others.
+pub fn fail_line(input: impl std::fmt::Display, why: impl std::fmt::Display) {
+    eprintln!("FAIL {input}: {why}");
+}
+
+/// The one success line of a per-file report: `ok   <what>` on stdout.
+pub fn ok_line(what: impl std::fmt::Display) {
+    println!("ok   {what}");
+}
+
 /// Exit code of a usage or configuration error.
 pub const ERROR_EXIT: u8 = 2;
 

@@ -254,8 +254,8 @@ pub fn run_cli(args: &RoadArgs, cfg: &EstimateRoadConfig) -> Result<bool, RoadSt
     let rep = run(&files, &args.out, args.pooled.as_deref(), cfg)?;
     for f in rep.files.iter().chain(rep.pooled.iter()) {
         match &f.error {
-            None => println!("ok   {}: {}: {} sub-model(s) fitted, {} not fitted -> {}", f.input, f.name.as_deref().unwrap_or("?"), f.fitted, f.not_fitted, f.outputs[0].display()),
-            Some(e) => eprintln!("FAIL {}: {e}", f.input),
+            None => crate::io::report::ok_line(format_args!("{}: {}: {} sub-model(s) fitted, {} not fitted -> {}", f.input, f.name.as_deref().unwrap_or("?"), f.fitted, f.not_fitted, f.outputs[0].display())),
+            Some(e) => crate::io::report::fail_line(&f.input, e),
         }
     }
     let ok = rep.files.iter().filter(|f| f.error.is_none()).count();
