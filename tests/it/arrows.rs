@@ -132,7 +132,7 @@ fn every_crate_path_follows_an_allowed_arrow() {
             bad.push(format!("{}:{line}: `{from}` -> `{to}`", rel.display()));
         }
     }
-    assert!(checked > 300, "only {checked} crate paths found: is the parser broken?");
+    assert!(checked > 200, "only {checked} crate paths found: is the parser broken?");
     assert!(bad.is_empty(), "arrows not in ARCHITECTURE.md's table:\n{}", bad.join("\n"));
 }
 

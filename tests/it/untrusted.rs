@@ -59,8 +59,9 @@ fn hostile_identities_stay_inside_out_through_every_command() {
             None => assert!(f.starts_with(&logs), "{} was written outside every --out", f.display()),
         }
     }
-    // Each log has 3 missions (the default script): 3 logs x 3 missions per stage at least.
-    assert!(per_out[0] >= 9 && per_out[1] >= 9 && per_out[2] >= 18, "outputs per stage: {per_out:?}\n{files:#?}");
+    // Each log has 2 missions (the default script splits at its key-off): 3 logs x 2 missions, a
+    // .bev.mcap each plus the customer tables, a road sOC JSON + MCAP each plus the pool.
+    assert!(per_out[0] == 7 && per_out[1] >= 6 && per_out[2] >= 12, "outputs per stage: {per_out:?}\n{files:#?}");
     // The escaped names are the documented ones, one folder level each.
     let c0 = oc.join("%2E.%2F..%2F..%2F..%2Fescaped").join("%2E%2E");
     assert!(c0.join("log-1.m0.oc.mcap").is_file(), "{files:#?}");
@@ -99,13 +100,10 @@ fn inputs_with_the_same_identity_fail_before_anything_is_written() {
         [
             "acme/truck%208/log-1.m0.oc.mcap",
             "acme/truck%208/log-1.m1.oc.mcap",
-            "acme/truck%208/log-1.m2.oc.mcap",
             "acme/truck-7/log-2.m0.oc.mcap",
             "acme/truck-7/log-2.m1.oc.mcap",
-            "acme/truck-7/log-2.m2.oc.mcap",
             "acme/truck_8/log-1.m0.oc.mcap",
             "acme/truck_8/log-1.m1.oc.mcap",
-            "acme/truck_8/log-1.m2.oc.mcap",
         ],
         "{written:#?}"
     );
