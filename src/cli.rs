@@ -44,7 +44,7 @@ pub enum Command {
         what: crate::stages::estimate::EstimateWhat,
     },    /// Import a VECTO distance-based cycle (.vdri) as a mission OC file.
     ImportVecto(crate::stages::import_vecto::ImportVectoArgs),
-    /// Convert a CAN text export (candump -L, or CSS CSV timestamp_s,can_id,dlc,data_hex) to MCAP.
+    /// Convert a CAN text export (candump -L or -ta/-tA/-td/-tz console output, or CSS CSV timestamp_s,can_id,dlc,data_hex) to MCAP.
     Convert {
         /// Input text file.
         input: PathBuf,
@@ -60,11 +60,11 @@ pub enum Command {
         /// Log identity (default: the input's file stem).
         #[arg(long)]
         log_id: Option<String>,
-        /// Start time for CSV exports with relative times: Unix seconds or RFC 3339 UTC.
+        /// Start time for exports with relative times (CSS CSV, candump -td/-tz): Unix seconds or RFC 3339 UTC.
         #[arg(long)]
         start: Option<String>,
         /// Input format (default: guessed from the first line).
-        #[arg(long, value_parser = ["candump", "css-csv"])]
+        #[arg(long, value_parser = crate::ingest::convert::CanTextFormat::NAMES)]
         format: Option<String>,
     },
     /// Regenerate the sample fleet logs (deterministic) from the VECTO cycles in the shared data.
@@ -242,7 +242,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
                 Some(s) => Some(parse_start(&s).with_context(|| format!("--start {s:?}: use Unix seconds or RFC 3339 like 2021-06-01T12:02:33Z"))?),
                 None => None,
             };
-            let format = format.map(|f| if f == "candump" { CanTextFormat::Candump } else { CanTextFormat::CssCsv });
+            let format = format.and_then(|f| CanTextFormat::from_name(&f));
             let log_id = log_id.unwrap_or_else(|| input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
             let n = convert(&input, format, start_ns, &Identity { customer, vehicle, log_id }, &out)?;
             println!("wrote {n} CAN frames to {}", out.display());

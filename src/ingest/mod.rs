@@ -7,6 +7,7 @@
 //! exports into MCAP.
 
 pub mod accumulate;
+pub mod candump_long;
 pub mod cantext;
 pub mod config;
 pub mod convert;
