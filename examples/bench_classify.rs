@@ -57,6 +57,7 @@ fn synthetic(i: usize, rng: &mut StdRng) -> MissionOc {
             grade_noise_var_pct2: 0.4,
             end_reason: "end_of_log".into(),
             warnings: vec![],
+            vin: None,
         },
         grid: DistanceGrid {
             spacing_m: 10.0,

@@ -75,6 +75,7 @@ fn mission(seed: u64, index: usize, length_m: f64) -> MissionOc {
             grade_noise_var_pct2: f64::NAN,
             end_reason: "end_of_log".into(),
             warnings: vec![],
+            vin: None,
         },
         grid,
         time: TimeSeries { step_s: 1.0, ..Default::default() },

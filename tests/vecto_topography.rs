@@ -83,6 +83,7 @@ fn vecto_long_haul_through_the_stage() {
             grade_noise_var_pct2: f64::NAN,
             end_reason: "end_of_log".into(),
             warnings: vec![],
+            vin: None,
         },
         grid: DistanceGrid { spacing_m: 10.0, t_ns: (0..n as u64).map(|k| t0 + k * 400_000_000).collect(), signals: vec![(GridSignal::GradePct, grid.clone())] },
         time: TimeSeries { step_s: 1.0, ..Default::default() },

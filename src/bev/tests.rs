@@ -26,6 +26,7 @@ fn mission(log: &str, grade: Vec<f64>, extra: Vec<(GridSignal, Vec<f64>)>, dista
             grade_noise_var_pct2: noise,
             end_reason: "end_of_log".into(),
             warnings: vec![],
+            vin: None,
         },
         grid: DistanceGrid { spacing_m: 10.0, t_ns: (0..n as u64).collect(), signals },
         time: TimeSeries::default(),

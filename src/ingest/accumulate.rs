@@ -134,6 +134,8 @@ pub struct Collected {
     pub identity: Option<(Option<String>, Option<String>, Option<String>)>,
     /// Per-topic counters for the report.
     pub topics: BTreeMap<String, TopicStats>,
+    /// VIN and component identification sent on the bus (J1939 PGN 65260 / 65259, via TP).
+    pub vehicle_id: super::j1939::VehicleIdentification,
 }
 
 /// What happened on one topic.

@@ -181,6 +181,7 @@ impl<'c> Decoder<'c> {
                 if !frame.extended {
                     return Ok(());
                 }
+                self.out.vehicle_id.push(&frame);
                 let id = j1939::J1939Id::from_raw(frame.id);
                 let data = &frame.data[..usize::from(frame.len.min(8))];
                 self.scratch.clear();

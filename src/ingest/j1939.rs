@@ -10,17 +10,23 @@
 //! the CSS Electronics J1939 demo DBC (`/work/shared/data/can/css/`, MIT) for SPN 84 and SPN 190, and public
 //! J1939 decoders (per-PGN field models of EEC1, CCVS1, LFE1, AMB, VP, VDHR, CVW, ETC2, VDC2).
 //!
-//! Not implemented: the multi-packet transport protocol (TP.CM PGN 60416 / TP.DT PGN 60160, J1939-21 5.10).
-//! Frames of those PGNs are named by [`pgn_name`] but not reassembled; none of the parameters decoded here
-//! needs them.
+//! The multi-packet transport protocol (TP.CM PGN 60416 / TP.DT PGN 60160, J1939-21 5.10) is reassembled by
+//! [`TpReassembler`] (module `tp`) only for the vehicle and component identification ([`VehicleIdentification`],
+//! module `ident`); none of the parameters decoded here needs it.
 
 mod encode;
+mod ident;
 mod names;
+#[cfg(test)]
+mod tp_tests;
+mod tp;
 #[cfg(test)]
 mod tests;
 
 pub use encode::*;
+pub use ident::*;
 pub use names::*;
+pub use tp::*;
 
 use crate::oc::{CanFrame, Signal};
 
@@ -44,9 +50,9 @@ pub const PGN_LFE1: u32 = 65266;
 pub const PGN_VP: u32 = 65267;
 /// Ambient Conditions (AMB).
 pub const PGN_AMB: u32 = 65269;
-/// Transport Protocol, Connection Management (TP.CM); not reassembled here.
+/// Transport Protocol, Connection Management (TP.CM); reassembled by [`TpReassembler`].
 pub const PGN_TP_CM: u32 = 60416;
-/// Transport Protocol, Data Transfer (TP.DT); not reassembled here.
+/// Transport Protocol, Data Transfer (TP.DT); reassembled by [`TpReassembler`].
 pub const PGN_TP_DT: u32 = 60160;
 
 /// A decoded 29-bit J1939 identifier (SAE J1939-21 5.2).

@@ -162,6 +162,10 @@ pub fn build_mission(
     }
     let moving_s = speed[s..e].iter().filter(|v| **v >= cfg.standstill_speed_mps).count() as f64 * step_s;
 
+    let vins = c.vehicle_id.vins();
+    if vins.len() > 1 {
+        warnings.push(format!("the bus sent {} different VINs ({}): the most frequent one is recorded", vins.len(), vins.join(", ")));
+    }
     let (grid, noise) = build_grid(&GridInput { tl, s, cum: &cum, fixes: &fixes, map_attrs: &c.map_attrs }, cfg);
     if grid.get(crate::oc::GridSignal::GradePct).is_none() {
         warnings.push("no GNSS altitude: altitude and grade are absent from the grid".into());
@@ -181,6 +185,7 @@ pub fn build_mission(
         grade_noise_var_pct2: noise,
         end_reason: end_reason.to_string(),
         warnings,
+        vin: c.vehicle_id.vin().map(str::to_string),
     };
     MissionOc { summary, grid, time, events, track: fixes }
 }

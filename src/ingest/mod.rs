@@ -122,7 +122,8 @@ pub struct FileReport {
     pub vehicle: String,
     /// Log identity.
     pub log: String,
-    /// Where the identity came from: `metadata`, `folders` or `default`.
+    /// Where the identity came from: `metadata`, `folders`, `folders+vin` (customer from the folder, vehicle
+    /// from the VIN on the bus) or `default`.
     pub identity_source: String,
     /// Missions written.
     pub missions: Vec<MissionReport>,
@@ -210,9 +211,10 @@ pub fn ingest_file(
     // Identity.
     let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "log".into());
     let (ident_meta, folders) = (c.identity.clone(), folder_identity(path, root));
+    let vin = c.vehicle_id.vin().map(str::to_string); // the truck's own VIN names the vehicle before the folder does
     let (customer, vehicle, log, identity_source) = match (&ident_meta, &folders) {
         (Some((Some(cu), Some(ve), lg)), _) => (cu.clone(), ve.clone(), lg.clone().unwrap_or(stem.clone()), "metadata"),
-        (_, Some((cu, ve))) => (cu.clone(), ve.clone(), stem.clone(), "folders"),
+        (_, Some((cu, ve))) => (cu.clone(), vin.clone().unwrap_or(ve.clone()), stem.clone(), if vin.is_some() { "folders+vin" } else { "folders" }),
         _ => {
             warnings.push(format!(
                 "{}: no {} metadata and no <customer>/<vehicle>/ folders: identity set to unknown/unknown",

@@ -136,6 +136,7 @@ pub fn vecto_mission(points: &[VectoPoint], imp: &VectoImport) -> Result<Mission
         grade_noise_var_pct2: 0.0,
         end_reason: "end_of_log".into(),
         warnings: vec!["imported from a VECTO cycle: times are nominal (target speed, no acceleration); no speed, GNSS or CAN signals".into()],
+        vin: None,
     };
     let grid = DistanceGrid {
         spacing_m: l,

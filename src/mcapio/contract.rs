@@ -96,6 +96,10 @@ fn summary_map(s: &MissionSummary) -> BTreeMap<String, String> {
     m.insert("grade_noise_var_pct2".into(), f(s.grade_noise_var_pct2));
     m.insert("end_reason".into(), s.end_reason.clone());
     m.insert("warnings".into(), s.warnings.join("\n"));
+    // Only when present, so the outputs of logs without a VIN stay as they were.
+    if let Some(v) = &s.vin {
+        m.insert("vin".into(), v.clone());
+    }
     m
 }
 
@@ -117,6 +121,7 @@ fn parse_summary(m: &BTreeMap<String, String>) -> Option<MissionSummary> {
         grade_noise_var_pct2: n("grade_noise_var_pct2")?,
         end_reason: g("end_reason")?,
         warnings: g("warnings").map(|w| w.lines().map(str::to_string).collect()).unwrap_or_default(),
+        vin: g("vin"),
     })
 }
 

@@ -53,6 +53,9 @@ pub struct MissionSummary {
     pub end_reason: String,
     /// Warnings raised while extracting this mission (recoveries that the user should know of).
     pub warnings: Vec<String>,
+    /// The vehicle identification number the truck sent on its bus (J1939 PGN 65260), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vin: Option<String>,
 }
 
 impl MissionSummary {
