@@ -89,7 +89,7 @@ pub fn sniff_long(line: &str) -> Option<LongSniff> {
     }
     let hex_id = matches!(id.len(), 3 | 8) && id.bytes().all(|b| b.is_ascii_hexdigit());
     let dlc = tok.next()?;
-    if !hex_id || !(dlc.starts_with('[') && dlc.ends_with(']')) {
+    if !(hex_id && dlc.starts_with('[') && dlc.ends_with(']')) {
         return None;
     }
     Some(match stamp {

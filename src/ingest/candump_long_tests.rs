@@ -115,7 +115,8 @@ fn extra_columns_are_accepted() {
 #[test]
 fn hostile_lines_are_errors_naming_the_line() {
     use CandumpTimestamps::Absolute as A;
-    let cases: &[(&str, fn(&CanError) -> bool)] = &[
+    type Check = fn(&CanError) -> bool;
+    let cases: &[(&str, Check)] = &[
         ("(1436509052.249713)  can0  123   [2]  11 2G", |e| {
             matches!(e, CanError::BadHex { line: 7, .. })
         }),
