@@ -155,11 +155,17 @@ pub fn load_pipeline(path: Option<&Path>) -> Result<(Pipeline, PathBuf)> {
         return Ok((Pipeline::default(), PathBuf::from(".")));
     };
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the pipeline", path.display()))?;
-    let p: Pipeline = toml::from_str(&text).with_context(|| format!("{}: invalid pipeline TOML", path.display()))?;
-    p.ingest.validate().with_context(|| format!("{}", path.display()))?;
-    p.estimate.validate().with_context(|| format!("{}", path.display()))?;
-    p.classify.validate().with_context(|| format!("{}", path.display()))?;
+    let p = parse_pipeline(&text).with_context(|| format!("{}", path.display()))?;
     Ok((p, path.parent().map(Path::to_path_buf).unwrap_or_default()))
+}
+
+/// Parses and validates the text of a pipeline TOML (no I/O; [`load_pipeline`] adds the path to errors).
+pub fn parse_pipeline(text: &str) -> Result<Pipeline> {
+    let p: Pipeline = toml::from_str(text).context("invalid pipeline TOML")?;
+    p.ingest.validate()?;
+    p.estimate.validate()?;
+    p.classify.validate()?;
+    Ok(p)
 }
 
 /// Outcome of a command, mapped to the exit code in one place.
