@@ -114,7 +114,8 @@ pub struct FileReport {
     pub vehicle: String,
     /// Log identity.
     pub log: String,
-    /// Where the identity came from: `metadata`, `folders` or `default`.
+    /// Where the identity came from: `metadata`, `folders`, `folders+vin` (customer from the folder,
+    /// vehicle from the VIN on the bus) or `default`.
     pub identity_source: String,
     /// Missions written.
     pub missions: Vec<MissionReport>,
@@ -211,7 +212,15 @@ pub fn ingest_with_identity(
             ));
         }
     }
-    let InputIdentity { customer, vehicle, log, source: identity_source, warning } = ident.clone();
+    let InputIdentity { customer, mut vehicle, log, source: mut identity_source, warning } = ident.clone();
+    // The truck's own VIN (J1939 PGN 65260 over the transport protocol) names the vehicle before the
+    // folder does; metadata still wins.
+    if identity_source == "folders"
+        && let Some(vin) = c.vehicle_id.vin()
+    {
+        vehicle = vin.to_string();
+        identity_source = "folders+vin";
+    }
     if let Some(w) = warning {
         warnings.push(w);
     }
