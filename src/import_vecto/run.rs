@@ -97,7 +97,7 @@ pub fn run(args: &ImportVectoArgs) -> Result<Outcome, ImportVectoError> {
         start_ns,
         spacing_m: args.spacing_m,
         start_alt_m: args.start_alt_m,
-        mission_stop_min_s: crate::ingest::IngestConfig::default().mission_stop_min_s,
+        mission_stop_min_s: crate::oc::DEFAULT_MISSION_STOP_MIN_S,
     };
     let oc = vecto_mission(&points, &imp).map_err(|source| ImportVectoError::Convert { path: path.clone(), source })?;
     contract::write_mission(&args.out, &oc)?;

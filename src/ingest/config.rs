@@ -66,7 +66,7 @@ impl Default for IngestConfig {
             time_step_s: 1.0,
             standstill_speed_mps: 0.5,
             min_standstill_s: 2.0,
-            mission_stop_min_s: 120.0,
+            mission_stop_min_s: crate::oc::DEFAULT_MISSION_STOP_MIN_S,
             key_off_gap_s: 60.0,
             long_standstill_s: 600.0,
             min_mission_m: 200.0,

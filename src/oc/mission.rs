@@ -15,6 +15,11 @@ pub struct MissionId {
     pub index: usize,
 }
 
+/// A standstill at least this long (s), or one with the engine off, is a mission stop (loading,
+/// unloading) rather than a road stop: the default of ingest's `mission_stop_min_s`, also used for
+/// imported cycles.
+pub const DEFAULT_MISSION_STOP_MIN_S: f64 = 120.0;
+
 impl MissionId {
     /// A stable file-name stem: `<log>.m<index>`.
     pub fn stem(&self) -> String {

@@ -13,7 +13,7 @@ mod signal;
 pub mod time;
 
 pub use events::{Event, EventKind};
-pub use mission::{MissionId, MissionSummary};
+pub use mission::{DEFAULT_MISSION_STOP_MIN_S, MissionId, MissionSummary};
 pub use series::{DistanceGrid, GridSignal, TimeSeries};
 pub use signal::{CanFrame, GnssFix, Signal};
 
