@@ -42,7 +42,10 @@ pub enum Command {
         /// Which part.
         #[command(subcommand)]
         what: crate::stages::estimate::EstimateWhat,
-    },    /// Import a VECTO distance-based cycle (.vdri) as a mission OC file.
+    },
+    /// Sample synthetic dOCs from an sOC (road + mission, optional weather, traffic, reference mission).
+    Synth(crate::synth::run::SynthArgs),
+    /// Import a VECTO distance-based cycle (.vdri) as a mission OC file.
     ImportVecto(crate::stages::import_vecto::ImportVectoArgs),
     /// Convert a CAN text export (candump -L, or CSS CSV timestamp_s,can_id,dlc,data_hex) to MCAP.
     Convert {
@@ -147,6 +150,9 @@ pub struct Pipeline {
     /// Bird's-eye-view settings.
     #[serde(default)]
     pub classify: crate::bev::ClassifyConfig,
+    /// Synthesis settings.
+    #[serde(default)]
+    pub synth: crate::synth::config::SynthConfig,
 }
 
 /// Reads and validates a pipeline TOML.
@@ -159,6 +165,7 @@ pub fn load_pipeline(path: Option<&Path>) -> Result<(Pipeline, PathBuf)> {
     p.ingest.validate().with_context(|| format!("{}", path.display()))?;
     p.estimate.validate().with_context(|| format!("{}", path.display()))?;
     p.classify.validate().with_context(|| format!("{}", path.display()))?;
+    p.synth.validate().with_context(|| format!("{}", path.display()))?;
     Ok((p, path.parent().map(Path::to_path_buf).unwrap_or_default()))
 }
 
@@ -266,6 +273,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
         }
         Command::Classify(a) => Ok(crate::stages::classify::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.classify)?),
         Command::ImportVecto(a) => Ok(crate::stages::import_vecto::run(&a)?),
+        Command::Synth(a) => Ok(Outcome::from_all_ok(crate::synth::run::run_cli(&a, &load_pipeline(a.pipeline.as_deref())?.0.synth)?)),
         Command::GenBench { out, duration_s, shared } => {
             if !(duration_s.is_finite() && duration_s > 0.0) {
                 bail!("--duration-s must be positive");

@@ -122,6 +122,16 @@ fn parse_summary(m: &BTreeMap<String, String>) -> Option<MissionSummary> {
 
 /// Writes one mission's OC as MCAP at `dest` (atomically).
 pub fn write_mission(dest: &Path, oc: &MissionOc) -> Result<(), McapIoError> {
+    write_mission_with(dest, oc, |_| Ok(()))
+}
+
+/// [`write_mission`], then `extra` adds further channels, messages or metadata before the file is finished
+/// (used by `synth` for its weather, traffic and provenance records).
+pub fn write_mission_with(
+    dest: &Path,
+    oc: &MissionOc,
+    extra: impl FnOnce(&mut OutMcap) -> Result<(), McapIoError>,
+) -> Result<(), McapIoError> {
     let mut out = OutMcap::create(dest, OutOptions::default())?;
     let s = &oc.summary;
     let mut ident = BTreeMap::new();
@@ -203,6 +213,7 @@ pub fn write_mission(dest: &Path, oc: &MissionOc) -> Result<(), McapIoError> {
     for w in &s.warnings {
         out.write(log_ch, t_end, &ros2::encode_log(t_end, LogLevel::Warn, "ingest", w))?;
     }
+    extra(&mut out)?;
     out.finish()?;
     Ok(())
 }

@@ -7,6 +7,7 @@
 //! - [`contract`]: the stage contract: the topics and metadata of a mission's OC file, written
 //!   by ingest and read back by the later stages.
 //! - [`soc`]: the sOC files of the estimate stages, and numeric topic fields as input series.
+//! - [`synth`]: a synthetic dOC: the mission contract plus weather, traffic and provenance.
 
 pub mod bev;
 pub mod cdr;
@@ -18,6 +19,7 @@ pub mod road_soc;
 pub mod read;
 pub mod ros2;
 pub mod soc;
+pub mod synth;
 pub mod write;
 
 pub use error::McapIoError;

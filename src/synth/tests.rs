@@ -1,0 +1,829 @@
+//! Tests of the synthesis core: determinism, known-truth round trips through the real estimators (the
+//! `estimate road` document path), mirroring, refusal of bad sOCs, and the runner's byte identity across
+//! thread counts.
+
+use super::core::{SynthInputs, SynthSettings, synthesize};
+use super::route::RouteOrigin;
+use super::weather::WeatherSettings;
+use crate::estimate::mission::{
+    CargoChange, CargoLeg, CargoProfile, LogNormalParams, MissionSoc, MissionStops,
+};
+use crate::estimate::road::curviness::{CurveRules, Curviness, detect_curves};
+use crate::estimate::road::events::{PointEventModel, PoissonIntensity, UniformBounds};
+use crate::estimate::road::markov::MarkovChain;
+use crate::estimate::road::road_type::{RoadTypeClasses, RoadTypeModel, RoadTypeSource};
+use crate::estimate::road::topography::topography_from_hill;
+use crate::estimate::road::{Fit, RoadSoc, RoadTypeSecondary, UsedUnit};
+use crate::oc::{EventKind, GridSignal};
+use crate::stages::road::{EstimateRoadConfig, RoadSocDocument, fit_document, inputs};
+
+fn fitted<T>(params: T) -> Fit<T> {
+    Fit::Fitted {
+        params,
+        n_used: 0,
+        unit: UsedUnit::Samples,
+    }
+}
+
+fn chain<S: Copy>(states: Vec<S>, p: Vec<Vec<f64>>, mean_m: Vec<f64>) -> MarkovChain<S> {
+    let n = states.len();
+    MarkovChain {
+        states,
+        counts: vec![vec![0; n]; n],
+        probabilities: p.into_iter().map(Some).collect(),
+        exposure_m: mean_m.clone(),
+        censored_runs: vec![0; n],
+        intensity_1pm: mean_m.iter().map(|l| Some(1.0 / l)).collect(),
+        mean_length_m: mean_m.iter().map(|l| Some(*l)).collect(),
+    }
+}
+
+fn poisson(per_km: f64, t: Option<(f64, f64)>, v: Option<(f64, f64)>) -> PointEventModel {
+    let b = |x: Option<(f64, f64)>| match x {
+        Some((a, b)) => fitted(UniformBounds {
+            min: a,
+            max: b,
+            min_unbiased: a,
+            max_unbiased: b,
+        }),
+        None => Fit::not_fitted("truth: no mark"),
+    };
+    PointEventModel {
+        intensity: PoissonIntensity {
+            intensity_1pm: per_km / 1000.0,
+            intensity_per_km: per_km,
+            intensity_se_1pm: 0.0,
+            exposure_m: 0.0,
+            n_events: 0,
+            mean_gap_m: None,
+        },
+        standstill_s: b(t),
+        recommended_speed_mps: b(v),
+    }
+}
+
+const KMH: f64 = 1.0 / 3.6;
+
+fn q(kmh: f64) -> f64 {
+    crate::estimate::road::markov::quantise_speed_limit_mps(kmh * KMH)
+}
+
+/// Truth curviness: straights Exp(mean 1 km), L ~ LN(ln 150, 0.4), R = 20 + LN(ln 200, 0.4), 55 % left.
+fn curviness_truth() -> Curviness {
+    Curviness {
+        intensity_1pm: 1e-3,
+        intensity_per_km: 1.0,
+        intensity_se_1pm: 0.0,
+        intensity_per_total_km: 0.0,
+        r_turn_m: 20.0,
+        r_turn_se_m: None,
+        mu_c: 200f64.ln(),
+        mu_c_se: None,
+        sigma_c: 0.4,
+        mu_l: 150f64.ln(),
+        sigma_l: 0.4,
+        left_fraction: 0.55,
+        straight_length_m: 0.0,
+        curve_length_m: 0.0,
+        n_curves: 0,
+        min_radius_m: 0.0,
+        rules: CurveRules::default(),
+    }
+}
+
+fn secondary(
+    class: usize,
+    name: &str,
+    speed: Fit<MarkovChain<f64>>,
+    hill_m: f64,
+    var: f64,
+) -> RoadTypeSecondary {
+    RoadTypeSecondary {
+        class,
+        name: name.into(),
+        length_m: 0.0,
+        speed_signs: speed,
+        stop_signs: Fit::not_fitted("truth"),
+        give_way: Fit::not_fitted("truth"),
+        traffic_lights: if class == 0 {
+            fitted(poisson(1.0, Some((5.0, 40.0)), None))
+        } else {
+            Fit::not_fitted("truth: none")
+        },
+        speed_bumps: Fit::not_fitted("truth"),
+        topography: fitted(topography_from_hill(hill_m, var, 0.0, 10.0)),
+        curviness: Fit::not_fitted("truth: global"),
+    }
+}
+
+/// A known-truth road and mission sOC on a 10 m grid.
+pub(crate) fn truth() -> (RoadSoc, MissionSoc) {
+    let rt_chain = chain(
+        vec![0usize, 1, 2],
+        vec![
+            vec![0.0, 0.7, 0.3],
+            vec![0.5, 0.0, 0.5],
+            vec![0.2, 0.8, 0.0],
+        ],
+        vec![3000.0, 6000.0, 12000.0],
+    );
+    let road = RoadSoc {
+        spacing_m: 10.0,
+        length_m: 200_000.0,
+        road_type: fitted(RoadTypeModel {
+            classes: RoadTypeClasses::default(),
+            source: RoadTypeSource::SpeedLimit,
+            length_m: vec![1.0, 2.0, 4.0],
+            chain: rt_chain,
+        }),
+        speed_signs: fitted(chain(
+            vec![q(30.0), q(50.0), q(70.0), q(80.0), q(90.0)],
+            vec![vec![0.0, 1.0, 0.0, 0.0, 0.0]; 5]
+                .into_iter()
+                .enumerate()
+                .map(|(i, _)| {
+                    let mut r = vec![0.25; 5];
+                    r[i] = 0.0;
+                    r
+                })
+                .collect(),
+            vec![1000.0; 5],
+        )),
+        ground_type: Fit::not_fitted("truth: absent"),
+        stop_signs: fitted(poisson(0.2, Some((2.0, 10.0)), None)),
+        give_way: Fit::not_fitted("truth: absent"),
+        traffic_lights: Fit::not_fitted("truth: urban only"),
+        speed_bumps: fitted(poisson(0.2, None, Some((3.0, 8.0)))),
+        unclassified_stops: Fit::not_fitted("truth: map events"),
+        topography: fitted(topography_from_hill(600.0, 3.0, 0.0, 10.0)),
+        curviness: fitted(curviness_truth()),
+        roughness: Fit::not_fitted("truth: absent"),
+        per_road_type: vec![
+            secondary(
+                0,
+                "urban",
+                fitted(chain(
+                    vec![q(30.0), q(50.0)],
+                    vec![vec![0.0, 1.0], vec![1.0, 0.0]],
+                    vec![500.0, 1500.0],
+                )),
+                300.0,
+                6.0,
+            ),
+            secondary(
+                1,
+                "rural",
+                fitted(chain(
+                    vec![q(70.0), q(80.0)],
+                    vec![vec![0.0, 1.0], vec![1.0, 0.0]],
+                    vec![2000.0, 3000.0],
+                )),
+                500.0,
+                3.0,
+            ),
+            secondary(
+                2,
+                "motorway",
+                Fit::not_fitted("truth: one limit"),
+                1500.0,
+                1.5,
+            ),
+        ],
+    };
+    let bounds = fitted(UniformBounds {
+        min: 0.0,
+        max: 0.0,
+        min_unbiased: 0.0,
+        max_unbiased: 0.0,
+    });
+    let leg = |a: f64, b: f64, m: f64| CargoLeg {
+        start_m: a,
+        end_m: b,
+        mass_kg: Some(m),
+        payload_kg: None,
+        mad_kg: None,
+        n_samples: 10,
+    };
+    let mission = MissionSoc {
+        length_m: 200_000.0,
+        n_missions: 1,
+        stops: MissionStops {
+            locations_m: vec![],
+            durations_s: vec![],
+            intensity: fitted(PoissonIntensity {
+                intensity_1pm: 0.05e-3,
+                intensity_per_km: 0.05,
+                intensity_se_1pm: 0.0,
+                exposure_m: 0.0,
+                n_events: 0,
+                mean_gap_m: None,
+            }),
+            duration_lognormal: fitted(LogNormalParams {
+                mu: 1200f64.ln(),
+                sigma: 0.5,
+            }),
+            duration_bounds: bounds,
+        },
+        cargo: fitted(CargoProfile {
+            legs: vec![
+                leg(0.0, 1.0, 20_000.0),
+                leg(1.0, 2.0, 30_000.0),
+                leg(2.0, 3.0, 30_000.0),
+                leg(3.0, 4.0, 40_000.0),
+            ],
+            changes: vec![
+                CargoChange {
+                    dist_m: 1.0,
+                    delta_kg: 10_000.0,
+                },
+                CargoChange {
+                    dist_m: 3.0,
+                    delta_kg: 10_000.0,
+                },
+            ],
+        }),
+        pto: Fit::not_fitted("truth: not logged"),
+        curb_mass_kg: None,
+    };
+    (road, mission)
+}
+
+pub(crate) fn settings(seed: u64, distance_m: f64) -> SynthSettings {
+    SynthSettings {
+        seed,
+        distance_m: Some(distance_m),
+        days: None,
+        start_s: 1_704_096_000,
+        origin: RouteOrigin {
+            lat_deg: 57.7,
+            lon_deg: 12.0,
+            heading_deg: 0.0,
+        },
+        start_altitude_m: 100.0,
+        default_speed_kmh: 80.0,
+        weather: WeatherSettings::default(),
+        track_every: 10,
+        customer: "c".into(),
+        vehicle: "v".into(),
+        log: "truth-synth".into(),
+    }
+}
+
+fn inputs_of<'a>(road: &'a RoadSoc, mission: &'a MissionSoc) -> SynthInputs<'a> {
+    SynthInputs {
+        road,
+        mission,
+        weather: None,
+        traffic: None,
+        reference: None,
+    }
+}
+
+#[test]
+fn same_seed_same_doc_whatever_the_order() {
+    let (road, mission) = truth();
+    let inp = inputs_of(&road, &mission);
+    let set = settings(7, 30_000.0);
+    let a: Vec<_> = (0..4u64)
+        .map(|i| synthesize(&inp, &set, i, true).unwrap())
+        .collect();
+    let b: Vec<_> = (0..4u64)
+        .rev()
+        .map(|i| synthesize(&inp, &set, i, true).unwrap())
+        .collect();
+    for i in 0..4 {
+        let (x, y) = (&a[i], &b[3 - i]);
+        assert_eq!(x.len(), 2);
+        assert_eq!(x[0].oc.grid, y[0].oc.grid, "dOC {i}");
+        assert_eq!(x[0].oc.events, y[0].oc.events);
+        assert_eq!(x[1].oc.grid, y[1].oc.grid);
+    }
+    assert_ne!(a[0][0].oc.grid, a[1][0].oc.grid);
+    let other = synthesize(&inp, &settings(8, 30_000.0), 0, false).unwrap();
+    assert_ne!(other[0].oc.grid, a[0][0].oc.grid);
+}
+
+#[test]
+fn mirror_reverses_the_road() {
+    let (road, mission) = truth();
+    let d = synthesize(&inputs_of(&road, &mission), &settings(3, 20_000.0), 0, true).unwrap();
+    let (f, m) = (&d[0].oc, &d[1].oc);
+    assert!(d[1].mirror && m.summary.id.log.ends_with("-mirror"));
+    let gf = f.grid.get(GridSignal::GradePct).unwrap();
+    let gm = m.grid.get(GridSignal::GradePct).unwrap();
+    assert_eq!(gf.len(), gm.len());
+    assert!(gf.len() == 2000);
+    for k in 0..gf.len() {
+        assert_eq!(gm[k], -gf[gf.len() - 1 - k]);
+    }
+    // Potential energy: the pair's total climb cancels (sum of grade x L_s).
+    let climb: f64 = gf.iter().chain(gm).sum::<f64>();
+    assert!(climb.abs() < 1e-9 * gf.iter().map(|x| x.abs()).sum::<f64>().max(1.0));
+    let ev_f: Vec<f64> = f
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::SpeedBump)
+        .map(|e| e.dist_m)
+        .collect();
+    let mut ev_m: Vec<f64> = m
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::SpeedBump)
+        .map(|e| 20_000.0 - e.dist_m)
+        .collect();
+    ev_m.sort_by(f64::total_cmp);
+    assert_eq!(ev_f.len(), ev_m.len());
+    for (a, b) in ev_f.iter().zip(&ev_m) {
+        assert!((a - b).abs() < 1e-6);
+    }
+}
+
+/// Fit the `estimate road` document on synthetic dOCs (pooled, through the stage's own conversion).
+fn refit(docs: &[crate::oc::MissionOc]) -> RoadSocDocument {
+    let cfg = EstimateRoadConfig::default();
+    let parts: Vec<_> = docs
+        .iter()
+        .enumerate()
+        .map(|(i, oc)| inputs::from_mission(oc, &format!("doc{i}"), &cfg))
+        .collect();
+    let pooled = inputs::pool("pool", parts);
+    fit_document(&pooled, true, &cfg).unwrap()
+}
+
+fn chain_ok<S: Copy + PartialEq + std::fmt::Debug>(
+    what: &str,
+    fit: &MarkovChain<S>,
+    truth: &MarkovChain<S>,
+) {
+    assert_eq!(fit.states, truth.states, "{what}: states");
+    for i in 0..truth.states.len() {
+        let exits: u64 = fit.counts[i].iter().sum();
+        assert!(exits >= 15, "{what}: state {i}: only {exits} exits");
+        let l = truth.mean_length_m[i].unwrap();
+        let se = l / (exits as f64).sqrt();
+        let got = fit.mean_length_m[i].unwrap();
+        // 4 s.e. of an exponential mean; cells shorter than L_s = 10 m vanish (bias < 10/L < 2 %, inside).
+        assert!(
+            (got - l).abs() < 4.0 * se,
+            "{what}: L_m[{i}] {got} vs {l} (se {se})"
+        );
+        let (pt, pf) = (
+            truth.probabilities[i].as_ref().unwrap(),
+            fit.probabilities[i].as_ref().unwrap(),
+        );
+        for j in 0..pt.len() {
+            let se = (pt[j] * (1.0 - pt[j]) / exits as f64).sqrt();
+            assert!(
+                (pf[j] - pt[j]).abs() <= 4.0 * se + 1e-12,
+                "{what}: p[{i}][{j}] {} vs {}",
+                pf[j],
+                pt[j]
+            );
+        }
+    }
+}
+
+/// Round trip over 3 seeds, 5 dOCs x 200 km each: the road-type chain, the per-road-type speed signs and
+/// topography, curviness, point events with marks, mission stops and cargo are recovered within 4 standard
+/// errors (each tolerance states its s.e.; grid effects are bounded beside it).
+#[test]
+fn round_trip_recovers_the_truth() {
+    let (road, mission) = truth();
+    let inp = inputs_of(&road, &mission);
+    for seed in [11u64, 12, 13] {
+        let set = settings(seed, 200_000.0);
+        let docs: Vec<crate::oc::MissionOc> = (0..5u64)
+            .map(|i| synthesize(&inp, &set, i, false).unwrap().remove(0).oc)
+            .collect();
+        let fit = refit(&docs);
+        let r = &fit.road;
+        // Road type chain (eq. 2.18-2.21).
+        let rt = r.road_type.params().expect("road type fitted");
+        chain_ok(
+            "road_type",
+            &rt.chain,
+            &road.road_type.params().unwrap().chain,
+        );
+        // Speed signs per road type (urban, rural): censored at road-type changes.
+        for c in 0..2 {
+            let got = r
+                .per_road_type
+                .iter()
+                .find(|p| p.class == c)
+                .and_then(|p| p.speed_signs.params())
+                .expect("speed signs");
+            chain_ok(
+                &format!("speed_signs[{c}]"),
+                got,
+                road.per_road_type[c].speed_signs.params().unwrap(),
+            );
+        }
+        // Topography per road type: phi within 4 sqrt((1-phi^2)/n), sigma_Y^2 within 4 s.e.
+        for c in 0..3 {
+            let t = road.per_road_type[c].topography.params().unwrap();
+            let (got, n) = match &r
+                .per_road_type
+                .iter()
+                .find(|p| p.class == c)
+                .unwrap()
+                .topography
+            {
+                Fit::Fitted { params, n_used, .. } => (*params, *n_used as f64),
+                _ => panic!("topography {c} not fitted"),
+            };
+            let p = t.phi;
+            let se_phi = ((1.0 - p * p) / n).sqrt();
+            assert!(
+                (got.phi - p).abs() < 4.0 * se_phi,
+                "seed {seed} class {c}: phi {} vs {p} (se {se_phi})",
+                got.phi
+            );
+            let se_v = (2.0 * (1.0 + p * p) / (n * (1.0 - p * p))).sqrt() * t.variance_pct2;
+            assert!(
+                (got.variance_pct2 - t.variance_pct2).abs() < 4.0 * se_v,
+                "seed {seed} class {c}: var {} vs {}",
+                got.variance_pct2,
+                t.variance_pct2
+            );
+        }
+        // Curviness (global): intensity 4 s.e. (sqrt(n)/straight) plus the ~1 % of curves merged across a
+        // straight shorter than 20 m; mu_L, sigma_L 4 s.e. (sigma/sqrt(n), sigma/sqrt(2n)); left share 4 s.e.
+        let cv = r.curviness.params().expect("curviness");
+        let ct = curviness_truth();
+        let n = cv.n_curves as f64;
+        assert!(
+            (cv.intensity_1pm - ct.intensity_1pm).abs()
+                < 4.0 * cv.intensity_se_1pm + 0.02 * ct.intensity_1pm,
+            "seed {seed}: {cv:?}"
+        );
+        assert!(
+            (cv.mu_l - ct.mu_l).abs() < 4.0 * ct.sigma_l / n.sqrt() + 0.01,
+            "seed {seed}: mu_l {}",
+            cv.mu_l
+        );
+        assert!(
+            (cv.sigma_l - ct.sigma_l).abs() < 4.0 * ct.sigma_l / (2.0 * n).sqrt() + 0.01,
+            "seed {seed}: sigma_l {}",
+            cv.sigma_l
+        );
+        let pl = ct.left_fraction;
+        assert!(
+            (cv.left_fraction - pl).abs() < 4.0 * (pl * (1.0 - pl) / n).sqrt(),
+            "seed {seed}: left {}",
+            cv.left_fraction
+        );
+        // Radii placed as drawn: log(R - r_turn) of the detected curves has mean mu_C within 4 s.e.
+        let mut lr = Vec::new();
+        for d in &docs {
+            let c = d.grid.get(GridSignal::CurvatureInvM).unwrap();
+            lr.extend(
+                detect_curves(c, 10.0, &CurveRules::default())
+                    .unwrap()
+                    .iter()
+                    .map(|c| (c.radius_m - ct.r_turn_m).ln()),
+            );
+        }
+        let m = lr.iter().sum::<f64>() / lr.len() as f64;
+        assert!(
+            (m - ct.mu_c).abs() < 4.0 * ct.sigma_c / (lr.len() as f64).sqrt() + 0.01,
+            "seed {seed}: mean log R' {m}"
+        );
+        // Point events: intensities within 4 sqrt(n)/L; standstill bounds from the attached road stops and the
+        // speed-bump passing speeds inside the truth's bounds and within 7 (b-a)/(n+1) of them.
+        let tl = r
+            .per_road_type
+            .iter()
+            .find(|p| p.class == 0)
+            .unwrap()
+            .traffic_lights
+            .params()
+            .expect("urban traffic lights");
+        let i = tl.intensity;
+        assert!(
+            (i.intensity_1pm - 1e-3).abs() < 4.0 * i.intensity_se_1pm,
+            "seed {seed}: traffic lights {i:?}"
+        );
+        let t = tl.standstill_s.params().unwrap();
+        let n1 = (i.n_events + 1) as f64;
+        assert!(
+            t.min >= 5.0 - 1e-9
+                && t.min - 5.0 < 7.0 * 35.0 / n1
+                && t.max <= 40.0 + 1e-9
+                && 40.0 - t.max < 7.0 * 35.0 / n1,
+            "seed {seed}: {t:?}"
+        );
+        let ss = r.stop_signs.params().expect("stop signs");
+        assert!(
+            (ss.intensity.intensity_1pm - 0.2e-3).abs() < 4.0 * ss.intensity.intensity_se_1pm,
+            "seed {seed}: stop signs"
+        );
+        let sb = r.speed_bumps.params().expect("speed bumps");
+        assert!(
+            (sb.intensity.intensity_1pm - 0.2e-3).abs() < 4.0 * sb.intensity.intensity_se_1pm,
+            "seed {seed}: bumps"
+        );
+        let v = sb.recommended_speed_mps.params().expect("bump speeds");
+        let nb = match &sb.recommended_speed_mps {
+            Fit::Fitted { n_used, .. } => (*n_used + 1) as f64,
+            Fit::NotFitted { .. } => 1.0,
+        };
+        assert!(
+            v.min >= 3.0 - 1e-9
+                && v.min - 3.0 < 7.0 * 5.0 / nb
+                && v.max <= 8.0 + 1e-9
+                && 8.0 - v.max < 7.0 * 5.0 / nb,
+            "seed {seed}: {v:?}"
+        );
+        // Mission stops: intensity 4 sqrt(n)/L; log-normal mu 4 sigma/sqrt(n), sigma 4 sigma/sqrt(2n).
+        let ms = &fit.mission.stops;
+        let mi = ms.intensity.params().expect("mission stops");
+        assert!(
+            (mi.intensity_1pm - 0.05e-3).abs() < 4.0 * mi.intensity_se_1pm,
+            "seed {seed}: {mi:?}"
+        );
+        let ln = ms.duration_lognormal.params().unwrap();
+        let ns = ms.durations_s.len() as f64;
+        assert!(
+            (ln.mu - 1200f64.ln()).abs() < 4.0 * 0.5 / ns.sqrt(),
+            "seed {seed}: {ln:?}"
+        );
+        assert!(
+            (ln.sigma - 0.5).abs() < 4.0 * 0.5 / (2.0 * ns).sqrt(),
+            "seed {seed}: {ln:?}"
+        );
+        // Cargo: leg masses from the truth's set; changes at a share p = 2/3 of the stops (4 s.e. binomial).
+        let (mut changes, mut stops) = (0usize, 0usize);
+        for d in &docs {
+            let mass = d.grid.get(GridSignal::MassKg).unwrap();
+            assert!(
+                mass.iter()
+                    .all(|m| [20_000.0, 30_000.0, 40_000.0].contains(m)),
+                "seed {seed}: masses"
+            );
+            assert_eq!(mass[0], 20_000.0);
+            let cells: Vec<usize> = d
+                .events
+                .iter()
+                .filter(|e| e.kind == EventKind::MissionStop)
+                .map(|e| (e.dist_m / 10.0).floor() as usize)
+                .collect();
+            for &k in &cells {
+                if k > 0 && k + 1 < mass.len() {
+                    stops += 1;
+                    changes += usize::from(mass[k + 1] != mass[k]);
+                }
+            }
+        }
+        let p = 2.0 / 3.0;
+        let share = changes as f64 / stops as f64;
+        eprintln!(
+            "seed {seed}: road-type L_m {:?}; urban topo phi {:.4}; curves {} (lambda {:.3}/km, mu_L {:.3}); urban traffic lights {} ({:.3}/km, T [{:.2}, {:.2}] s); bumps {} V [{:.2}, {:.2}]; mission stops {} (mu {:.3}, sigma {:.3}); cargo changes {changes}/{stops}",
+            rt.chain.mean_length_m,
+            r.per_road_type[0]
+                .topography
+                .params()
+                .map_or(f64::NAN, |t| t.phi),
+            cv.n_curves,
+            cv.intensity_per_km,
+            cv.mu_l,
+            i.n_events,
+            i.intensity_per_km,
+            t.min,
+            t.max,
+            sb.intensity.n_events,
+            v.min,
+            v.max,
+            ms.durations_s.len(),
+            ln.mu,
+            ln.sigma
+        );
+        assert!(
+            stops >= 20 && (share - p).abs() < 4.0 * (p * (1.0 - p) / stops as f64).sqrt(),
+            "seed {seed}: {changes} of {stops}"
+        );
+    }
+}
+
+/// A road sOC document as `estimate road` writes it, fitted on two synthetic dOCs of the truth.
+fn document() -> RoadSocDocument {
+    let (road, mission) = truth();
+    let inp = inputs_of(&road, &mission);
+    let set = settings(5, 60_000.0);
+    let docs: Vec<_> = (0..3u64)
+        .map(|i| synthesize(&inp, &set, i, false).unwrap().remove(0).oc)
+        .collect();
+    refit(&docs)
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("opcycle-synth-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn args(road: &std::path::Path, out: &std::path::Path) -> super::run::SynthArgs {
+    super::run::SynthArgs {
+        road: road.to_path_buf(),
+        weather: Some(std::path::PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/soc/weather_nyc_ewr.json"
+        ))),
+        traffic: Some(std::path::PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/soc/traffic_adot_mainline.json"
+        ))),
+        reference: None,
+        n: Some(4),
+        distance_km: Some(20.0),
+        days: None,
+        seed: Some(42),
+        mirror: true,
+        vdri: true,
+        out: out.to_path_buf(),
+        pipeline: None,
+    }
+}
+
+fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap" || x == "vdri"))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// The runner on 1 and on 2 threads writes byte-identical files; they read back as mission files
+/// (`classify`, `estimate road`), carry the weather and traffic topics, and the VECTO cycle imports back
+/// to the same grade grid.
+#[test]
+fn runner_byte_identical_across_threads_and_readable() {
+    let dir = tmp("run");
+    let road = dir.join("truth.road.soc.json");
+    crate::atomic::write_json(&road, &document()).unwrap();
+    let cfg = super::config::SynthConfig::default();
+    let mut outs = Vec::new();
+    for threads in [1usize, 2] {
+        let out = dir.join(format!("out{threads}"));
+        let a = args(&road, &out);
+        let c = a.apply(&cfg);
+        let loaded = super::run::load(&a).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let rep = pool.install(|| super::run::run(&a, &c, &loaded)).unwrap();
+        assert!(
+            rep.all_ok(),
+            "{:?}",
+            rep.docs
+                .iter()
+                .filter_map(|d| d.error.clone())
+                .collect::<Vec<_>>()
+        );
+        assert_eq!(rep.docs.len(), 8);
+        outs.push(files(&out));
+    }
+    assert_eq!(outs[0].len(), 16, "4 dOCs + 4 mirrors, mcap and vdri each");
+    assert_eq!(outs[0], outs[1], "files differ between 1 and 2 threads");
+    let first = dir.join("out1").join(
+        &outs[0]
+            .iter()
+            .find(|(n, _)| n.ends_with(".m0.oc.mcap") && !n.contains("mirror"))
+            .unwrap()
+            .0,
+    );
+    let oc = crate::mcapio::contract::read_mission(&first).unwrap();
+    assert_eq!(oc.grid.len(), 2000);
+    assert_eq!(oc.summary.distance_source, "synthetic");
+    let class = crate::bev::classify_mission(&oc, &crate::bev::ClassifyConfig::default());
+    assert!(class.topography.is_some(), "{}", class.topography_note);
+    let mut topics = std::collections::BTreeSet::new();
+    crate::mcapio::read::for_each(&first, |item| -> Result<(), String> {
+        if let crate::mcapio::read::Item::Message(m) = item {
+            topics.insert(m.topic.to_string());
+        }
+        Ok(())
+    })
+    .unwrap();
+    for t in [
+        "/weather/temperature_c",
+        "/weather/pressure_hpa",
+        "/weather/wind_east_mps",
+        "/traffic/mainline/density_veh_per_km",
+        "/synth/grid/head_wind_mps",
+        "/gnss/track",
+    ] {
+        assert!(topics.contains(t), "missing {t}: {topics:?}");
+    }
+    // The VECTO cycle imports back to the same grid.
+    let vdri = std::fs::read_to_string(
+        first.with_file_name(
+            first
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .replace(".oc.mcap", ".vdri"),
+        ),
+    )
+    .unwrap();
+    let pts = crate::ingest::vecto::parse_vdri(&vdri).unwrap();
+    let imp = crate::ingest::vecto_mission::VectoImport {
+        id: oc.summary.id.clone(),
+        start_ns: oc.summary.start_ns,
+        spacing_m: 10.0,
+        start_alt_m: 0.0,
+        mission_stop_min_s: 180.0,
+    };
+    let back = crate::ingest::vecto_mission::vecto_mission(&pts, &imp).unwrap();
+    let (g0, g1) = (
+        oc.grid.get(GridSignal::GradePct).unwrap(),
+        back.grid.get(GridSignal::GradePct).unwrap(),
+    );
+    assert_eq!(g0.len(), g1.len());
+    for k in 0..g0.len() {
+        assert!(
+            (g0[k] - g1[k]).abs() < 1e-9,
+            "cell {k}: {} vs {}",
+            g0[k],
+            g1[k]
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Hand-edited sOCs are refused naming the field, and nothing is written.
+#[test]
+fn bad_soc_refused_naming_the_field() {
+    let dir = tmp("bad");
+    let doc = serde_json::to_value(document()).unwrap();
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Edit)> = vec![
+        (
+            "road.topography.phi",
+            Box::new(|v| v["road"]["topography"]["params"]["phi"] = 1.2.into()),
+        ),
+        (
+            "road.per_road_type[1].topography.sigma2_e_pct2",
+            Box::new(|v| {
+                v["road"]["per_road_type"][1]["topography"]["params"]["sigma2_e_pct2"] =
+                    (-1.0).into()
+            }),
+        ),
+        (
+            "road.road_type.chain.probabilities[0]",
+            Box::new(|v| {
+                v["road"]["road_type"]["params"]["chain"]["probabilities"][0][1] = 0.9.into()
+            }),
+        ),
+        (
+            "mission.stops.duration_lognormal.sigma",
+            Box::new(|v| {
+                v["mission"]["stops"]["duration_lognormal"]["params"]["sigma"] = (-0.5).into()
+            }),
+        ),
+        (
+            "spacing_m",
+            Box::new(|v| {
+                v["road"].as_object_mut().unwrap().remove("spacing_m");
+            }),
+        ),
+    ];
+    for (field, edit) in cases {
+        let mut v = doc.clone();
+        edit(&mut v);
+        let p = dir.join("edited.road.soc.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+        let out = dir.join("out");
+        let e = super::run::run_cli(&args(&p, &out), &super::config::SynthConfig::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(field) && e.contains("edited.road.soc.json"),
+            "{field}: {e}"
+        );
+        assert!(!out.exists(), "{field}: output written");
+    }
+    // NaN is not JSON: the parser's position names the key.
+    let text = serde_json::to_string_pretty(&doc).unwrap();
+    let i = text.find("\"phi\": ").unwrap() + 7;
+    let j = i + text[i..].find([',', '\n']).unwrap();
+    let p = dir.join("nan.road.soc.json");
+    std::fs::write(&p, format!("{}NaN{}", &text[..i], &text[j..])).unwrap();
+    let e = super::run::run_cli(
+        &args(&p, &dir.join("out")),
+        &super::config::SynthConfig::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("field `phi`"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
