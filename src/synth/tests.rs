@@ -827,3 +827,224 @@ fn bad_soc_refused_naming_the_field() {
     assert!(e.contains("field `phi`"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn nyc_weather() -> crate::stages::weather::WeatherSocFile {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/soc/weather_nyc_ewr.json"
+    ))
+    .unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Weather round trip on 20 000 sampled hours of season JJA from the NYC sOC (plus a known wind truth):
+/// each model's estimator recovers the parameters the series was drawn from.
+#[test]
+fn weather_round_trip() {
+    use crate::estimate::season::Season;
+    let mut file = nyc_weather();
+    // Wind truth as in `estimate::wind`'s own test: VAR(1), speed mean 5 m/s (clipping at 0 negligible:
+    // 4.2 standard deviations), relative direction s.d. 10 deg / sqrt(1 - 0.36) = 12.5 deg (no wrap).
+    let truth_var = crate::estimate::var::Var {
+        p: 1,
+        c: vec![1.0, 0.0],
+        phi: vec![vec![vec![0.8, 0.0], vec![0.0, 0.6]]],
+        sigma_u: vec![vec![0.5, 0.0], vec![0.0, 100.0]],
+        sigma_u_mle: vec![vec![0.5, 0.0], vec![0.0, 100.0]],
+        m: 0,
+        spectral_radius: 0.8,
+        aic: 0.0,
+    };
+    file.soc.wind.jja = crate::estimate::fit::Fit::Fitted {
+        params: crate::estimate::wind::WindModel {
+            representation: crate::estimate::wind::WindRepresentation::SpeedRelativeDirection,
+            mean_direction_deg: 350.0,
+            mean_resultant_length: 0.0,
+            var: truth_var,
+            aic_by_order: vec![],
+            n_used: 0,
+        },
+        n_used: 0,
+    };
+    let soc = &file.soc;
+    let off = (file.local_utc_offset_h * 3600.0) as i64;
+    let set = WeatherSettings::default();
+    let n = 20_000usize;
+    let w = super::weather::sample_weather(soc, Season::Jja, off, 1_372_680_000, n, &set, 3, 0)
+        .unwrap();
+    assert!(w.absent.is_empty(), "{:?}", w.absent);
+    assert_eq!(w.t_s.len(), n);
+    let nf = n as f64;
+    // Temperature: the residual about the fitted sinusoids is the season's AR(1): phi within
+    // 4 sqrt((1 - phi^2) / n), sigma2_e within 4 sigma2_e sqrt(2 / n).
+    let tm = soc.temperature.params().unwrap();
+    let a = tm.residual.get(Season::Jja).params().unwrap();
+    let t_h: Vec<f64> = w.t_s.iter().map(|&t| (t + off) as f64 / 3600.0).collect();
+    let resid = tm.deterministic.residuals(&t_h, w.temp_c.as_ref().unwrap());
+    let f = crate::estimate::ar1::fit_ols(&resid).unwrap();
+    assert!(
+        (f.phi - a.phi).abs() < 4.0 * ((1.0 - a.phi * a.phi) / nf).sqrt(),
+        "temperature phi {} vs {}",
+        f.phi,
+        a.phi
+    );
+    assert!(
+        (f.sigma2_e - a.sigma2_e).abs() < 4.0 * a.sigma2_e * (2.0 / nf).sqrt(),
+        "temperature sigma2 {} vs {}",
+        f.sigma2_e,
+        a.sigma2_e
+    );
+    // Pressure ARIMA(2,1,2): likelihood-ratio test of the truth against the refit, 2 (ll_fit - ll_truth) ~
+    // chi^2(5) (ar, ma, sigma2): below 20.5 (p = 0.001).
+    let b = &soc.pressure.params().unwrap().best;
+    let y = w.pressure_hpa.as_ref().unwrap();
+    let fit = crate::estimate::arima::fit_arima(y, b.p, b.d, b.q).unwrap();
+    let ll_truth = crate::estimate::arima::loglike(y, b.d, 0.0, &b.ar, &b.ma, b.sigma2_e).unwrap();
+    let lr = 2.0 * (fit.loglike - ll_truth);
+    assert!((-1e-6..20.5).contains(&lr), "pressure LR {lr}: fit {fit:?}");
+    // Precipitation: the dry/wet chain (wet = amount > 0, so the Gamma's mass below the 0.1 mm threshold
+    // does not blur the states) within 4 binomial s.e.; Gamma shape within 4 asymptotic s.e.
+    // sqrt(alpha / (n (alpha psi'(alpha) - 1))), rate within 4 s.e. beta sqrt(psi'(alpha) / (n (alpha psi'(alpha) - 1))).
+    let pr = soc.precipitation.get(Season::Jja).params().unwrap();
+    let p = w.precip_mm.as_ref().unwrap();
+    let ch = crate::estimate::markov2::fit_dry_wet_segments(&[p], f64::MIN_POSITIVE).unwrap();
+    let (p11, p22) = (pr.occurrence.p_h11, pr.occurrence.p_h22);
+    let (n1, n2) = ((ch.f_h11 + ch.f_h12) as f64, (ch.f_h21 + ch.f_h22) as f64);
+    assert!(
+        (ch.p_h11 - p11).abs() < 4.0 * (p11 * (1.0 - p11) / n1).sqrt(),
+        "p11 {} vs {p11}",
+        ch.p_h11
+    );
+    assert!(
+        (ch.p_h22 - p22).abs() < 4.0 * (p22 * (1.0 - p22) / n2).sqrt(),
+        "p22 {} vs {p22}",
+        ch.p_h22
+    );
+    let g = pr.amount.params().unwrap();
+    let wet: Vec<f64> = p.iter().copied().filter(|x| *x > 0.0).collect();
+    let gf = crate::estimate::gamma::fit_gamma(&wet).unwrap();
+    let tg = crate::estimate::special::trigamma(g.shape);
+    let den = wet.len() as f64 * (g.shape * tg - 1.0);
+    let (se, se_rate) = ((g.shape / den).sqrt(), g.rate * (tg / den).sqrt());
+    assert!(
+        (gf.shape - g.shape).abs() < 4.0 * se,
+        "gamma shape {} vs {} (se {se})",
+        gf.shape,
+        g.shape
+    );
+    assert!(
+        (gf.rate - g.rate).abs() < 4.0 * se_rate,
+        "gamma rate {} vs {} (se {se_rate})",
+        gf.rate,
+        g.rate
+    );
+    // Wind: the station's 10 m series refits to the truth (mean direction within 1 deg, VAR diagonal
+    // within 4 s.e. sqrt((1 - phi^2) / n)); the vehicle-height speed is the log-profile factor times it.
+    let (v10, dir) = (
+        w.wind_speed_10m_mps.as_ref().unwrap(),
+        w.wind_dir_deg.as_ref().unwrap(),
+    );
+    let wf = crate::estimate::wind::fit_wind(
+        v10,
+        Some(dir),
+        std::slice::from_ref(&(0..n)),
+        crate::estimate::wind::WindRepresentation::SpeedRelativeDirection,
+        2,
+    )
+    .unwrap();
+    assert!(
+        crate::estimate::wind::wrap_deg(wf.mean_direction_deg - 350.0).abs() < 1.0,
+        "{wf:?}"
+    );
+    assert!(
+        (wf.var.phi[0][0][0] - 0.8).abs() < 4.0 * (0.36 / nf).sqrt(),
+        "{wf:?}"
+    );
+    assert!(
+        (wf.var.phi[0][1][1] - 0.6).abs() < 4.0 * (0.64 / nf).sqrt(),
+        "{wf:?}"
+    );
+    let k = super::weather::log_profile_factor(2.0, 0.03);
+    assert!(
+        (k - (2.0f64 / 0.03).ln() / (10.0f64 / 0.03).ln()).abs() < 1e-15
+            && (k - 0.72295).abs() < 1e-4
+    );
+    let (v, e, nn) = (
+        w.wind_speed_mps.as_ref().unwrap(),
+        w.wind_east_mps.as_ref().unwrap(),
+        w.wind_north_mps.as_ref().unwrap(),
+    );
+    for i in 0..n {
+        assert!((v[i] - k * v10[i]).abs() < 1e-12);
+        assert!((e[i].hypot(nn[i]) - v[i]).abs() < 1e-9);
+        if v[i] > 1.0 {
+            // The air moves towards dir + 180: its velocity points away from where the wind comes from.
+            let to = nn[i].atan2(e[i]);
+            let from = (90.0 - dir[i]).to_radians();
+            assert!(
+                ((to - from).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs()
+                    < 1e-6
+            );
+        }
+    }
+}
+
+/// Traffic round trip on a known density truth (mean 30 veh/km, AR(1) s.d. 2.3: clipping at 0 never
+/// happens): the refit's phi within 4 sqrt((1 - phi^2) / n) and the daily amplitude within 4 s.e. of a
+/// harmonic amplitude, sqrt(2 sigma_Y^2 / n_eff) with n_eff = n (1 - phi) / (1 + phi) (0.43 veh/km here).
+#[test]
+fn traffic_round_trip() {
+    use crate::estimate::season::Season;
+    use crate::estimate::sinusoid::{Harmonic, Sinusoids};
+    use crate::estimate::traffic::{DensityModel, RoadTypeTraffic, TrafficSoc, fit_density};
+    let truth = DensityModel {
+        deterministic: Sinusoids {
+            mean: 30.0,
+            daily: Harmonic {
+                amplitude: 8.0,
+                phase_rad: -1.5,
+            },
+            annual: None,
+            n: 0,
+        },
+        residual: crate::estimate::ar1::Ar1 {
+            c: 0.0,
+            phi: 0.9,
+            sigma2_e: 1.0,
+            n: 0,
+        },
+        step_h: 1.0 / 12.0,
+    };
+    let fitted = |m: &DensityModel| crate::estimate::fit::Fit::Fitted {
+        params: m.clone(),
+        n_used: 0,
+    };
+    let soc = TrafficSoc {
+        road_types: vec![RoadTypeTraffic {
+            road_type: "mainline".into(),
+            fundamental: crate::estimate::fit::Fit::NotFitted {
+                reason: "truth".into(),
+            },
+            density: crate::estimate::fit::PerSeason::from_fn(|_| fitted(&truth)),
+        }],
+    };
+    let (ts, absent) =
+        super::weather::sample_traffic(&soc, Season::Mam, 0, 1_700_000_000, 60.0 * 86_400.0, 9, 0);
+    assert!(absent.is_empty() && ts.len() == 1);
+    let s = &ts[0];
+    assert_eq!(s.t_s.len(), 60 * 288 + 1);
+    assert!(s.density_veh_per_km.iter().all(|d| *d > 0.0));
+    let t_h: Vec<f64> = s.t_s.iter().map(|t| t / 3600.0).collect();
+    let f = fit_density(&t_h, &s.density_veh_per_km, 1.0 / 12.0).unwrap();
+    let n = s.t_s.len() as f64;
+    assert!(
+        (f.residual.phi - 0.9).abs() < 4.0 * (0.19 / n).sqrt(),
+        "{f:?}"
+    );
+    let n_eff = n * 0.1 / 1.9;
+    let se_amp = (2.0 * (1.0 / (1.0 - 0.81)) / n_eff).sqrt();
+    assert!(
+        (f.deterministic.daily.amplitude - 8.0).abs() < 4.0 * se_amp,
+        "{f:?}"
+    );
+}
