@@ -15,6 +15,7 @@ pub mod rng;
 pub mod road;
 pub mod route;
 pub mod run;
+pub mod truth;
 pub mod validate;
 pub mod weather;
 
