@@ -813,3 +813,111 @@ fn traffic_round_trip() {
         "{f:?}"
     );
 }
+
+/// Two-sample Kolmogorov-Smirnov statistic and its asymptotic p-value (Q_KS of sqrt(n1 n2 / (n1 + n2)) D;
+/// nominal: the grade is autocorrelated, so the effective sizes are smaller and the p-value too small).
+fn ks_two_sample(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let (mut x, mut y) = (a.to_vec(), b.to_vec());
+    x.sort_by(f64::total_cmp);
+    y.sort_by(f64::total_cmp);
+    let (mut i, mut j, mut d) = (0usize, 0usize, 0.0f64);
+    while i < x.len() && j < y.len() {
+        let v = x[i].min(y[j]);
+        while i < x.len() && x[i] <= v {
+            i += 1;
+        }
+        while j < y.len() && y[j] <= v {
+            j += 1;
+        }
+        d = d.max((i as f64 / x.len() as f64 - j as f64 / y.len() as f64).abs());
+    }
+    let ne = (x.len() * y.len()) as f64 / (x.len() + y.len()) as f64;
+    let lam = (ne.sqrt() + 0.12 + 0.11 / ne.sqrt()) * d;
+    let p = (1..=100)
+        .map(|k| 2.0 * (-1f64).powi(k - 1) * (-2.0 * (k as f64 * lam).powi(2)).exp())
+        .sum::<f64>();
+    (d, p.clamp(0.0, 1.0))
+}
+
+/// The VECTO RegionalDelivery cycle imported, fitted (`estimate road`) and re-synthesised 200 times: the
+/// synthetic dOCs' GTA class matches the original's (P-FLAT, sigma_Y^2 3.06 %^2, 46 % above the FLAT
+/// boundary) in at least 95 % of dOCs, and the stop count per dOC agrees with the original's within 4
+/// Poisson standard errors of the mean of 200 (sqrt(n / 200)). The grade distribution (two-sample KS) and
+/// the speed-limit shares are printed for the report.
+#[test]
+fn vecto_cycle_resynthesised_keeps_its_class() {
+    let shared = std::env::var_os("OPCYCLE_SHARED")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from("/work/shared"));
+    let text = std::fs::read_to_string(shared.join("data/vecto/cycles/RegionalDelivery.vdri"))
+        .expect("VECTO cycle (set OPCYCLE_SHARED)");
+    let pts = crate::ingest::vecto::parse_vdri(&text).unwrap();
+    let imp = crate::ingest::vecto_mission::VectoImport {
+        id: crate::oc::MissionId {
+            customer: "vecto".into(),
+            vehicle: "cycle".into(),
+            log: "RegionalDelivery".into(),
+            index: 0,
+        },
+        start_ns: 1_704_096_000_000_000_000,
+        spacing_m: 10.0,
+        start_alt_m: 0.0,
+        mission_stop_min_s: 180.0,
+    };
+    let orig = crate::ingest::vecto_mission::vecto_mission(&pts, &imp).unwrap();
+    let cfg = EstimateRoadConfig::default();
+    let doc = fit_document(
+        &inputs::from_mission(&orig, "RegionalDelivery", &cfg),
+        false,
+        &cfg,
+    )
+    .unwrap();
+    let ccfg = crate::bev::ClassifyConfig::default();
+    let class0 = crate::bev::classify_mission(&orig, &ccfg)
+        .topography
+        .unwrap();
+    let inp = SynthInputs {
+        road: &doc.road,
+        mission: &doc.mission,
+        weather: None,
+        traffic: None,
+        reference: Some(&orig),
+    };
+    let mut set = settings(2024, 0.0);
+    set.distance_m = None;
+    let n = 200u64;
+    let (mut same, mut stops, mut grades) = (0usize, 0usize, Vec::new());
+    let mut limits: std::collections::BTreeMap<i64, f64> = Default::default();
+    for i in 0..n {
+        let d = synthesize(&inp, &set, i, false).unwrap().remove(0).oc;
+        assert_eq!(d.grid.len(), orig.grid.len());
+        let c = crate::bev::classify_mission(&d, &ccfg).topography.unwrap();
+        same += usize::from(c.class == class0.class);
+        stops += d.summary.road_stops + d.summary.mission_stops;
+        grades.extend_from_slice(d.grid.get(GridSignal::GradePct).unwrap());
+        for v in d.grid.get(GridSignal::SpeedLimitMps).unwrap() {
+            *limits.entry((v * 3.6).round() as i64).or_default() +=
+                1.0 / (n as f64 * d.grid.len() as f64);
+        }
+    }
+    let g0 = orig.grid.get(GridSignal::GradePct).unwrap();
+    let (dks, p) = ks_two_sample(g0, &grades);
+    let mut lim0: std::collections::BTreeMap<i64, f64> = Default::default();
+    for v in orig.grid.get(GridSignal::SpeedLimitMps).unwrap() {
+        *lim0.entry((v * 3.6).round() as i64).or_default() += 1.0 / orig.grid.len() as f64;
+    }
+    let n0 = orig.summary.road_stops + orig.summary.mission_stops;
+    let mean = stops as f64 / n as f64;
+    eprintln!(
+        "RegionalDelivery: class {:?} (sigma_Y^2 {:.3}); synthetic same class {same}/{n}; stops {n0} vs mean {mean:.2}; grade KS D {dks:.4}, nominal p {p:.3e}; speed-limit shares original {lim0:?} synthetic {limits:?}",
+        class0.class, class0.variance_pct2
+    );
+    assert!(
+        same as f64 >= 0.95 * n as f64,
+        "{same} of {n} dOCs in the original's class"
+    );
+    assert!(
+        (mean - n0 as f64).abs() < 4.0 * (n0 as f64 / n as f64).sqrt(),
+        "stops {n0} vs {mean}"
+    );
+}
