@@ -921,3 +921,60 @@ fn vecto_cycle_resynthesised_keeps_its_class() {
         "stops {n0} vs {mean}"
     );
 }
+
+/// Roughness (Laplace AR(1)) and ground type (Markov chain) of the sampled road refit to the truth: phi
+/// within 4 sqrt((1 - phi^2) / n), Laplace scale within 4 b / sqrt(n); ground-type mean lengths within 4
+/// L / sqrt(exits). Topography's hill length (eq. 2.23) follows phi: checked by the delta method.
+#[test]
+fn roughness_ground_type_and_hill_length_round_trip() {
+    let (road, _) = truth();
+    let n = 200_000usize;
+    let r = super::road::sample_road(&road, n, 21, 0).unwrap();
+    let x = r.roughness.as_ref().unwrap();
+    let Fit::Fitted {
+        params: m, n_used, ..
+    } = crate::estimate::road::roughness::fit_roughness(x, 10.0, 100).unwrap()
+    else {
+        panic!()
+    };
+    let nf = n_used as f64;
+    assert!((m.phi - 0.8).abs() < 4.0 * (0.36 / nf).sqrt(), "{m:?}");
+    assert!(
+        (m.laplace_scale - 0.5).abs() < 4.0 * 0.5 / nf.sqrt(),
+        "{m:?}"
+    );
+    let g = r.ground_type.as_ref().unwrap();
+    let Fit::Fitted { params: c, .. } = crate::estimate::road::markov::fit_code_chain(g, 10.0, 1)
+    else {
+        panic!()
+    };
+    chain_ok("ground_type", &c, road.ground_type.params().unwrap());
+    // Hill length of the global topography (no road type runs: one stretch).
+    let mut flat = road.clone();
+    flat.road_type = Fit::not_fitted("test: one run");
+    flat.speed_signs = Fit::not_fitted("test");
+    let r = super::road::sample_road(&flat, n, 22, 0).unwrap();
+    let Fit::Fitted {
+        params: t, n_used, ..
+    } = crate::estimate::road::topography::fit_topography(r.grade_pct.as_ref().unwrap(), 10.0, 100)
+        .unwrap()
+    else {
+        panic!()
+    };
+    let tt = flat.topography.params().unwrap();
+    let p = tt.phi;
+    let se_phi = ((1.0 - p * p) / n_used as f64).sqrt();
+    let dldphi =
+        tt.hill_length_m * 2.0 / ((1.0 - p * p).sqrt() * (std::f64::consts::PI - 2.0 * p.asin()));
+    assert!(
+        (t.hill_length_m - tt.hill_length_m).abs() < 4.0 * dldphi * se_phi,
+        "L_h {} vs {}",
+        t.hill_length_m,
+        tt.hill_length_m
+    );
+    assert!(
+        r.absent.iter().any(|a| a.starts_with("road.road_type"))
+            && r.road_type.is_none()
+            && r.speed_limit_mps.is_none()
+    );
+}

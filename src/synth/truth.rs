@@ -10,6 +10,7 @@ use crate::estimate::road::curviness::{CurveRules, Curviness};
 use crate::estimate::road::events::{PointEventModel, PoissonIntensity, UniformBounds};
 use crate::estimate::road::markov::MarkovChain;
 use crate::estimate::road::road_type::{RoadTypeClasses, RoadTypeModel, RoadTypeSource};
+use crate::estimate::road::roughness::Roughness;
 use crate::estimate::road::topography::topography_from_hill;
 use crate::estimate::road::{Fit, RoadSoc, RoadTypeSecondary, UsedUnit};
 
@@ -145,7 +146,11 @@ pub fn truth() -> (RoadSoc, MissionSoc) {
                 .collect(),
             vec![1000.0; 5],
         )),
-        ground_type: Fit::not_fitted("truth: absent"),
+        ground_type: fitted(chain(
+            vec![1u32, 4],
+            vec![vec![0.0, 1.0], vec![1.0, 0.0]],
+            vec![8000.0, 2000.0],
+        )),
         stop_signs: fitted(poisson(0.2, Some((2.0, 10.0)), None)),
         give_way: Fit::not_fitted("truth: absent"),
         traffic_lights: Fit::not_fitted("truth: urban only"),
@@ -153,7 +158,15 @@ pub fn truth() -> (RoadSoc, MissionSoc) {
         unclassified_stops: Fit::not_fitted("truth: map events"),
         topography: fitted(topography_from_hill(600.0, 3.0, 0.0, 10.0)),
         curviness: fitted(curviness_truth()),
-        roughness: Fit::not_fitted("truth: absent"),
+        roughness: fitted(Roughness {
+            spacing_m: 10.0,
+            c: 0.4,
+            phi: 0.8,
+            laplace_scale: 0.5,
+            sigma2_e: 0.5,
+            mean: 2.0,
+            variance: 0.5 / 0.36,
+        }),
         per_road_type: vec![
             secondary(
                 0,
