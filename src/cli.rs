@@ -305,6 +305,7 @@ mod tests {
         let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/default.toml"));
         let (p, base) = load_pipeline(Some(path)).unwrap();
         assert_eq!(p.ingest, IngestConfig::default());
+        assert_eq!(p.synth, crate::synth::config::SynthConfig::default());
         assert!(base.ends_with("pipelines"));
     }
 
