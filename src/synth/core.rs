@@ -220,7 +220,8 @@ pub fn synthesize(
     Ok(out)
 }
 
-/// Altitude at the grid points by integrating the grade (linear between points, Table 2.2).
+/// Altitude at the grid points by integrating the grade (linear between points, Table 2.2). A run whose
+/// road type has no topography model (grade NaN) is taken as level, so the altitude after it stays known.
 fn altitude(road: &SampledRoad, start_alt: f64) -> Vec<f64> {
     let Some(g) = &road.grade_pct else {
         return Vec::new();
@@ -229,7 +230,9 @@ fn altitude(road: &SampledRoad, start_alt: f64) -> Vec<f64> {
     let mut h = start_alt;
     a.push(h);
     for x in g {
-        h += x / 100.0 * road.spacing_m;
+        if x.is_finite() {
+            h += x / 100.0 * road.spacing_m;
+        }
         a.push(h);
     }
     a
