@@ -44,7 +44,10 @@ pub enum Command {
         /// Which part.
         #[command(subcommand)]
         what: crate::estimate::EstimateWhat,
-    },    /// Import a VECTO distance-based cycle (.vdri) as a mission OC file.
+    },
+    /// Sample synthetic dOCs from an sOC (road + mission, optional weather, traffic, reference mission).
+    Synth(crate::synth::run::SynthArgs),
+    /// Import a VECTO distance-based cycle (.vdri) as a mission OC file.
     ImportVecto(crate::import_vecto::run::ImportVectoArgs),
     /// Convert a CAN text export (candump -L or -ta/-tA/-td/-tz console output, or CSS CSV timestamp_s,can_id,dlc,data_hex) to MCAP.
     Convert {
@@ -186,6 +189,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
         }
         Command::Classify(a) => Ok(crate::classify::run::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.classify)?),
         Command::ImportVecto(a) => Ok(crate::import_vecto::run::run(&a)?),
+        Command::Synth(a) => Ok(Outcome::from_all_ok(crate::synth::run::run_cli(&a, &load_pipeline(a.pipeline.as_deref())?.0.synth)?)),
         Command::GenBench { out, duration_s, data } => {
             if !(duration_s.is_finite() && duration_s > 0.0) {
                 bail!("--duration-s must be positive");

@@ -20,6 +20,9 @@ pub struct Pipeline {
     /// Bird's-eye-view settings.
     #[serde(default)]
     pub classify: crate::classify::ClassifyConfig,
+    /// Synthesis settings.
+    #[serde(default)]
+    pub synth: crate::synth::config::SynthConfig,
 }
 
 /// Reads and validates a pipeline TOML.
@@ -38,6 +41,7 @@ pub fn parse_pipeline(text: &str) -> Result<Pipeline> {
     p.ingest.validate()?;
     p.estimate.validate()?;
     p.classify.validate()?;
+    p.synth.validate()?;
     Ok(p)
 }
 
@@ -50,6 +54,7 @@ mod tests {
         let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/default.toml"));
         let (p, base) = load_pipeline(Some(path)).unwrap();
         assert_eq!(p.ingest, IngestConfig::default());
+        assert_eq!(p.synth, crate::synth::config::SynthConfig::default());
         assert!(base.ends_with("pipelines"));
     }
 

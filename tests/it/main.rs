@@ -22,6 +22,7 @@ mod road_soc;
 mod samplegen;
 mod sim_vecto;
 mod soc_real_data;
+mod synth_viewer;
 mod untrusted;
 mod vecto_topography;
 mod vin_ingest;
