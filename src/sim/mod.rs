@@ -4,10 +4,15 @@
 //! distance-based cycle with VECTO's acceleration limits. This module draws no random numbers and
 //! knows nothing of files: every input is plain data or `&str` text.
 
+pub mod docsim;
 pub mod driver;
+pub mod fuelgrid;
 pub mod maps;
+pub mod route;
 pub mod vecto_files;
+pub mod vehbuild;
 pub mod vehicle;
+pub mod vehspec;
 
 pub use driver::{CycleStop, DriveSummary, DrivingCycle, SimSample, StopRecord, simulate_cycle};
 pub use maps::{AccelLimits, FuelMap, FullLoadCurve};
