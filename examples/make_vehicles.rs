@@ -52,6 +52,7 @@ fn main() {
             rdyn_fallback_m: 0.4882675,
             aux_power_w: 6000.0,
             retarder_nm: 3000.0,
+            max_gross_override_kg: None,
             notes: "Trailer: a generic 3-axle semi-trailer of 7,500 kg with 6 wheels of the tractor's 14.9 kg m^2 and the tractor's mean RRC; reference payload 19,300 kg and axle shares 20/25/55 % as VECTO's class-5 long-haul segment (recalled, not re-checked); retarder 3,000 Nm: a typical secondary retarder (assumption).",
         })
         .expect("40t")
@@ -80,6 +81,7 @@ fn main() {
             rdyn_fallback_m: 0.4069297,
             aux_power_w: 4000.0,
             retarder_nm: 0.0,
+            max_gross_override_kg: None,
             notes: "Box body 1,600 kg; reference payload 3,300 kg (about 75 % of the largest 4,450 kg, the share the 40 t truck's reference load has); axle shares 45/55 %; no retarder (the .vveh says None).",
         })
         .expect("12t")
@@ -107,7 +109,8 @@ fn main() {
             rdyn_fallback_m: 0.4882675,
             aux_power_w: 6000.0,
             retarder_nm: 3000.0,
-            notes: "The folder has no loss maps (Gear_N.vtlm, Axle_4x2_Tractor.vtlm are absent): the 40 t generic truck's maps are used; no rdyn (declaration files give the tyre): 0.4882675 m, the 40 t truck's 315/70 R22.5; C_d A from `CdA`. Trailer, payload, shares and retarder as the 40 t truck.",
+            max_gross_override_kg: Some(40_000.0),
+            notes: "Maximum gross combination mass 40,000 kg (the EU limit for a 5-axle combination; the .vveh's MassMax 18 t is the tractor's own rating). The folder has no loss maps (Gear_N.vtlm, Axle_4x2_Tractor.vtlm are absent): the 40 t generic truck's maps are used; no rdyn (declaration files give the tyre): 0.4882675 m, the 40 t truck's 315/70 R22.5; C_d A from `CdA`. Trailer, payload, shares and retarder as the 40 t truck.",
         })
         .expect("class5")
     };

@@ -44,6 +44,8 @@ pub enum Command {
         what: crate::stages::estimate::EstimateWhat,
     },    /// Import a VECTO distance-based cycle (.vdri) as a mission OC file.
     ImportVecto(crate::stages::import_vecto::ImportVectoArgs),
+    /// Drive dOCs (mission OC files) with vehicle models: fuel and CO2 per run and per vehicle.
+    Sim(crate::sim::run::SimArgs),
     /// Convert a CAN text export (candump -L, or CSS CSV timestamp_s,can_id,dlc,data_hex) to MCAP.
     Convert {
         /// Input text file.
@@ -147,6 +149,9 @@ pub struct Pipeline {
     /// Bird's-eye-view settings.
     #[serde(default)]
     pub classify: crate::bev::ClassifyConfig,
+    /// Simulation settings.
+    #[serde(default)]
+    pub sim: crate::sim::config::SimConfig,
 }
 
 /// Reads and validates a pipeline TOML.
@@ -159,6 +164,7 @@ pub fn load_pipeline(path: Option<&Path>) -> Result<(Pipeline, PathBuf)> {
     p.ingest.validate().with_context(|| format!("{}", path.display()))?;
     p.estimate.validate().with_context(|| format!("{}", path.display()))?;
     p.classify.validate().with_context(|| format!("{}", path.display()))?;
+    p.sim.validate().map_err(anyhow::Error::msg).with_context(|| format!("{}", path.display()))?;
     Ok((p, path.parent().map(Path::to_path_buf).unwrap_or_default()))
 }
 
@@ -266,6 +272,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
         }
         Command::Classify(a) => Ok(crate::stages::classify::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.classify)?),
         Command::ImportVecto(a) => Ok(crate::stages::import_vecto::run(&a)?),
+        Command::Sim(a) => Ok(crate::sim::run::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.sim)?),
         Command::GenBench { out, duration_s, shared } => {
             if !(duration_s.is_finite() && duration_s > 0.0) {
                 bail!("--duration-s must be positive");

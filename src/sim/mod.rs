@@ -4,11 +4,13 @@
 //! distance-based cycle with VECTO's acceleration limits. This module draws no random numbers and
 //! knows nothing of files: every input is plain data or `&str` text.
 
+pub mod config;
 pub mod docsim;
 pub mod driver;
 pub mod fuelgrid;
 pub mod maps;
 pub mod route;
+pub mod run;
 pub mod vecto_files;
 pub mod vehbuild;
 pub mod vehicle;

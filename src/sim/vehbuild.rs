@@ -48,7 +48,8 @@ pub fn fit_loss_map(vtlm: &str, ratio: f64, t_max_nm: f64) -> Result<(LossyRatio
     }
     let c = solve3(s, r).ok_or(SimError::BadParam { what: ".vtlm", msg: "too few distinct rows to fit a loss model".into() })?;
     let rms = (pts.iter().map(|(p, l)| (c[0] + c[1] * p[1] + c[2] * p[2] - l).powi(2)).sum::<f64>() / pts.len().max(1) as f64).sqrt();
-    Ok((LossyRatio { ratio, loss_const_nm: c[0], loss_per_krpm_nm: c[1], loss_frac: c[2].max(0.0) }, rms))
+    let r6 = |x: f64| (x * 1e6).round() / 1e6;
+    Ok((LossyRatio { ratio, loss_const_nm: r6(c[0]), loss_per_krpm_nm: r6(c[1]), loss_frac: r6(c[2]).max(0.0) }, rms))
 }
 
 fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
@@ -121,6 +122,8 @@ pub struct VectoBuild<'a> {
     pub aux_power_w: f64,
     /// Retarder torque, Nm (0: none).
     pub retarder_nm: f64,
+    /// Maximum gross combination mass when the `.vveh`'s `MassMax` is the tractor's own rating, kg.
+    pub max_gross_override_kg: Option<f64>,
     /// Extra text for `source` (assumptions specific to this vehicle).
     pub notes: &'a str,
 }
@@ -134,7 +137,10 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
     let map: Vec<[f64; 3]> = parse_numeric_csv(b.vmap, "fuel map (.vmap)", 3)?.into_iter().map(|r| [r[0], r[1], r[2]]).collect();
     let vacc = parse_vacc(b.vacc)?;
     let curb = num(&veh, "CurbWeight", ".vveh")? + num(&veh, "CurbWeightExtra", ".vveh").unwrap_or(0.0);
-    let max_gross = num(&veh, "MassMax", ".vveh")? * 1000.0;
+    let max_gross = match b.max_gross_override_kg {
+        Some(m) => m,
+        None => num(&veh, "MassMax", ".vveh")? * 1000.0,
+    };
     let cda = match (num(&veh, "Cd", ".vveh"), num(&veh, "CrossSecArea", ".vveh")) {
         (Ok(cd), Ok(a)) => cd * a,
         _ => num(&veh, "CdA", ".vveh")?,
