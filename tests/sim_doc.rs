@@ -62,7 +62,7 @@ fn bad_vehicle_files_name_the_file_and_the_point() {
     let case = |name: &str, text: String| -> String {
         let p = dir.join(format!("{name}.toml"));
         std::fs::write(&p, text).unwrap();
-        let e = load_vehicle(&p).err().expect("must fail").to_string();
+        let e = load_vehicle(&p).map(|_| ()).expect_err("must fail").to_string();
         assert!(e.contains(&p.display().to_string()), "{e}");
         e
     };
@@ -186,4 +186,37 @@ fn engine_pair_and_fleet_run_end_to_end() {
         assert!(a_txt == b_txt, "{f} differs between 1 and 2 threads");
     }
     assert!(std::fs::metadata(out1.join("fuel-summary.parquet")).unwrap().len() > 0);
+}
+
+/// VECTO's own result for this truck at a steady 80 km/h on a level road with 19,300 kg payload and
+/// no auxiliaries: `VectoCoreTest/TestData/Integration/DriverStrategy/Vecto2.2/40t Truck/40t_Long_Haul_Truck.vsum`
+/// (CLIMA-VECTO/vecto-sim, commit 9d6f8b7f5075e0d4668fe678e0dd2ee138c89248), row `Cycle_Drive_80_level.vdri`:
+/// 44 s, 0.9778 km, Eair 0.501806 kWh, Eroll 0.533239 kWh, Etransm 0.112720 kWh, PwheelPos 84.6855 kW,
+/// Ppos 93.908 kW, FC-Map 17,869.25 g/h. VECTO's air density is 1.188 kg/m^3 (41.06 kW of air drag
+/// = rho C_d A v^3 / 2 with C_d A = 6.2985 m^2 gives rho = 1.188).
+#[test]
+fn steady_80_kmh_level_against_vecto() {
+    let mut spec = load_vehicle(&vehicle("vecto_40t_long_haul")).unwrap().spec;
+    spec.aux_power_w = 0.0;
+    let t = Truck::new(&spec).unwrap();
+    let v = 80.0 / 3.6;
+    let env = opcycle::sim::docsim::StepEnv { grade_pct: 0.0, rho: 1.188, head_wind_mps: 0.0, roll_factor: 1.0, pto_w: 0.0 };
+    let o = opcycle::sim::docsim::step_physics(&t, 14_600.0 + 19_300.0, v, 0.0, false, 12, 10.0, &env);
+    let kw = |x: f64| x / 1000.0;
+    let (air, roll) = (kw(o.f_air * v), kw(o.f_roll * v));
+    let (air_v, roll_v, tr_v) = (0.501806 * 3600.0 / 44.0, 0.533239 * 3600.0 / 44.0, 0.112720 * 3600.0 / 44.0);
+    println!(
+        "steady 80 km/h, 33.9 t, no aux: ours air {air:.2} kW (VECTO {air_v:.2}), roll {roll:.2} kW (VECTO {roll_v:.2}), driveline {:.2} kW (VECTO {tr_v:.2}), engine {:.2} kW (VECTO 93.91), gear {} at {:.0} rpm, fuel {:.0} g/h (VECTO 17869)",
+        kw(o.p_loss),
+        kw(o.p_engine),
+        o.gear,
+        o.rpm,
+        o.fuel_gph
+    );
+    // Air: same C_d A and density, so equal to rounding of VECTO's kWh to 6 decimals.
+    assert!((air - air_v).abs() < 0.01 * air_v);
+    // Roll: VECTO scales each axle's RRC with its load (ISO 28580 reference load FzISO); ours is
+    // constant per axle: within 2 %.
+    assert!((roll - roll_v).abs() < 0.02 * roll_v);
+    assert!((o.fuel_gph - 17_869.25).abs() < 0.03 * 17_869.25, "{}", o.fuel_gph);
 }

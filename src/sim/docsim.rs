@@ -601,6 +601,7 @@ pub struct StepEnv {
 
 /// One step's forces and engine state at speed `v` for the requested acceleration; `neutral` coasts
 /// with the clutch open (the service brake takes any request below the coasting deceleration).
+#[allow(clippy::too_many_arguments)]
 pub fn step_physics(truck: &Truck, mass_kg: f64, v: f64, a_req: f64, neutral: bool, cur_gear: u8, since_shift_s: f64, env: &StepEnv) -> StepOut {
     let sp = &truck.spec;
     let alpha = (env.grade_pct / 100.0).atan();
@@ -693,7 +694,7 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
         return Err(SimError::BadParam { what: "sim options", msg: format!("dt_s = {dt}: need 0 < dt <= 1 with 1/dt an integer") });
     }
     let per_s = per_s as u64;
-    if route.grade_pct.len() < 2 || route.speed_limit_mps.len() != route.grade_pct.len() || !(route.length_m > 0.0) {
+    if route.grade_pct.len() < 2 || route.speed_limit_mps.len() != route.grade_pct.len() || route.length_m.is_nan() || route.length_m <= 0.0 {
         return Err(SimError::BadCycle { msg: format!("route has {} grid points and length {} m", route.grade_pct.len(), route.length_m) });
     }
     let sp = &truck.spec;
@@ -761,7 +762,7 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
         }
         let mass = empty + payload;
         let env = env_at(s);
-        let record = t_steps % per_s == 0;
+        let record = t_steps.is_multiple_of(per_s);
         if let Some((idx, remaining)) = standing {
             if remaining <= 1e-9 {
                 if !fixed_payload {

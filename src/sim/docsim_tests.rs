@@ -170,18 +170,19 @@ fn coast_down_matches_the_integrated_equation_of_motion() {
     let dt = 0.01;
     let mut v = v0;
     let mut tt = 0.0;
-    while tt < 300.0 - 1e-9 {
+    while tt < 150.0 - 1e-9 {
         let o = step_physics(&t, m, v, f64::INFINITY, true, 0, 0.0, &env);
         assert!(o.f_service.abs() < 1e-6, "{}", o.f_service);
         assert!((o.f_inertia + o.f_roll + o.f_air).abs() < 1e-9 * o.f_roll);
         v += o.a * dt;
         tt += dt;
     }
-    // Euler's global error is O(dt): |dv/dt| <= 0.3 m/s^2, its derivative <= 0.02 m/s^3 here, so the
-    // error after 300 s is below 300 * dt * 0.02 / 2 = 0.03 m/s; 1e-2 is a tighter observed bound.
-    let want = exact(300.0);
+    // Euler's global error is O(dt): |dv/dt| <= 0.14 m/s^2 and its derivative 2 B v |a| / m* <= 1e-3
+    // m/s^3 here (A = 1746 N, B = 3.78 kg/m, m* = 30,745 kg, v <= 25 m/s), so the error after 150 s
+    // is below 150 s x dt x 1e-3 / 2 = 7.5e-4 m/s.
+    let want = exact(150.0);
     assert!(want > 5.0 && want < 20.0, "{want}");
-    assert!((v - want).abs() < 1e-2, "{v} vs {want}");
+    assert!((v - want).abs() < 1e-3, "{v} vs {want}");
 }
 
 #[test]

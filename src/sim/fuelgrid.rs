@@ -37,10 +37,10 @@ impl GridFuelMap {
             tlo = tlo.min(p[1]);
             thi = thi.max(p[1]);
         }
-        if !(rhi > rlo) {
+        if rhi <= rlo {
             rhi = rlo + 1.0;
         }
-        if !(thi > tlo) {
+        if thi <= tlo {
             thi = tlo + 1.0;
         }
         let sx = rhi - rlo;
@@ -126,7 +126,7 @@ fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
     let det = |a: [[f64; 3]; 3]| a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
     let d = det(m);
     let scale = m[0][0] * m[1][1] * m[2][2];
-    if !(d.abs() > 1e-10 * scale.abs()) || scale == 0.0 {
+    if d.is_nan() || d.abs() <= 1e-10 * scale.abs() || scale == 0.0 {
         return None;
     }
     let mut out = [0.0; 3];

@@ -173,7 +173,7 @@ impl SimRoute {
     pub fn from_mission(oc: &MissionOc, empty_mass_kg: f64) -> Result<SimRoute, RouteError> {
         let g = &oc.grid;
         let n = g.len();
-        if n < 2 || !(g.spacing_m > 0.0) {
+        if n < 2 || g.spacing_m.is_nan() || g.spacing_m <= 0.0 {
             return Err(RouteError::Grid { len: n, spacing_m: g.spacing_m });
         }
         let mut notes = Vec::new();

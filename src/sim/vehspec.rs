@@ -192,7 +192,7 @@ impl VehicleSpec {
         if m.curb_kg <= 0.0 {
             return Err(err("mass.curb_kg", "must be > 0"));
         }
-        if !(m.max_gross_kg > m.empty_kg()) {
+        if m.max_gross_kg.is_nan() || m.max_gross_kg <= m.empty_kg() {
             return Err(err("mass.max_gross_kg", format!("{} must exceed curb + body = {}", m.max_gross_kg, m.empty_kg())));
         }
         if m.reference_payload_kg > m.max_payload_kg() + 1e-6 {
@@ -233,7 +233,7 @@ impl VehicleSpec {
         if !(g.shift_down_rpm >= e.idle_rpm && g.shift_up_rpm > g.shift_down_rpm && g.shift_up_rpm <= max_rpm) {
             return Err(err("gearbox", format!("need idle {} <= shift_down_rpm {} < shift_up_rpm {} <= max full-load speed {max_rpm}", e.idle_rpm, g.shift_down_rpm, g.shift_up_rpm)));
         }
-        if !(0.0..0.9).contains(&g.torque_reserve) || !(g.min_shift_interval_s >= 0.0) {
+        if !(0.0..0.9).contains(&g.torque_reserve) || g.min_shift_interval_s.is_nan() || g.min_shift_interval_s < 0.0 {
             return Err(err("gearbox", "need 0 <= torque_reserve < 0.9 and min_shift_interval_s >= 0"));
         }
         let r = &self.retarder;
