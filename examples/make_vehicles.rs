@@ -31,6 +31,7 @@ fn main() {
     let lh = vd.join("40t_Long_Haul_Truck");
     let f = |d: &Path, n: &str| read(&d.join(n));
     let (axle40, ind40, dir40) = (f(&lh, "Axle.vtlm"), f(&lh, "Indirect_Gear.vtlm"), f(&lh, "Direct_Gear.vtlm"));
+    let vrlm40 = f(&lh, "Retarder.vrlm");
     let t40 = {
         let (a, b, c, d, e) = (f(&lh, "40t_Long_Haul_Truck.vveh"), f(&lh, "40t_Long_Haul_Truck.vgbx"), f(&lh, "40t_Long_Haul_Truck.veng"), f(&lh, "40t_Long_Haul_Truck.vmap"), f(&lh, "40t_Long_Haul_Truck.vfld"));
         from_vecto(&VectoBuild {
@@ -52,6 +53,7 @@ fn main() {
             rdyn_fallback_m: 0.4882675,
             aux_power_w: 6000.0,
             retarder_nm: 3000.0,
+            retarder_vrlm: Some(&vrlm40),
             max_gross_override_kg: None,
             notes: "Trailer: a generic 3-axle semi-trailer of 7,500 kg with 6 wheels of the tractor's 14.9 kg m^2 and the tractor's mean RRC; reference payload 19,300 kg and axle shares 20/25/55 % as VECTO's class-5 long-haul segment (recalled, not re-checked); retarder 3,000 Nm: a typical secondary retarder (assumption).",
         })
@@ -81,6 +83,7 @@ fn main() {
             rdyn_fallback_m: 0.4069297,
             aux_power_w: 4000.0,
             retarder_nm: 0.0,
+            retarder_vrlm: None,
             max_gross_override_kg: None,
             notes: "Box body 1,600 kg; reference payload 3,300 kg (about 75 % of the largest 4,450 kg, the share the 40 t truck's reference load has); axle shares 45/55 %; no retarder (the .vveh says None).",
         })
@@ -109,8 +112,9 @@ fn main() {
             rdyn_fallback_m: 0.4882675,
             aux_power_w: 6000.0,
             retarder_nm: 3000.0,
+            retarder_vrlm: Some(&vrlm40),
             max_gross_override_kg: Some(40_000.0),
-            notes: "Maximum gross combination mass 40,000 kg (the EU limit for a 5-axle combination; the .vveh's MassMax 18 t is the tractor's own rating). The folder has no loss maps (Gear_N.vtlm, Axle_4x2_Tractor.vtlm are absent): the 40 t generic truck's maps are used; no rdyn (declaration files give the tyre): 0.4882675 m, the 40 t truck's 315/70 R22.5; C_d A from `CdA`. Trailer, payload, shares and retarder as the 40 t truck.",
+            notes: "Maximum gross combination mass 40,000 kg (the EU limit for a 5-axle combination; the .vveh's MassMax 18 t is the tractor's own rating). The folder has no loss maps (Gear_N.vtlm, Axle_4x2_Tractor.vtlm are absent): the 40 t generic truck's maps are used; no rdyn (declaration files give the tyre): 0.4882675 m, the 40 t truck's 315/70 R22.5; C_d A from `CdA`. Trailer, payload, shares and retarder as the 40 t truck; its `Default.vrlm` is absent: the 40 t truck's Retarder.vrlm is used.",
         })
         .expect("class5")
     };

@@ -218,5 +218,8 @@ fn steady_80_kmh_level_against_vecto() {
     // Roll: VECTO scales each axle's RRC with its load (ISO 28580 reference load FzISO); ours is
     // constant per axle: within 2 %.
     assert!((roll - roll_v).abs() < 0.02 * roll_v);
-    assert!((o.fuel_gph - 17_869.25).abs() < 0.03 * 17_869.25, "{}", o.fuel_gph);
+    // Driveline: gearbox, axle and retarder drag from VECTO's own (linear) loss maps.
+    assert!((kw(o.p_loss) - tr_v).abs() < 0.03 * tr_v);
+    assert!((kw(o.p_engine) - 93.908).abs() < 0.01 * 93.908);
+    assert!((o.fuel_gph - 17_869.25).abs() < 0.02 * 17_869.25, "{}", o.fuel_gph);
 }

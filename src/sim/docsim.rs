@@ -29,7 +29,8 @@
 //! - `F_inertia = m* a` with `m* = m + sum J_w / r^2 + J_e (i_g i_a / r)^2` (eq. 2.6 with zero
 //!   slip, plus the engine's inertia reflected through the gear),
 //! - the wheel force `F = F_grade + F_roll + F_air + F_inertia + F_brake` comes from the driveline:
-//!   axle and gearbox each lose `c0 + c1 n_in + c2 |T_in|` on their input side, a slipping clutch
+//!   axle and gearbox each lose `c0 + c1 n_in + c2 |T_in|` on their input side, the retarder its
+//!   drag loss (`.vrlm`) on the propeller shaft, a slipping clutch
 //!   below idle speed loses `T (w_e - w_in)`; the engine gives `T_e = T_in + (P_aux + P_pto) / w_e`
 //!   (eq. 2.12) between its motoring and full-load curves. Below the motoring torque the fuel is cut
 //!   and the retarder (up to its torque) and then the service brake take the rest.
@@ -199,16 +200,18 @@ impl Truck {
         let g = &self.spec.gearbox.gears[usize::from(gear) - 1];
         let a = &self.spec.axle;
         let n_prop = rpm_k / g.ratio;
-        let fwd = |t_gin: f64| {
-            let t_prop = inv_loss_pos(g, rpm_k, t_gin) * g.ratio;
+        // The retarder's drag loss `l_ret` sits on the propeller shaft, between gearbox and axle.
+        let fwd = |t_gin: f64, l_ret: f64| {
+            let t_prop = inv_loss_pos(g, rpm_k, t_gin) * g.ratio - l_ret;
             inv_loss_pos(a, n_prop, t_prop) * a.ratio / self.spec.wheel_radius_m
         };
-        let bwd = |t_gin: f64| {
-            let t_prop = inv_loss_neg(g, rpm_k, t_gin) * g.ratio;
+        let bwd = |t_gin: f64, l_ret: f64| {
+            let t_prop = inv_loss_neg(g, rpm_k, t_gin) * g.ratio - l_ret;
             inv_loss_neg(a, n_prop, t_prop) * a.ratio / self.spec.wheel_radius_m
         };
-        let f_max = fwd(self.full_nm(rpm_e) * (1.0 - reserve) - t_extra).max(0.0);
-        let f_min = if rpm_k < self.spec.engine.idle_rpm { 0.0 } else { bwd(self.drag_nm(rpm_e) - t_extra).min(0.0) };
+        let l_ret = self.spec.retarder.drag_loss_nm(n_prop);
+        let f_max = fwd(self.full_nm(rpm_e) * (1.0 - reserve) - t_extra, l_ret).max(0.0);
+        let f_min = if rpm_k < self.spec.engine.idle_rpm { 0.0 } else { bwd(self.drag_nm(rpm_e) - t_extra, l_ret).min(0.0) };
         (f_max, f_min)
     }
 
@@ -660,7 +663,8 @@ pub fn step_physics(truck: &Truck, mass_kg: f64, v: f64, a_req: f64, neutral: bo
     let t_w = f_drive * r;
     let x_a = t_w / ax.ratio;
     let l_a = ax.loss_nm(n_prop, x_a.abs());
-    let t_prop = x_a + l_a;
+    let l_r = sp.retarder.drag_loss_nm(n_prop);
+    let t_prop = x_a + l_a + l_r;
     let x_g = t_prop / g.ratio;
     let l_g = g.loss_nm(rpm_k, x_g.abs());
     let t_gin = x_g + l_g;
@@ -668,7 +672,7 @@ pub fn step_physics(truck: &Truck, mass_kg: f64, v: f64, a_req: f64, neutral: bo
     let w_e = rpm_e * tau;
     let t_e = t_gin + p_extra / w_e;
     let slip = t_gin * (w_e - rpm_k * tau);
-    out.p_loss = l_a * n_prop * tau + l_g * rpm_k * tau + slip;
+    out.p_loss = (l_a + l_r) * n_prop * tau + l_g * rpm_k * tau + slip;
     out.a = a;
     out.gear = gear;
     out.rpm = rpm_e;

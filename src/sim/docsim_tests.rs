@@ -44,7 +44,7 @@ pub(crate) fn spec() -> VehicleSpec {
             min_shift_interval_s: 2.0,
         },
         axle: LossyRatio { ratio: 2.59, loss_const_nm: 30.0, loss_per_krpm_nm: 10.0, loss_frac: 0.015 },
-        retarder: RetarderSpec { max_torque_nm: 3000.0, full_from_rpm: 500.0 },
+        retarder: RetarderSpec { max_torque_nm: 3000.0, full_from_rpm: 500.0, drag_loss: vec![[0.0, 10.0], [1000.0, 12.0], [2000.0, 18.0]] },
         aux_power_w: 6000.0,
         driver: DriverSpec {
             vacc: vec![[0.0, 1.0, -1.0], [25.0, 1.0, -1.0], [50.0, 0.642857143, -1.0], [60.0, 0.5, -0.5], [120.0, 0.5, -0.5]],
@@ -144,7 +144,8 @@ fn constant_speed_on_constant_grade_matches_force_balance() {
     let n_e = v / 0.49 * ig * 2.59 * 60.0 / std::f64::consts::TAU;
     let n_p = n_e / ig;
     let x_a = f * 0.49 / 2.59;
-    let t_p = x_a + 30.0 + 10.0 * n_p / 1000.0 + 0.015 * x_a;
+    let l_ret = if n_p <= 1000.0 { 10.0 + 2.0 * n_p / 1000.0 } else { 12.0 + 6.0 * (n_p - 1000.0) / 1000.0 };
+    let t_p = x_a + 30.0 + 10.0 * n_p / 1000.0 + 0.015 * x_a + l_ret;
     let x_g = t_p / ig;
     let t_in = x_g + 6.0 + 2.0 * n_e / 1000.0 + 0.02 * x_g;
     let t_e = t_in + 6000.0 / (n_e * std::f64::consts::TAU / 60.0);

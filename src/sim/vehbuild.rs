@@ -122,6 +122,8 @@ pub struct VectoBuild<'a> {
     pub aux_power_w: f64,
     /// Retarder torque, Nm (0: none).
     pub retarder_nm: f64,
+    /// Retarder drag-loss map (`.vrlm` text), if any.
+    pub retarder_vrlm: Option<&'a str>,
     /// Maximum gross combination mass when the `.vveh`'s `MassMax` is the tractor's own rating, kg.
     pub max_gross_override_kg: Option<f64>,
     /// Extra text for `source` (assumptions specific to this vehicle).
@@ -180,7 +182,7 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
     let max_rpm = fld.last().map_or(0.0, |r| r[0]);
     let reserve = num(&gbx, "TqReserve", ".vgbx").unwrap_or(20.0) / 100.0;
     let source = format!(
-        "{origin}. From the files: curb mass, maximum mass, C_d A, dynamic radius, per-axle RRC and wheel inertia (per wheel, x4 for twin tyres), axle and gear ratios, loss maps (fitted as c0 + c1 n/1000 + c2 |T|: {rms_txt}), engine idle speed, inertia, full-load/motoring curve, fuel map, the .vacc driver limits. Assumed: body/trailer {body} kg, reference payload {pl} kg, axle load shares {shares:?}, auxiliary power {aux} W, retarder {ret} Nm, shift band idle + 22 %..90 % of the idle-to-max speed range (as the sample generator), torque reserve {res}, 2 s between shifts. {notes}",
+        "{origin}. From the files: curb mass, maximum mass, C_d A, dynamic radius, per-axle RRC and wheel inertia (per wheel, x4 for twin tyres), axle and gear ratios, loss maps (fitted as c0 + c1 n/1000 + c2 |T|: {rms_txt}), the retarder's drag-loss map where the vehicle has one, engine idle speed, inertia, full-load/motoring curve, fuel map, the .vacc driver limits. Assumed: body/trailer {body} kg, reference payload {pl} kg, axle load shares {shares:?}, auxiliary power {aux} W, retarder {ret} Nm, shift band idle + 22 %..90 % of the idle-to-max speed range (as the sample generator), torque reserve {res}, 2 s between shifts. {notes}",
         origin = b.origin,
         body = b.body_kg,
         pl = b.reference_payload_kg,
@@ -200,7 +202,14 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
         engine: EngineSpec { idle_rpm: idle, inertia_kgm2: num(&eng, "Inertia", ".veng")?, full_load: fld, fuel_map: map },
         gearbox: GearboxSpec { gears: gear_specs, shift_down_rpm: idle + 0.22 * (max_rpm - idle), shift_up_rpm: idle + 0.90 * (max_rpm - idle), torque_reserve: reserve, min_shift_interval_s: 2.0 },
         axle,
-        retarder: RetarderSpec { max_torque_nm: b.retarder_nm, full_from_rpm: 500.0 },
+        retarder: RetarderSpec {
+            max_torque_nm: b.retarder_nm,
+            full_from_rpm: 500.0,
+            drag_loss: match b.retarder_vrlm {
+                Some(t) => parse_numeric_csv(t, "retarder loss map (.vrlm)", 2)?.into_iter().map(|r| [r[0], r[1]]).collect(),
+                None => Vec::new(),
+            },
+        },
         aux_power_w: b.aux_power_w,
         driver: default_driver(&vacc),
     })
@@ -326,7 +335,7 @@ pub fn from_fastsim(yaml: &str, template: &VehicleSpec) -> Result<VehicleSpec, S
         engine: EngineSpec { idle_rpm: idle, inertia_kgm2: template.engine.inertia_kgm2 * k, full_load: fld, fuel_map: map },
         gearbox: gb,
         axle: LossyRatio { ratio: template.axle.ratio, loss_const_nm: 0.0, loss_per_krpm_nm: 0.0, loss_frac: 0.0 },
-        retarder: template.retarder,
+        retarder: RetarderSpec { drag_loss: Vec::new(), ..template.retarder.clone() },
         aux_power_w: get("aux_kw")? * 1000.0,
         driver: template.driver.clone(),
     })

@@ -131,13 +131,37 @@ pub struct GearboxSpec {
 }
 
 /// Retarder on the propeller shaft (gearbox output).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RetarderSpec {
     /// Largest braking torque, Nm (0: none).
     pub max_torque_nm: f64,
     /// Propeller-shaft speed from which the full torque is available, rpm (linear from 0 below).
     pub full_from_rpm: f64,
+    /// Drag loss when not braking: rows `[propeller-shaft rpm, loss torque Nm]` (VECTO `.vrlm`);
+    /// empty: none.
+    #[serde(default)]
+    pub drag_loss: Vec<[f64; 2]>,
+}
+
+impl RetarderSpec {
+    /// Drag loss torque at propeller-shaft speed `n_rpm`, Nm (linear in the table, clamped).
+    #[inline]
+    pub fn drag_loss_nm(&self, n_rpm: f64) -> f64 {
+        let t = &self.drag_loss;
+        if t.is_empty() {
+            return 0.0;
+        }
+        if n_rpm <= t[0][0] {
+            return t[0][1];
+        }
+        for w in t.windows(2) {
+            if n_rpm <= w[1][0] {
+                return w[0][1] + (w[1][1] - w[0][1]) * (n_rpm - w[0][0]) / (w[1][0] - w[0][0]);
+            }
+        }
+        t[t.len() - 1][1]
+    }
 }
 
 /// Driver limits of the operational part.
@@ -238,7 +262,12 @@ impl VehicleSpec {
         }
         let r = &self.retarder;
         if !(r.max_torque_nm.is_finite() && r.max_torque_nm >= 0.0 && r.full_from_rpm.is_finite() && r.full_from_rpm > 0.0) {
-            return Err(err("retarder", format!("{r:?}: need max_torque_nm >= 0, full_from_rpm > 0")));
+            return Err(err("retarder", format!("max_torque_nm {}, full_from_rpm {}: need max_torque_nm >= 0, full_from_rpm > 0", r.max_torque_nm, r.full_from_rpm)));
+        }
+        for (i, w) in r.drag_loss.iter().enumerate() {
+            if !(w[0].is_finite() && w[1].is_finite() && w[1] >= 0.0) || (i > 0 && w[0] <= r.drag_loss[i - 1][0]) {
+                return Err(err(format!("retarder.drag_loss[{i}]"), format!("{w:?}: speeds must increase, loss >= 0")));
+            }
         }
         let d = &self.driver;
         if d.vacc.is_empty() {
