@@ -9,31 +9,52 @@ use opcycle::sim::vehspec::VehicleSpec;
 use std::path::{Path, PathBuf};
 
 fn read(p: &Path) -> String {
-    let b = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e} (set OPCYCLE_SHARED)", p.display()));
+    let b =
+        std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e} (set OPCYCLE_SHARED)", p.display()));
     String::from_utf8_lossy(&b).into_owned()
 }
 
 fn write(out: &Path, v: &VehicleSpec) {
     v.validate().unwrap_or_else(|e| panic!("{}: {e}", v.name));
     let body = toml::to_string(v).expect("serialise");
-    let text = format!("# Vehicle for `opcycle sim`, written by `cargo run --release --example make_vehicles`.\n# Do not edit by hand: change the builder (src/sim/vehbuild.rs) and rerun.\n{body}");
+    let text = format!(
+        "# Vehicle for `opcycle sim`, written by `cargo run --release --example make_vehicles`.\n# Do not edit by hand: change the builder (src/sim/vehbuild.rs) and rerun.\n{body}"
+    );
     let p = out.join(format!("{}.toml", v.name));
     std::fs::write(&p, text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     println!("wrote {}", p.display());
 }
 
 fn main() {
-    let shared = PathBuf::from(std::env::var("OPCYCLE_SHARED").unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared").into()));
-    let out = std::env::args().nth(1).map(PathBuf::from).unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/vehicles")));
+    let shared = PathBuf::from(
+        std::env::var("OPCYCLE_SHARED")
+            .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared").into()),
+    );
+    let out = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/vehicles"))
+        });
     std::fs::create_dir_all(&out).expect("create out dir");
     let vd = shared.join("data/vecto/vehicles");
     let vacc = read(&vd.join("Truck.vacc"));
     let lh = vd.join("40t_Long_Haul_Truck");
     let f = |d: &Path, n: &str| read(&d.join(n));
-    let (axle40, ind40, dir40) = (f(&lh, "Axle.vtlm"), f(&lh, "Indirect_Gear.vtlm"), f(&lh, "Direct_Gear.vtlm"));
+    let (axle40, ind40, dir40) = (
+        f(&lh, "Axle.vtlm"),
+        f(&lh, "Indirect_Gear.vtlm"),
+        f(&lh, "Direct_Gear.vtlm"),
+    );
     let vrlm40 = f(&lh, "Retarder.vrlm");
     let t40 = {
-        let (a, b, c, d, e) = (f(&lh, "40t_Long_Haul_Truck.vveh"), f(&lh, "40t_Long_Haul_Truck.vgbx"), f(&lh, "40t_Long_Haul_Truck.veng"), f(&lh, "40t_Long_Haul_Truck.vmap"), f(&lh, "40t_Long_Haul_Truck.vfld"));
+        let (a, b, c, d, e) = (
+            f(&lh, "40t_Long_Haul_Truck.vveh"),
+            f(&lh, "40t_Long_Haul_Truck.vgbx"),
+            f(&lh, "40t_Long_Haul_Truck.veng"),
+            f(&lh, "40t_Long_Haul_Truck.vmap"),
+            f(&lh, "40t_Long_Haul_Truck.vfld"),
+        );
         from_vecto(&VectoBuild {
             name: "vecto_40t_long_haul",
             origin: "VECTO generic 40 t long-haul truck (European Commission, EUPL-1.1; CLIMA-VECTO/vecto-sim generic vehicles, ../shared/data/vecto/vehicles/40t_Long_Haul_Truck)",
@@ -62,8 +83,18 @@ fn main() {
     write(&out, &t40);
     let dt = vd.join("12t_Delivery_Truck");
     let t12 = {
-        let (a, b, c, d, e) = (f(&dt, "12t_Delivery_Truck.vveh"), f(&dt, "12t_Delivery_Truck.vgbx"), f(&dt, "12t_Delivery_Truck.veng"), f(&dt, "12t_Delivery_Truck.vmap"), f(&dt, "12t_Delivery_Truck.vfld"));
-        let (ax, ind, dir) = (f(&dt, "Axle.vtlm"), f(&dt, "Indirect_Gear.vtlm"), f(&dt, "Direct_Gear.vtlm"));
+        let (a, b, c, d, e) = (
+            f(&dt, "12t_Delivery_Truck.vveh"),
+            f(&dt, "12t_Delivery_Truck.vgbx"),
+            f(&dt, "12t_Delivery_Truck.veng"),
+            f(&dt, "12t_Delivery_Truck.vmap"),
+            f(&dt, "12t_Delivery_Truck.vfld"),
+        );
+        let (ax, ind, dir) = (
+            f(&dt, "Axle.vtlm"),
+            f(&dt, "Indirect_Gear.vtlm"),
+            f(&dt, "Direct_Gear.vtlm"),
+        );
         from_vecto(&VectoBuild {
             name: "vecto_12t_delivery",
             origin: "VECTO generic 12 t delivery truck (European Commission, EUPL-1.1; ../shared/data/vecto/vehicles/12t_Delivery_Truck)",
@@ -92,7 +123,13 @@ fn main() {
     write(&out, &t12);
     let c5 = vd.join("Class5_Tractor_4x2");
     let tc5 = {
-        let (a, b, c, d, e) = (f(&c5, "Class5_Tractor.vveh"), f(&c5, "AMT_12.vgbx"), f(&c5, "Engine_325kW_12.7l.veng"), f(&c5, "325kW.vmap"), f(&c5, "325kW.vfld"));
+        let (a, b, c, d, e) = (
+            f(&c5, "Class5_Tractor.vveh"),
+            f(&c5, "AMT_12.vgbx"),
+            f(&c5, "Engine_325kW_12.7l.veng"),
+            f(&c5, "325kW.vmap"),
+            f(&c5, "325kW.vfld"),
+        );
         from_vecto(&VectoBuild {
             name: "vecto_class5_tractor",
             origin: "VECTO declaration-mode Class-5 4x2 tractor with the 325 kW 12.7 l engine and a 12-speed AMT (European Commission, EUPL-1.1; ../shared/data/vecto/vehicles/Class5_Tractor_4x2)",
@@ -123,7 +160,30 @@ fn main() {
     write(&out, &from_fastsim(&fs, &t40).expect("fastsim"));
     // The engine pair (case study: FH16 750 vs FH13 540). Volvo's published ratings: D16 750 hp,
     // 3,550 Nm; D13 540 hp, 2,600 Nm. The generic engine peaks at 2,300 Nm.
-    let t_max = t40.engine.full_load.iter().map(|r| r[1]).fold(0.0, f64::max);
-    write(&out, &scale_engine(&t40, "pair_large_engine_3550nm", 3550.0 / t_max, 250.0, "Larger engine of the pair (like the FH16 750: 3,550 Nm); +250 kg curb mass is an assumed extra mass of the 16 l engine."));
-    write(&out, &scale_engine(&t40, "pair_small_engine_2600nm", 2600.0 / t_max, 0.0, "Smaller engine of the pair (like the FH13 540: 2,600 Nm)."));
+    let t_max = t40
+        .engine
+        .full_load
+        .iter()
+        .map(|r| r[1])
+        .fold(0.0, f64::max);
+    write(
+        &out,
+        &scale_engine(
+            &t40,
+            "pair_large_engine_3550nm",
+            3550.0 / t_max,
+            250.0,
+            "Larger engine of the pair (like the FH16 750: 3,550 Nm); +250 kg curb mass is an assumed extra mass of the 16 l engine.",
+        ),
+    );
+    write(
+        &out,
+        &scale_engine(
+            &t40,
+            "pair_small_engine_2600nm",
+            2600.0 / t_max,
+            0.0,
+            "Smaller engine of the pair (like the FH13 540: 2,600 Nm).",
+        ),
+    );
 }

@@ -9,6 +9,8 @@
 //! - `fuel-summary.{csv,parquet}`: per vehicle n, mean, sd and quantiles of l/100 km and kg CO2;
 //! - `fuel-histogram.{csv,parquet}`: per vehicle the counts of l/100 km on bins shared by all vehicles
 //!   (Fig. 3.4);
+//! - `fuel-distribution.mcap`: the same distributions as MCAP (one message per run per vehicle, and
+//!   the statistics and histogram as metadata);
 //! - `sim-report.json`: every run with `l_per_100km`, `kg_co2`, `trip_time_s`, `distance_km`, or its error.
 //!
 //! A dOC that cannot be read or driven (e.g. a grade the truck cannot climb) is one failed line;
@@ -84,9 +86,13 @@ pub enum SimRunError {
 
 /// Reads, parses and validates one vehicle TOML; errors name the file and the field or point.
 pub fn load_vehicle(path: &Path) -> Result<Truck, SimRunError> {
-    let err = |detail: String| SimRunError::Vehicle { path: path.to_path_buf(), detail };
+    let err = |detail: String| SimRunError::Vehicle {
+        path: path.to_path_buf(),
+        detail,
+    };
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-    let spec: VehicleSpec = toml::from_str(&text).map_err(|e| err(format!("invalid vehicle TOML: {e}")))?;
+    let spec: VehicleSpec =
+        toml::from_str(&text).map_err(|e| err(format!("invalid vehicle TOML: {e}")))?;
     Truck::new(&spec).map_err(|e| err(e.to_string()))
 }
 
@@ -147,21 +153,49 @@ pub fn quantile_sorted(x: &[f64], q: f64) -> f64 {
 
 /// Distributions of every vehicle over shared bins `edges` (n_bins + 1 edges from the overall
 /// minimum to maximum; a value equal to the top edge goes into the last bin).
-pub fn distributions(lines: &[RunLine], vehicles: &[String], cfg: &SimConfig) -> (Vec<Distribution>, Vec<f64>) {
+pub fn distributions(
+    lines: &[RunLine],
+    vehicles: &[String],
+    cfg: &SimConfig,
+) -> (Vec<Distribution>, Vec<f64>) {
     let all: Vec<f64> = lines.iter().filter_map(|l| l.l_per_100km).collect();
     let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let nb = cfg.histogram_bins;
-    let (lo, hi) = if all.is_empty() { (0.0, 1.0) } else if hi > lo { (lo, hi) } else { (lo - 0.5, hi + 0.5) };
-    let edges: Vec<f64> = (0..=nb).map(|k| lo + (hi - lo) * k as f64 / nb as f64).collect();
+    let (lo, hi) = if all.is_empty() {
+        (0.0, 1.0)
+    } else if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 0.5, hi + 0.5)
+    };
+    let edges: Vec<f64> = (0..=nb)
+        .map(|k| lo + (hi - lo) * k as f64 / nb as f64)
+        .collect();
     let mut out = Vec::new();
     for v in vehicles {
-        let mut x: Vec<f64> = lines.iter().filter(|l| &l.vehicle == v).filter_map(|l| l.l_per_100km).collect();
-        let co2: Vec<f64> = lines.iter().filter(|l| &l.vehicle == v).filter_map(|l| l.kg_co2).collect();
+        let mut x: Vec<f64> = lines
+            .iter()
+            .filter(|l| &l.vehicle == v)
+            .filter_map(|l| l.l_per_100km)
+            .collect();
+        let co2: Vec<f64> = lines
+            .iter()
+            .filter(|l| &l.vehicle == v)
+            .filter_map(|l| l.kg_co2)
+            .collect();
         x.sort_by(f64::total_cmp);
         let n = x.len();
-        let mean = if n > 0 { x.iter().sum::<f64>() / n as f64 } else { f64::NAN };
-        let sd = if n > 1 { (x.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt() } else { f64::NAN };
+        let mean = if n > 0 {
+            x.iter().sum::<f64>() / n as f64
+        } else {
+            f64::NAN
+        };
+        let sd = if n > 1 {
+            (x.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            f64::NAN
+        };
         let mut hist = vec![0usize; nb];
         for a in &x {
             let k = (((a - lo) / (hi - lo)) * nb as f64).floor() as usize;
@@ -172,8 +206,16 @@ pub fn distributions(lines: &[RunLine], vehicles: &[String], cfg: &SimConfig) ->
             n,
             mean_l_per_100km: mean,
             sd_l_per_100km: sd,
-            quantiles_l_per_100km: cfg.quantiles.iter().map(|&q| (q, quantile_sorted(&x, q))).collect(),
-            mean_kg_co2: if co2.is_empty() { f64::NAN } else { co2.iter().sum::<f64>() / co2.len() as f64 },
+            quantiles_l_per_100km: cfg
+                .quantiles
+                .iter()
+                .map(|&q| (q, quantile_sorted(&x, q)))
+                .collect(),
+            mean_kg_co2: if co2.is_empty() {
+                f64::NAN
+            } else {
+                co2.iter().sum::<f64>() / co2.len() as f64
+            },
             histogram: hist,
         });
     }
@@ -196,14 +238,21 @@ const FIELDS: [Field; 18] = [
     ("power_inertia_w", |r| r.p_inertia_w),
     ("power_brake_w", |r| r.p_brake_w),
     ("fuel_rate_gph", |r| r.fuel_gph),
-    ("fuel_rate_lph", |r| r.fuel_gph / 1000.0 / super::vehicle::DIESEL_DENSITY_KG_PER_L),
+    ("fuel_rate_lph", |r| {
+        r.fuel_gph / 1000.0 / super::vehicle::DIESEL_DENSITY_KG_PER_L
+    }),
     ("fuel_cumulative_g", |r| r.fuel_cum_g),
     ("distance_m", |r| r.s_m),
     ("payload_kg", |r| r.payload_kg),
     ("grade_pct", |r| r.grade_pct),
 ];
 
-fn summary_metadata(doc: &Path, truck: &Truck, res: &SimResult, notes: &[String]) -> BTreeMap<String, String> {
+fn summary_metadata(
+    doc: &Path,
+    truck: &Truck,
+    res: &SimResult,
+    notes: &[String],
+) -> BTreeMap<String, String> {
     let s = &res.summary;
     let e = &s.energy;
     let mut m = BTreeMap::new();
@@ -214,7 +263,10 @@ fn summary_metadata(doc: &Path, truck: &Truck, res: &SimResult, notes: &[String]
     put("vehicle", truck.spec.name.clone());
     put("l_per_100km", format!("{}", s.l_per_100km));
     put("kg_co2", format!("{}", s.kg_co2));
-    put("co2_kg_per_kg_fuel", format!("{}", super::docsim::CO2_KG_PER_KG_DIESEL));
+    put(
+        "co2_kg_per_kg_fuel",
+        format!("{}", super::docsim::CO2_KG_PER_KG_DIESEL),
+    );
     put("fuel_l", format!("{}", s.fuel_l));
     put("trip_time_s", format!("{}", s.trip_time_s));
     put("standing_s", format!("{}", s.standing_s));
@@ -241,19 +293,44 @@ fn summary_metadata(doc: &Path, truck: &Truck, res: &SimResult, notes: &[String]
         put(&format!("energy_{k}_mj"), format!("{}", v / 1e6));
     }
     put("energy_balance_residual_j", format!("{}", e.residual_j()));
-    let legend: Vec<String> = [Limit::Legal, Limit::Curve, Limit::Traffic, Limit::Event, Limit::Stop, Limit::Preview].iter().map(|l| format!("{}={}", *l as u8, l.name())).collect();
-    put("desired_speed_limit_codes", format!("{}, 6=standing", legend.join(", ")));
+    let legend: Vec<String> = [
+        Limit::Legal,
+        Limit::Curve,
+        Limit::Traffic,
+        Limit::Event,
+        Limit::Stop,
+        Limit::Preview,
+    ]
+    .iter()
+    .map(|l| format!("{}={}", *l as u8, l.name()))
+    .collect();
+    put(
+        "desired_speed_limit_codes",
+        format!("{}, 6=standing", legend.join(", ")),
+    );
     put("notes", notes.join("\n"));
     m
 }
 
-fn write_run_mcap(dest: &Path, doc: &Path, oc: &MissionOc, route: &SimRoute, truck: &Truck, res: &SimResult, notes: &[String]) -> Result<(), McapIoError> {
+fn write_run_mcap(
+    dest: &Path,
+    doc: &Path,
+    oc: &MissionOc,
+    route: &SimRoute,
+    truck: &Truck,
+    res: &SimResult,
+    notes: &[String],
+) -> Result<(), McapIoError> {
     let mut out = OutMcap::create(dest, OutOptions::default())?;
     let mut chans = Vec::with_capacity(FIELDS.len());
     for (name, _) in FIELDS.iter() {
         chans.push(out.ros2_channel(&format!("/sim/{name}"), "std_msgs/msg/Float64MultiArray")?);
     }
-    let pos = if route.latlon.is_empty() { None } else { Some(out.ros2_channel("/sim/position", "sensor_msgs/msg/NavSatFix")?) };
+    let pos = if route.latlon.is_empty() {
+        None
+    } else {
+        Some(out.ros2_channel("/sim/position", "sensor_msgs/msg/NavSatFix")?)
+    };
     let log = out.ros2_channel("/sim/log", "rcl_interfaces/msg/Log")?;
     let t0 = oc.summary.start_ns;
     for r in &res.trace {
@@ -266,22 +343,47 @@ fn write_run_mcap(dest: &Path, doc: &Path, oc: &MissionOc, route: &SimRoute, tru
             let i = (x as usize).min(route.latlon.len() - 1);
             let j = (i + 1).min(route.latlon.len() - 1);
             let w = x - i as f64;
-            let (la, lo) = (route.latlon[i][0] + (route.latlon[j][0] - route.latlon[i][0]) * w, route.latlon[i][1] + (route.latlon[j][1] - route.latlon[i][1]) * w);
-            let fix = GnssFix { t_ns, lat_deg: la, lon_deg: lo, alt_m: f64::NAN, valid: true, horiz_std_m: f64::NAN };
+            let (la, lo) = (
+                route.latlon[i][0] + (route.latlon[j][0] - route.latlon[i][0]) * w,
+                route.latlon[i][1] + (route.latlon[j][1] - route.latlon[i][1]) * w,
+            );
+            let fix = GnssFix {
+                t_ns,
+                lat_deg: la,
+                lon_deg: lo,
+                alt_m: f64::NAN,
+                valid: true,
+                horiz_std_m: f64::NAN,
+            };
             out.write(p, t_ns, &ros2::encode_nav_sat_fix(&fix, "sim"))?;
         }
     }
     let s = &res.summary;
     let end = t0 + (s.trip_time_s * 1e9).round() as u64;
-    let line = format!("{} on {}: {:.2} l/100km, {:.1} kg CO2, {:.1} km in {:.0} s", truck.spec.name, doc.display(), s.l_per_100km, s.kg_co2, s.distance_m / 1000.0, s.trip_time_s);
-    out.write(log, end, &ros2::encode_log(end, LogLevel::Info, "opcycle.sim", &line))?;
+    let line = format!(
+        "{} on {}: {:.2} l/100km, {:.1} kg CO2, {:.1} km in {:.0} s",
+        truck.spec.name,
+        doc.display(),
+        s.l_per_100km,
+        s.kg_co2,
+        s.distance_m / 1000.0,
+        s.trip_time_s
+    );
+    out.write(
+        log,
+        end,
+        &ros2::encode_log(end, LogLevel::Info, "opcycle.sim", &line),
+    )?;
     out.metadata("opcycle.sim", summary_metadata(doc, truck, res, notes))?;
     out.finish()?;
     Ok(())
 }
 
 fn stem(p: &Path) -> String {
-    let n = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let n = p
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     n.strip_suffix(".oc.mcap").map(str::to_string).unwrap_or(n)
 }
 
@@ -291,27 +393,60 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
     if let Some(p) = args.payload_kg
         && !(p.is_finite() && p >= 0.0)
     {
-        return Err(SimRunError::Argument(format!("--payload-kg {p}: must be >= 0")));
+        return Err(SimRunError::Argument(format!(
+            "--payload-kg {p}: must be >= 0"
+        )));
     }
-    let trucks: Vec<Truck> = args.vehicle.iter().map(|p| load_vehicle(p)).collect::<Result<_, _>>()?;
+    let trucks: Vec<Truck> = args
+        .vehicle
+        .iter()
+        .map(|p| load_vehicle(p))
+        .collect::<Result<_, _>>()?;
     let mut names: Vec<String> = trucks.iter().map(|t| t.spec.name.clone()).collect();
     {
         let mut sorted = names.clone();
         sorted.sort();
         if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
-            return Err(SimRunError::Argument(format!("two vehicle files are named {:?}: names must differ", w[0])));
+            return Err(SimRunError::Argument(format!(
+                "two vehicle files are named {:?}: names must differ",
+                w[0]
+            )));
         }
     }
-    if let (Some(p), Some(t)) = (args.payload_kg, trucks.iter().find(|t| args.payload_kg.is_some_and(|p| p > t.spec.mass.max_payload_kg() + 1e-6))) {
-        return Err(SimRunError::Argument(format!("--payload-kg {p} exceeds {}'s largest payload {} kg", t.spec.name, t.spec.mass.max_payload_kg())));
+    if let (Some(p), Some(t)) = (
+        args.payload_kg,
+        trucks.iter().find(|t| {
+            args.payload_kg
+                .is_some_and(|p| p > t.spec.mass.max_payload_kg() + 1e-6)
+        }),
+    ) {
+        return Err(SimRunError::Argument(format!(
+            "--payload-kg {p} exceeds {}'s largest payload {} kg",
+            t.spec.name,
+            t.spec.mass.max_payload_kg()
+        )));
     }
-    let found = crate::inputs::discover(&args.inputs, ".oc.mcap").map_err(|e| SimRunError::Input { path: args.inputs.first().cloned().unwrap_or_default(), detail: e.to_string() })?;
+    let found =
+        crate::inputs::discover(&args.inputs, ".oc.mcap").map_err(|e| SimRunError::Input {
+            path: args.inputs.first().cloned().unwrap_or_default(),
+            detail: e.to_string(),
+        })?;
     let docs: Vec<PathBuf> = found.into_iter().map(|(p, _)| p).collect();
     if docs.is_empty() {
-        return Err(SimRunError::Input { path: args.inputs.first().cloned().unwrap_or_default(), detail: "no *.oc.mcap files".into() });
+        return Err(SimRunError::Input {
+            path: args.inputs.first().cloned().unwrap_or_default(),
+            detail: "no *.oc.mcap files".into(),
+        });
     }
-    let read: Vec<Result<MissionOc, String>> = docs.par_iter().map(|p| contract::read_mission(p).map_err(|e| e.to_string())).collect();
-    let opts = SimOptions { dt_s: cfg.dt_s, payload_kg: args.payload_kg, profile_step_m: cfg.profile_step_m };
+    let read: Vec<Result<MissionOc, String>> = docs
+        .par_iter()
+        .map(|p| contract::read_mission(p).map_err(|e| e.to_string()))
+        .collect();
+    let opts = SimOptions {
+        dt_s: cfg.dt_s,
+        payload_kg: args.payload_kg,
+        profile_step_m: cfg.profile_step_m,
+    };
     // Run MCAP names: <vehicle>/<stem>.sim.mcap; a repeated stem (two folders) gets its index.
     let mut seen: BTreeMap<String, usize> = BTreeMap::new();
     let stems: Vec<String> = docs
@@ -324,13 +459,26 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
             if *c > 1 { format!("{s}.{k}") } else { s }
         })
         .collect();
-    let jobs: Vec<(usize, usize)> = (0..docs.len()).flat_map(|d| (0..trucks.len()).map(move |v| (d, v))).collect();
+    let jobs: Vec<(usize, usize)> = (0..docs.len())
+        .flat_map(|d| (0..trucks.len()).map(move |v| (d, v)))
+        .collect();
     let lines: Vec<RunLine> = jobs
         .par_iter()
         .map(|&(d, v)| {
             let truck = &trucks[v];
             let doc = &docs[d];
-            let mut line = RunLine { doc: doc.display().to_string(), vehicle: truck.spec.name.clone(), mcap: None, l_per_100km: None, kg_co2: None, trip_time_s: None, distance_km: None, summary: None, notes: vec![], error: None };
+            let mut line = RunLine {
+                doc: doc.display().to_string(),
+                vehicle: truck.spec.name.clone(),
+                mcap: None,
+                l_per_100km: None,
+                kg_co2: None,
+                trip_time_s: None,
+                distance_km: None,
+                summary: None,
+                notes: vec![],
+                error: None,
+            };
             let oc = match &read[d] {
                 Ok(oc) => oc,
                 Err(e) => {
@@ -355,7 +503,10 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
                     line.distance_km = Some(s.distance_m / 1000.0);
                     line.summary = Some(s.clone());
                     if cfg.write_run_mcap {
-                        let dest = args.out.join(&truck.spec.name).join(format!("{}.sim.mcap", stems[d]));
+                        let dest = args
+                            .out
+                            .join(&truck.spec.name)
+                            .join(format!("{}.sim.mcap", stems[d]));
                         match write_run_mcap(&dest, doc, oc, &route, truck, &res, &route.notes) {
                             Ok(()) => line.mcap = Some(dest.display().to_string()),
                             Err(e) => line.error = Some(format!("{}: {e}", dest.display())),
@@ -369,7 +520,15 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
         .collect();
     for l in &lines {
         match (&l.error, l.l_per_100km) {
-            (None, Some(f)) => println!("ok   {} x {}: {:.2} l/100km, {:.1} kg CO2, {:.2} km in {:.0} s", l.vehicle, l.doc, f, l.kg_co2.unwrap_or(f64::NAN), l.distance_km.unwrap_or(f64::NAN), l.trip_time_s.unwrap_or(f64::NAN)),
+            (None, Some(f)) => println!(
+                "ok   {} x {}: {:.2} l/100km, {:.1} kg CO2, {:.2} km in {:.0} s",
+                l.vehicle,
+                l.doc,
+                f,
+                l.kg_co2.unwrap_or(f64::NAN),
+                l.distance_km.unwrap_or(f64::NAN),
+                l.trip_time_s.unwrap_or(f64::NAN)
+            ),
             (Some(e), _) => println!("FAIL {} x {}: {e}", l.vehicle, l.doc),
             _ => {}
         }
@@ -377,6 +536,11 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
     names.dedup();
     let (dists, edges) = distributions(&lines, &names, cfg);
     write_tables(&args.out, &dists, &edges, cfg)?;
+    let dm = args.out.join("fuel-distribution.mcap");
+    write_distribution_mcap(&dm, &lines, &dists, &edges).map_err(|e| SimRunError::Write {
+        path: dm.clone(),
+        detail: e.to_string(),
+    })?;
     let report = serde_json::json!({
         "co2_kg_per_kg_fuel": super::docsim::CO2_KG_PER_KG_DIESEL,
         "diesel_density_kg_per_l": super::vehicle::DIESEL_DENSITY_KG_PER_L,
@@ -387,26 +551,126 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
         "runs": lines,
     });
     let rp = args.out.join("sim-report.json");
-    crate::atomic::write_json(&rp, &report).map_err(|e| SimRunError::Write { path: rp.clone(), detail: e.to_string() })?;
+    crate::atomic::write_json(&rp, &report).map_err(|e| SimRunError::Write {
+        path: rp.clone(),
+        detail: e.to_string(),
+    })?;
     for d in &dists {
-        println!("{}: {} runs, mean {:.2} l/100km, sd {:.2}", d.vehicle, d.n, d.mean_l_per_100km, d.sd_l_per_100km);
+        println!(
+            "{}: {} runs, mean {:.2} l/100km, sd {:.2}",
+            d.vehicle, d.n, d.mean_l_per_100km, d.sd_l_per_100km
+        );
     }
     println!("wrote {}", rp.display());
-    Ok(Outcome::from_all_ok(lines.iter().all(|l| l.error.is_none())))
+    Ok(Outcome::from_all_ok(
+        lines.iter().all(|l| l.error.is_none()),
+    ))
 }
 
-fn write_tables(out: &Path, dists: &[Distribution], edges: &[f64], cfg: &SimConfig) -> Result<(), SimRunError> {
-    let werr = |p: &Path, e: String| SimRunError::Write { path: p.to_path_buf(), detail: e };
+/// `fuel-distribution.mcap`: per vehicle a topic `/sim/fuel_l_per_100km/<vehicle>` with one message
+/// per successful run (log time = the run's index in `sim-report.json`, in seconds, so Rerun plots
+/// the runs side by side) and a metadata record `opcycle.sim.distribution.<vehicle>` with the
+/// statistics, the shared bin edges and the counts.
+fn write_distribution_mcap(
+    dest: &Path,
+    lines: &[RunLine],
+    dists: &[Distribution],
+    edges: &[f64],
+) -> Result<(), McapIoError> {
+    let mut out = OutMcap::create(dest, OutOptions::default())?;
+    let join = |v: &mut dyn Iterator<Item = String>| v.collect::<Vec<_>>().join(",");
+    for d in dists {
+        let c = out.ros2_channel(
+            &format!("/sim/fuel_l_per_100km/{}", d.vehicle),
+            "std_msgs/msg/Float64MultiArray",
+        )?;
+        for (k, l) in lines
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.vehicle == d.vehicle)
+        {
+            if let Some(f) = l.l_per_100km {
+                out.write(c, k as u64 * 1_000_000_000, &ros2::encode_f64_array(&[f]))?;
+            }
+        }
+        let mut m = BTreeMap::new();
+        m.insert("n".to_string(), d.n.to_string());
+        m.insert(
+            "mean_l_per_100km".to_string(),
+            format!("{}", d.mean_l_per_100km),
+        );
+        m.insert(
+            "sd_l_per_100km".to_string(),
+            format!("{}", d.sd_l_per_100km),
+        );
+        m.insert("mean_kg_co2".to_string(), format!("{}", d.mean_kg_co2));
+        for (q, v) in &d.quantiles_l_per_100km {
+            m.insert(
+                format!("q{:02}_l_per_100km", (q * 100.0).round() as i64),
+                format!("{v}"),
+            );
+        }
+        m.insert(
+            "histogram_edges_l_per_100km".to_string(),
+            join(&mut edges.iter().map(|e| format!("{e}"))),
+        );
+        m.insert(
+            "histogram_counts".to_string(),
+            join(&mut d.histogram.iter().map(|c| c.to_string())),
+        );
+        out.metadata(&format!("opcycle.sim.distribution.{}", d.vehicle), m)?;
+    }
+    out.finish()?;
+    Ok(())
+}
+
+fn write_tables(
+    out: &Path,
+    dists: &[Distribution],
+    edges: &[f64],
+    cfg: &SimConfig,
+) -> Result<(), SimRunError> {
+    let werr = |p: &Path, e: String| SimRunError::Write {
+        path: p.to_path_buf(),
+        detail: e,
+    };
     let opt = |x: f64| if x.is_finite() { Some(x) } else { None };
     let mut cols = vec![
-        Column::new("vehicle".into(), dists.iter().map(|d| d.vehicle.clone()).collect::<Vec<_>>()),
-        Column::new("n".into(), dists.iter().map(|d| d.n as u64).collect::<Vec<_>>()),
-        Column::new("mean_l_per_100km".into(), dists.iter().map(|d| opt(d.mean_l_per_100km)).collect::<Vec<_>>()),
-        Column::new("sd_l_per_100km".into(), dists.iter().map(|d| opt(d.sd_l_per_100km)).collect::<Vec<_>>()),
-        Column::new("mean_kg_co2".into(), dists.iter().map(|d| opt(d.mean_kg_co2)).collect::<Vec<_>>()),
+        Column::new(
+            "vehicle".into(),
+            dists.iter().map(|d| d.vehicle.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "n".into(),
+            dists.iter().map(|d| d.n as u64).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "mean_l_per_100km".into(),
+            dists
+                .iter()
+                .map(|d| opt(d.mean_l_per_100km))
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "sd_l_per_100km".into(),
+            dists
+                .iter()
+                .map(|d| opt(d.sd_l_per_100km))
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "mean_kg_co2".into(),
+            dists.iter().map(|d| opt(d.mean_kg_co2)).collect::<Vec<_>>(),
+        ),
     ];
     for (k, q) in cfg.quantiles.iter().enumerate() {
-        cols.push(Column::new(format!("q{:02}_l_per_100km", (q * 100.0).round() as i64).into(), dists.iter().map(|d| opt(d.quantiles_l_per_100km[k].1)).collect::<Vec<_>>()));
+        cols.push(Column::new(
+            format!("q{:02}_l_per_100km", (q * 100.0).round() as i64).into(),
+            dists
+                .iter()
+                .map(|d| opt(d.quantiles_l_per_100km[k].1))
+                .collect::<Vec<_>>(),
+        ));
     }
     let mut hv = Vec::new();
     let (mut lo, mut hi, mut cnt) = (Vec::new(), Vec::new(), Vec::new());
@@ -418,15 +682,29 @@ fn write_tables(out: &Path, dists: &[Distribution], edges: &[f64], cfg: &SimConf
             cnt.push(*c as u64);
         }
     }
-    let hcols = vec![Column::new("vehicle".into(), hv), Column::new("bin_lo_l_per_100km".into(), lo), Column::new("bin_hi_l_per_100km".into(), hi), Column::new("count".into(), cnt)];
+    let hcols = vec![
+        Column::new("vehicle".into(), hv),
+        Column::new("bin_lo_l_per_100km".into(), lo),
+        Column::new("bin_hi_l_per_100km".into(), hi),
+        Column::new("count".into(), cnt),
+    ];
     for (base, cols) in [("fuel-summary", cols), ("fuel-histogram", hcols)] {
         let mut df = DataFrame::new_infer_height(cols).map_err(|e| werr(out, e.to_string()))?;
         let pq = out.join(format!("{base}.parquet"));
-        crate::atomic::write_atomic(&pq, |f| ParquetWriter::new(f).finish(&mut df).map(|_| ()).map_err(std::io::Error::other)).map_err(|e| werr(&pq, e.to_string()))?;
+        crate::atomic::write_atomic(&pq, |f| {
+            ParquetWriter::new(f)
+                .finish(&mut df)
+                .map(|_| ())
+                .map_err(std::io::Error::other)
+        })
+        .map_err(|e| werr(&pq, e.to_string()))?;
         let csv = out.join(format!("{base}.csv"));
         crate::atomic::write_atomic(&csv, |f| {
             let mut w = std::io::BufWriter::new(f);
-            CsvWriter::new(&mut w).include_header(true).finish(&mut df).map_err(std::io::Error::other)
+            CsvWriter::new(&mut w)
+                .include_header(true)
+                .finish(&mut df)
+                .map_err(std::io::Error::other)
         })
         .map_err(|e| werr(&csv, e.to_string()))?;
     }
