@@ -196,11 +196,21 @@ fn main() {
     // 4. Run MCAP: mcapio (the stage's writer) vs a bare mcap::Writer, same messages.
     let dir = std::env::temp_dir().join(format!("opcycle-bench-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("tmp");
-    let names: Vec<String> = (0..18).map(|k| format!("/sim/field_{k}")).collect();
-    let msgs: Vec<(u64, Vec<u8>)> = res
+    // The stage's eight grouped topics (`sim::run::GROUPS`), encoded once for both writers.
+    let groups = &opcycle::sim::run::GROUPS;
+    let names: Vec<String> = groups.iter().map(|g| format!("/sim/{}", g.0)).collect();
+    let msgs: Vec<(u64, Vec<Vec<u8>>)> = res
         .trace
         .iter()
-        .map(|r| ((r.t_s * 1e9) as u64, ros2::encode_f64_array(&[r.v_mps])))
+        .map(|r| {
+            (
+                (r.t_s * 1e9) as u64,
+                groups
+                    .iter()
+                    .map(|g| ros2::encode_f64_array(&(g.2)(r)))
+                    .collect(),
+            )
+        })
         .collect();
     let mut t_ours = Vec::new();
     let mut t_bare = Vec::new();
@@ -215,8 +225,8 @@ fn main() {
                     .expect("chan")
             })
             .collect();
-        for (t_ns, m) in &msgs {
-            for c in &chans {
+        for (t_ns, ms) in &msgs {
+            for (c, m) in chans.iter().zip(ms) {
                 out.write(*c, *t_ns, m).expect("write");
             }
         }
@@ -249,8 +259,8 @@ fn main() {
             })
             .collect();
         let mut seq = 0u32;
-        for (t_ns, m) in &msgs {
-            for c in &chans {
+        for (t_ns, ms) in &msgs {
+            for (c, m) in chans.iter().zip(ms) {
                 seq += 1;
                 w.write_to_known_channel(
                     &mcap::records::MessageHeader {

@@ -378,6 +378,15 @@ fn sensitivities_have_the_right_sign() {
         jam.summary.l_per_100km
     );
     assert!(jam.trace.iter().any(|x| x.limit == Limit::Traffic as u8));
+    let pct = |x: f64| 100.0 * (x - base) / base;
+    println!(
+        "sensitivity (20 km hilly route, 2 % sine hills, 19.3 t): base {base:.2} l/100km; +10 % mass {:+.1} %, 5 m/s head wind {:+.1} %, winter air {:+.1} %, 4 % hills {:+.1} %, stop-and-go traffic {:+.1} %",
+        pct(heavy),
+        pct(windy),
+        pct(cold),
+        pct(hilly),
+        pct(jam.summary.l_per_100km)
+    );
 }
 
 #[test]

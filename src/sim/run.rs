@@ -2,8 +2,9 @@
 //! deterministic (output order and bytes do not depend on the thread count).
 //!
 //! Outputs under `--out`:
-//! - `<vehicle>/<doc stem>.sim.mcap` per run: `/sim/<quantity>` topics (`std_msgs/msg/Float64MultiArray`,
-//!   one value per simulated second, log time = the dOC's start + t), `/sim/position`
+//! - `<vehicle>/<doc stem>.sim.mcap` per run: eight `/sim/<group>` topics (`std_msgs/msg/Float64MultiArray`,
+//!   one message per simulated second with the group's values, log time = the dOC's start + t; the
+//!   value names are in the metadata as `topic./sim/<group>`, see [`GROUPS`]), `/sim/position`
 //!   (`sensor_msgs/msg/NavSatFix`, the route on the map where the dOC has one), and the summary as the
 //!   `opcycle.sim` metadata record;
 //! - `fuel-summary.{csv,parquet}`: per vehicle n, mean, sd and quantiles of l/100 km and kg CO2;
@@ -222,29 +223,51 @@ pub fn distributions(
     (out, edges)
 }
 
-/// The trace quantities written per run: topic suffix and accessor.
-type Field = (&'static str, fn(&super::docsim::TraceRow) -> f64);
-const FIELDS: [Field; 18] = [
-    ("speed_mps", |r| r.v_mps),
-    ("desired_speed_mps", |r| r.v_des_mps),
-    ("desired_speed_limit_code", |r| f64::from(r.limit)),
-    ("power_limited", |r| f64::from(r.power_limited)),
-    ("gear", |r| f64::from(r.gear)),
-    ("engine_speed_rpm", |r| r.engine_rpm),
-    ("engine_torque_nm", |r| r.engine_nm),
-    ("power_grade_w", |r| r.p_grade_w),
-    ("power_roll_w", |r| r.p_roll_w),
-    ("power_air_w", |r| r.p_air_w),
-    ("power_inertia_w", |r| r.p_inertia_w),
-    ("power_brake_w", |r| r.p_brake_w),
-    ("fuel_rate_gph", |r| r.fuel_gph),
-    ("fuel_rate_lph", |r| {
-        r.fuel_gph / 1000.0 / super::vehicle::DIESEL_DENSITY_KG_PER_L
+/// The trace quantities written per run: one topic per group, its values in the order of the
+/// names (Rerun plots a multi-value `Float64MultiArray` as one panel with a line per value
+/// `[0]`, `[1]`, ...; it opens at most 8 time-series panels by default, so there are 8 groups).
+type Group = (
+    &'static str,
+    &'static [&'static str],
+    fn(&super::docsim::TraceRow) -> Vec<f64>,
+);
+/// The groups, in topic order (`/sim/<name>`).
+pub const GROUPS: [Group; 8] = [
+    ("speed_mps", &["speed_mps", "desired_speed_mps"], |r| {
+        vec![r.v_mps, r.v_des_mps]
     }),
-    ("fuel_cumulative_g", |r| r.fuel_cum_g),
-    ("distance_m", |r| r.s_m),
-    ("payload_kg", |r| r.payload_kg),
-    ("grade_pct", |r| r.grade_pct),
+    (
+        "limit",
+        &["desired_speed_limit_code", "power_limited"],
+        |r| vec![f64::from(r.limit), f64::from(r.power_limited)],
+    ),
+    ("gear", &["gear"], |r| vec![f64::from(r.gear)]),
+    ("engine_speed_rpm", &["engine_speed_rpm"], |r| {
+        vec![r.engine_rpm]
+    }),
+    ("engine_torque_nm", &["engine_torque_nm"], |r| {
+        vec![r.engine_nm]
+    }),
+    (
+        "power_w",
+        &["grade_w", "roll_w", "air_w", "inertia_w", "brake_w"],
+        |r| {
+            vec![
+                r.p_grade_w,
+                r.p_roll_w,
+                r.p_air_w,
+                r.p_inertia_w,
+                r.p_brake_w,
+            ]
+        },
+    ),
+    ("fuel_l", &["fuel_rate_lph", "fuel_cumulative_l"], |r| {
+        let l = |g: f64| g / 1000.0 / super::vehicle::DIESEL_DENSITY_KG_PER_L;
+        vec![l(r.fuel_gph), l(r.fuel_cum_g)]
+    }),
+    ("route", &["distance_km", "payload_t", "grade_pct"], |r| {
+        vec![r.s_m / 1000.0, r.payload_kg / 1000.0, r.grade_pct]
+    }),
 ];
 
 fn summary_metadata(
@@ -308,6 +331,9 @@ fn summary_metadata(
         "desired_speed_limit_codes",
         format!("{}, 6=standing", legend.join(", ")),
     );
+    for (name, fields, _) in GROUPS.iter() {
+        put(&format!("topic./sim/{name}"), fields.join(","));
+    }
     put("notes", notes.join("\n"));
     m
 }
@@ -322,8 +348,8 @@ fn write_run_mcap(
     notes: &[String],
 ) -> Result<(), McapIoError> {
     let mut out = OutMcap::create(dest, OutOptions::default())?;
-    let mut chans = Vec::with_capacity(FIELDS.len());
-    for (name, _) in FIELDS.iter() {
+    let mut chans = Vec::with_capacity(GROUPS.len());
+    for (name, _, _) in GROUPS.iter() {
         chans.push(out.ros2_channel(&format!("/sim/{name}"), "std_msgs/msg/Float64MultiArray")?);
     }
     let pos = if route.latlon.is_empty() {
@@ -335,8 +361,8 @@ fn write_run_mcap(
     let t0 = oc.summary.start_ns;
     for r in &res.trace {
         let t_ns = t0 + (r.t_s * 1e9).round() as u64;
-        for (c, (_, f)) in chans.iter().zip(FIELDS.iter()) {
-            out.write(*c, t_ns, &ros2::encode_f64_array(&[f(r)]))?;
+        for (c, (_, _, f)) in chans.iter().zip(GROUPS.iter()) {
+            out.write(*c, t_ns, &ros2::encode_f64_array(&f(r)))?;
         }
         if let Some(p) = pos {
             let x = (r.s_m / route.spacing_m).max(0.0);
