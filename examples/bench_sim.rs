@@ -4,7 +4,8 @@
 //! - convergence: fuel at the default step against a step four times smaller;
 //! - 200 dOCs x 2 vehicles (the three VECTO cycles with grades scaled 0.8-1.2) with 1 and 2 threads;
 //! - the run MCAP: writing one run's messages through `mcapio` against a bare `mcap::Writer` writing
-//!   the same messages (same chunking and compression defaults);
+//!   the same messages (same compression settings), without and with the fsync that `mcapio`'s
+//!   atomic output does;
 //! - NREL FASTSim 3.1 (`scripts/bench_fastsim.py`, when `OPCYCLE_PYTHON` has `fastsim`) on its class-8
 //!   truck over HHDDT: ns per step and simulated s per wall s.
 //!
@@ -214,6 +215,7 @@ fn main() {
         .collect();
     let mut t_ours = Vec::new();
     let mut t_bare = Vec::new();
+    let mut t_bare_sync = Vec::new();
     for _ in 0..5 {
         let t = Instant::now();
         let mut out =
@@ -276,16 +278,26 @@ fn main() {
         }
         w.finish().expect("finish");
         t_bare.push(t.elapsed().as_secs_f64());
+        // The stage's writer also fsyncs and renames (atomic output): the same for the bare file.
+        w.into_inner()
+            .into_inner()
+            .expect("flush")
+            .sync_all()
+            .expect("sync");
+        t_bare_sync.push(t.elapsed().as_secs_f64());
     }
-    let (o, b) = (median(t_ours), median(t_bare));
+    let (o, b, bs) = (median(t_ours), median(t_bare), median(t_bare_sync));
     println!(
-        "run MCAP, {} messages: mcapio {:.2} ms, bare mcap::Writer {:.2} ms (ratio {:.2}); simulation alone {:.2} ms; whole run (sim + mcapio) / bare writer {:.2}",
+        "run MCAP, {} messages: mcapio (temp file, fsync, rename) {:.2} ms; bare mcap::Writer {:.2} ms (ratio {:.2}), bare + fsync {:.2} ms (ratio {:.2}); simulation alone {:.2} ms; whole run (sim + mcapio) / bare writer {:.2}, / bare + fsync {:.2}",
         msgs.len() * names.len(),
         o * 1e3,
         b * 1e3,
         o / b,
+        bs * 1e3,
+        o / bs,
         w * 1e3,
-        (o + w) / b
+        (o + w) / b,
+        (o + w) / bs
     );
     let _ = std::fs::remove_dir_all(&dir);
 
