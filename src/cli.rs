@@ -49,6 +49,8 @@ pub enum Command {
     Synth(crate::synth::run::SynthArgs),
     /// Import a VECTO distance-based cycle (.vdri) as a mission OC file.
     ImportVecto(crate::import_vecto::run::ImportVectoArgs),
+    /// Drive dOCs (mission OC files) with vehicle models: fuel and CO2 per run and per vehicle.
+    Sim(crate::sim::run::SimArgs),
     /// Convert a CAN text export (candump -L or -ta/-tA/-td/-tz console output, or CSS CSV timestamp_s,can_id,dlc,data_hex) to MCAP.
     Convert {
         /// Input text file.
@@ -189,6 +191,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
         }
         Command::Classify(a) => Ok(crate::classify::run::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.classify)?),
         Command::ImportVecto(a) => Ok(crate::import_vecto::run::run(&a)?),
+        Command::Sim(a) => Ok(crate::sim::run::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.sim)?),
         Command::Synth(a) => Ok(Outcome::from_all_ok(crate::synth::run::run_cli(&a, &load_pipeline(a.pipeline.as_deref())?.0.synth)?)),
         Command::GenBench { out, duration_s, data } => {
             if !(duration_s.is_finite() && duration_s > 0.0) {

@@ -23,6 +23,9 @@ pub struct Pipeline {
     /// Synthesis settings.
     #[serde(default)]
     pub synth: crate::synth::config::SynthConfig,
+    /// Simulation settings.
+    #[serde(default)]
+    pub sim: crate::sim::config::SimConfig,
 }
 
 /// Reads and validates a pipeline TOML.
@@ -42,6 +45,7 @@ pub fn parse_pipeline(text: &str) -> Result<Pipeline> {
     p.estimate.validate()?;
     p.classify.validate()?;
     p.synth.validate()?;
+    p.sim.validate().map_err(anyhow::Error::msg)?;
     Ok(p)
 }
 

@@ -20,6 +20,7 @@ mod ingest_viewer;
 mod ref_road;
 mod road_soc;
 mod samplegen;
+mod sim_doc;
 mod sim_vecto;
 mod soc_real_data;
 mod synth_viewer;
