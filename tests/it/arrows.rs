@@ -121,6 +121,10 @@ fn every_crate_path_follows_an_allowed_arrow() {
     let mut checked = 0;
     for f in &files {
         let rel = f.strip_prefix(&src).unwrap();
+        let name = rel.file_name().unwrap().to_string_lossy();
+        if name == "tests.rs" || name.ends_with("_tests.rs") {
+            continue; // test modules may join stages (documented in ARCHITECTURE.md)
+        }
         let from = component_of(rel);
         let allowed = table.get(&from).unwrap_or_else(|| panic!("{}: component `{from}` is not in the Allowed arrows table", rel.display()));
         for (to, line) in arrows_in(&std::fs::read_to_string(f).unwrap()) {
