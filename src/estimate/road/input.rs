@@ -20,6 +20,9 @@ pub struct RoadGrid<'a> {
     pub speed_limit_mps: Option<&'a [f64]>,
     /// Road grade, % (rise over run x 100).
     pub grade_pct: Option<&'a [f64]>,
+    /// Measured (noisy, e.g. GNSS) altitude at the cell starts, m. When present the topography is fitted from
+    /// it by the state-space model (`topography_kalman`); leave it `None` for a noise-free grade (VECTO).
+    pub altitude_m: Option<&'a [f64]>,
     /// Signed curvature, 1/m (positive = left turn).
     pub curvature_1pm: Option<&'a [f64]>,
     /// Road type code from map attributes (index into the road-type classes, see `road_type`).
@@ -59,9 +62,10 @@ impl<'a> RoadGrid<'a> {
                 detail: format!("must be finite and > 0, got {}", self.spacing_m),
             });
         }
-        let sigs: [(&'static str, Option<&[f64]>, bool); 6] = [
+        let sigs: [(&'static str, Option<&[f64]>, bool); 7] = [
             ("speed_limit_mps", self.speed_limit_mps, false),
             ("grade_pct", self.grade_pct, false),
+            ("altitude_m", self.altitude_m, false),
             ("curvature_1pm", self.curvature_1pm, false),
             ("road_type_code", self.road_type_code, true),
             ("ground_type_code", self.ground_type_code, true),

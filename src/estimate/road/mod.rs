@@ -18,6 +18,7 @@ pub mod road_type;
 pub mod roughness;
 pub mod soc;
 pub mod topography;
+pub mod topography_kalman;
 
 pub use error::RoadEstimateError;
 pub use fit::{Fit, UsedUnit};

@@ -8,7 +8,7 @@ use super::events::{attach_standstills, fit_point_events, fit_unclassified_stops
 use super::markov::{fit_chain, fit_code_chain, quantise_speed_limit_mps, MarkovChain};
 use super::road_type::{fit_road_type, road_type_cells, road_type_runs, segments_of_class, RoadTypeClasses, RoadTypeModel};
 use super::roughness::{fit_roughness, Roughness};
-use super::topography::{fit_topography, fit_topography_segments, Topography};
+use super::topography::{fit_topography, fit_topography_altitude, fit_topography_segments, Topography};
 use super::{Fit, PointEvent, PointEventKind, RoadEstimateError, RoadGrid, Standstill};
 
 /// Configuration and minimum-data rules of the road fit.
@@ -24,6 +24,14 @@ pub struct RoadFitConfig {
     pub events: EventRules,
     /// Curve detection and minimum count.
     pub curves: CurveRules,
+    /// Distance between the altitude points the topography's state-space fit uses, m (at least ingest's
+    /// `grade_window_m`, so their noise is independent; `topography_kalman`). Default 300.
+    #[serde(default = "default_altitude_obs_spacing_m")]
+    pub altitude_obs_spacing_m: f64,
+}
+
+fn default_altitude_obs_spacing_m() -> f64 {
+    300.0
 }
 
 impl Default for RoadFitConfig {
@@ -34,6 +42,7 @@ impl Default for RoadFitConfig {
             min_ar1_samples: 50,
             events: EventRules::default(),
             curves: CurveRules::default(),
+            altitude_obs_spacing_m: default_altitude_obs_spacing_m(),
         }
     }
 }
@@ -134,9 +143,11 @@ pub fn fit_road_soc(
     } else {
         fit_unclassified_stops(standstills, length_m, r)?
     };
-    let topography = match grid.grade_pct {
-        Some(g) => fit_topography(g, ls, cfg.min_ar1_samples)?,
-        None => absent("grade_pct"),
+    // Topography from the altitude where the grid has one (GNSS: noisy), else from the grade (noise-free).
+    let topography = match (grid.altitude_m, grid.grade_pct) {
+        (Some(h), g) => fit_topography_altitude(&[h], g.as_slice(), ls, cfg.altitude_obs_spacing_m, cfg.min_ar1_samples)?,
+        (None, Some(g)) => fit_topography(g, ls, cfg.min_ar1_samples)?,
+        (None, None) => absent("grade_pct"),
     };
     let curviness = match grid.curvature_1pm {
         Some(c) => {
@@ -207,9 +218,16 @@ fn per_road_type(
             }
             None => absent("speed_limit_mps"),
         };
-        let topography = match grid.grade_pct {
-            Some(g) => fit_topography_segments(&segments_of_class(g, &runs, class), ls, cfg.min_ar1_samples)?,
-            None => absent("grade_pct"),
+        let topography = match (grid.altitude_m, grid.grade_pct) {
+            (Some(h), g) => fit_topography_altitude(
+                &segments_of_class(h, &runs, class),
+                &g.map(|g| segments_of_class(g, &runs, class)).unwrap_or_default(),
+                ls,
+                cfg.altitude_obs_spacing_m,
+                cfg.min_ar1_samples,
+            )?,
+            (None, Some(g)) => fit_topography_segments(&segments_of_class(g, &runs, class), ls, cfg.min_ar1_samples)?,
+            (None, None) => absent("grade_pct"),
         };
         let curviness = match grid.curvature_1pm {
             Some(c) => {

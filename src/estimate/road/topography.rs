@@ -18,6 +18,7 @@ use super::grid::finite_segments;
 use super::{Fit, RoadEstimateError, UsedUnit};
 use crate::estimate::EstimateError;
 use crate::estimate::ar1::{self, Ar1};
+use super::topography_kalman::{derived_se, fit_altitude_topography};
 
 /// Fitted topography model (eq. 2.22-2.24). Grades in %.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -42,6 +43,53 @@ pub struct Topography {
     pub sample_variance_pct2: f64,
     /// Number of finite segments pooled.
     pub n_segments: usize,
+    /// Which estimator produced the parameters (absent in files written before it existed: `grade_ols`).
+    #[serde(default)]
+    pub method: TopographyMethod,
+    /// Standard error of sigma_e^2, %^2 (OLS: `sigma_e^2 sqrt(2 / n)`; altitude fit: observed information).
+    #[serde(default)]
+    pub sigma2_e_se_pct2: f64,
+    /// Standard error of sigma_Y^2, %^2 (delta method; OLS: `sqrt(2 (1 + phi^2) / (n (1 - phi^2))) sigma_Y^2`).
+    #[serde(default)]
+    pub variance_se_pct2: f64,
+    /// Standard error of the mean grade, % (OLS: `sqrt(sigma_Y^2 (1 + phi) / (n (1 - phi)))`).
+    #[serde(default)]
+    pub mean_se_pct: f64,
+    /// Standard error of L_h by the delta method from se(phi), m.
+    #[serde(default)]
+    pub hill_length_se_m: f64,
+    /// Altitude-noise part of the altitude state-space fit (None for the grade fit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub altitude: Option<AltitudeNoise>,
+}
+
+/// Estimator of the topography parameters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TopographyMethod {
+    /// Pooled OLS of the AR(1) on the grid grade: right for a noise-free grade (e.g. an imported VECTO cycle),
+    /// biased by GNSS altitude noise.
+    #[default]
+    GradeOls,
+    /// Exact Kalman-filter likelihood of the altitude with the grade AR(1) as its derivative and white altitude
+    /// noise estimated jointly (`topography_kalman`).
+    AltitudeKalman,
+}
+
+/// Noise and likelihood facts of the altitude state-space fit.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AltitudeNoise {
+    /// Noise variance of the grid altitude at the used points, m^2 (ingest's smoothed altitude: about
+    /// `s^2 sum l_j^2` for fix noise s^2 and the smoother's intercept weights l_j).
+    pub noise_var_m2: f64,
+    /// Its standard error (observed information), m^2; None at the boundary 0 (nearly noise-free altitude).
+    pub noise_var_se_m2: Option<f64>,
+    /// Distance between used altitude observations, m (a whole number of cells).
+    pub obs_spacing_m: f64,
+    /// Altitude observations in the likelihood.
+    pub n_obs: usize,
+    /// Maximised log-likelihood.
+    pub loglike: f64,
 }
 
 /// Hill length `L_h = 4 pi L_s / (pi - 2 arcsin phi)` (eq. 2.23), m.
@@ -96,23 +144,105 @@ pub fn fit_topography_segments(
         }
         Err(e) => return Err(e.into()),
     };
-    let cells: usize = segs.iter().map(|s| s.len()).sum();
-    let mean = segs.iter().flat_map(|s| s.iter()).sum::<f64>() / cells as f64;
-    let sample_var = segs.iter().flat_map(|s| s.iter()).map(|x| (x - mean) * (x - mean)).sum::<f64>() / cells as f64;
+    let sample_var = sample_variance(&segs);
+    let n = pairs as f64;
+    let p2 = m.phi * m.phi;
+    let var = m.variance();
+    let phi_se = ((1.0 - p2) / n).sqrt();
     Ok(Fit::Fitted {
         params: Topography {
             spacing_m,
             phi: m.phi,
-            phi_se: ((1.0 - m.phi * m.phi) / pairs as f64).sqrt(),
+            phi_se,
             sigma2_e_pct2: m.sigma2_e,
             c_pct: m.c,
             mean_pct: m.mean(),
-            variance_pct2: m.variance(),
+            variance_pct2: var,
             hill_length_m: hill_length_m(m.phi, spacing_m),
             sample_variance_pct2: sample_var,
             n_segments: segs.len(),
+            method: TopographyMethod::GradeOls,
+            sigma2_e_se_pct2: m.sigma2_e * (2.0 / n).sqrt(),
+            variance_se_pct2: (2.0 * (1.0 + p2) / (n * (1.0 - p2))).sqrt() * var,
+            mean_se_pct: (var * (1.0 + m.phi) / (n * (1.0 - m.phi))).sqrt(),
+            hill_length_se_m: hill_length_slope(m.phi, spacing_m) * phi_se,
+            altitude: None,
         },
         n_used: pairs as u64,
+        unit: UsedUnit::Samples,
+    })
+}
+
+fn sample_variance(segs: &[&[f64]]) -> f64 {
+    let cells: usize = segs.iter().map(|s| s.len()).sum();
+    let mean = segs.iter().flat_map(|s| s.iter()).sum::<f64>() / cells as f64;
+    segs.iter().flat_map(|s| s.iter()).map(|x| (x - mean) * (x - mean)).sum::<f64>() / cells as f64
+}
+
+/// dL_h / dphi of eq. 2.23, m.
+fn hill_length_slope(phi: f64, spacing_m: f64) -> f64 {
+    hill_length_m(phi, spacing_m) * 2.0 / ((1.0 - phi * phi).sqrt() * (std::f64::consts::PI - 2.0 * phi.asin()))
+}
+
+/// Fit from the grid altitude (m, NaN = missing) by the exact state-space likelihood (`topography_kalman`):
+/// grade AR(1) per cell, altitude its integral, white altitude noise estimated jointly. `altitude` and `grade`
+/// are matching segments (same cells; e.g. the runs of one road type); every finite run of the altitude starts
+/// afresh (outages, mission separators). `obs_spacing_m`: used altitude points at least this far apart
+/// (at least ingest's `grade_window_m`, see the module doc of `topography_kalman`). `min_samples`: fewest
+/// altitude observations in the likelihood. The grade only gives `sample_variance_pct2` (for comparison).
+pub fn fit_topography_altitude(
+    altitude: &[&[f64]],
+    grade: &[&[f64]],
+    spacing_m: f64,
+    obs_spacing_m: f64,
+    min_samples: usize,
+) -> Result<Fit<Topography>, RoadEstimateError> {
+    for s in altitude.iter().chain(grade) {
+        if let Some(index) = s.iter().position(|x| x.is_infinite()) {
+            return Err(EstimateError::NonFinite { model: "topography", index }.into());
+        }
+    }
+    let f = match fit_altitude_topography(altitude, spacing_m, obs_spacing_m, min_samples) {
+        Ok(f) => f,
+        Err(reason) => return Ok(Fit::not_fitted(format!("altitude state-space fit: {reason}"))),
+    };
+    let p = f.params;
+    let se = derived_se(&f, spacing_m).unwrap_or([f64::NAN; 6]);
+    if [se[0], se[1], se[3], se[4], se[5]].iter().any(|v| !v.is_finite()) {
+        return Ok(Fit::not_fitted(format!(
+            "altitude state-space fit: observed information not positive definite at phi {}, sigma_e^2 {} %^2, noise {} m^2",
+            p.phi, p.sigma2_e, p.sigma2_n
+        )));
+    }
+    let gsegs: Vec<&[f64]> =
+        grade.iter().flat_map(|&s| finite_segments(s).into_iter().filter_map(move |r| s.get(r))).collect();
+    let sample_var = if gsegs.is_empty() { p.sigma2_e / (1.0 - p.phi * p.phi) } else { sample_variance(&gsegs) };
+    Ok(Fit::Fitted {
+        params: Topography {
+            spacing_m,
+            phi: p.phi,
+            phi_se: se[0],
+            sigma2_e_pct2: p.sigma2_e,
+            c_pct: p.mean * (1.0 - p.phi),
+            mean_pct: p.mean,
+            variance_pct2: p.sigma2_e / (1.0 - p.phi * p.phi),
+            hill_length_m: hill_length_m(p.phi, spacing_m),
+            sample_variance_pct2: sample_var,
+            n_segments: f.n_segments,
+            method: TopographyMethod::AltitudeKalman,
+            sigma2_e_se_pct2: se[1],
+            variance_se_pct2: se[4],
+            mean_se_pct: se[3],
+            hill_length_se_m: se[5],
+            altitude: Some(AltitudeNoise {
+                noise_var_m2: p.sigma2_n,
+                noise_var_se_m2: se[2].is_finite().then_some(se[2]),
+                obs_spacing_m: f.step_cells as f64 * spacing_m,
+                n_obs: f.n_obs,
+                loglike: f.loglike,
+            }),
+        },
+        n_used: f.n_obs as u64,
         unit: UsedUnit::Samples,
     })
 }
@@ -138,6 +268,12 @@ pub fn topography_from_hill(hill_length_m: f64, variance_pct2: f64, mean_pct: f6
         hill_length_m,
         sample_variance_pct2: variance_pct2,
         n_segments: 0,
+        method: TopographyMethod::GradeOls,
+        sigma2_e_se_pct2: 0.0,
+        variance_se_pct2: 0.0,
+        mean_se_pct: 0.0,
+        hill_length_se_m: 0.0,
+        altitude: None,
     }
 }
 

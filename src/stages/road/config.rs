@@ -24,6 +24,9 @@ pub struct EstimateRoadConfig {
     pub min_transitions: u64,
     /// Fewest grade (or roughness) differences for an AR(1); fewer: not fitted.
     pub min_ar1_samples: usize,
+    /// Distance between the altitude points the topography's state-space fit uses, m: at least ingest's
+    /// `grade_window_m` (default 300), so the smoothed altitude's noise is independent between them.
+    pub altitude_obs_spacing_m: f64,
     /// Curve detection rule and minimum number of curves.
     pub curves: CurveConfig,
     /// Point events (stop signs, give way, traffic lights, speed bumps).
@@ -43,6 +46,7 @@ impl Default for EstimateRoadConfig {
             characteristic_speeds_kmh: vec![50.0, 80.0],
             min_transitions: 1,
             min_ar1_samples: 50,
+            altitude_obs_spacing_m: 300.0,
             curves: CurveConfig::default(),
             events: EventConfig::default(),
             mission: MissionConfig::default(),
@@ -153,6 +157,7 @@ impl EstimateRoadConfig {
         if self.min_ar1_samples < 3 {
             return Err(bad("min_ar1_samples", format!("must be at least 3, got {}", self.min_ar1_samples)));
         }
+        positive("altitude_obs_spacing_m", self.altitude_obs_spacing_m)?;
         if self.draws > 20 {
             return Err(bad("draws", format!("at most 20 draws are written, got {}", self.draws)));
         }
@@ -200,6 +205,7 @@ impl EstimateRoadConfig {
                 max_interruption_m: self.curves.max_interruption_m,
                 min_curves: self.curves.min_curves,
             },
+            altitude_obs_spacing_m: self.altitude_obs_spacing_m,
         }
     }
 

@@ -73,6 +73,9 @@ pub struct RoadInputs {
     pub speed_limit_mps: Option<Vec<f64>>,
     /// Grade, %.
     pub grade_pct: Option<Vec<f64>>,
+    /// Measured altitude, m: the grid altitude of missions whose grade comes from GNSS (ingest's
+    /// `grade_noise_var_pct2` not 0); None for exact profiles (imported VECTO cycles), whose grade is fitted.
+    pub altitude_m: Option<Vec<f64>>,
     /// Curvature, 1/m.
     pub curvature_1pm: Option<Vec<f64>>,
     /// Road-type code (class index).
@@ -104,6 +107,7 @@ impl RoadInputs {
             n_cells: self.n_cells(),
             speed_limit_mps: self.speed_limit_mps.as_deref(),
             grade_pct: self.grade_pct.as_deref(),
+            altitude_m: self.altitude_m.as_deref(),
             curvature_1pm: self.curvature_1pm.as_deref(),
             road_type_code: self.road_type_code.as_deref(),
             ground_type_code: None,
@@ -166,6 +170,8 @@ pub fn from_mission(oc: &MissionOc, path: &str, cfg: &EstimateRoadConfig) -> Roa
     let speed_mps = take(GridSignal::SpeedMps, &|x| x.is_finite() && x >= 0.0, "not finite or negative");
     let speed_limit_mps = take(GridSignal::SpeedLimitMps, &|x| x.is_finite() && x > 0.0, "not finite or <= 0");
     let grade_pct = take(GridSignal::GradePct, &finite, "infinite");
+    // Exact profiles (ingest reports no grade noise: imported VECTO cycles) keep the grade fit.
+    let altitude_m = if s.grade_noise_var_pct2 == 0.0 { None } else { take(GridSignal::AltitudeM, &finite, "infinite") };
     let curvature_1pm = take(GridSignal::CurvatureInvM, &finite, "infinite");
     let road_type_code = take(
         GridSignal::RoadTypeCode,
@@ -230,6 +236,7 @@ pub fn from_mission(oc: &MissionOc, path: &str, cfg: &EstimateRoadConfig) -> Roa
         speed_mps,
         speed_limit_mps,
         grade_pct,
+        altitude_m,
         curvature_1pm,
         road_type_code,
         mass_kg,
@@ -296,6 +303,7 @@ pub fn pool(name: &str, mut parts: Vec<RoadInputs>) -> RoadInputs {
         speed_mps: concat(&parts, |p| &p.speed_mps),
         speed_limit_mps: concat(&parts, |p| &p.speed_limit_mps),
         grade_pct: concat(&parts, |p| &p.grade_pct),
+        altitude_m: concat(&parts, |p| &p.altitude_m),
         curvature_1pm: concat(&parts, |p| &p.curvature_1pm),
         road_type_code: concat(&parts, |p| &p.road_type_code),
         mass_kg: concat(&parts, |p| &p.mass_kg),
