@@ -299,6 +299,7 @@ fn estimators_agree_with_statsmodels_and_scipy() {
         }
     }
 
+    let mut skipped: Vec<String> = Vec::new();
     for (k, fit) in &arima_fits {
         let r = &res[k];
         let theirs_default: Vec<f64> = r["params"].as_array().unwrap().iter().map(f).collect();
@@ -323,15 +324,24 @@ fn estimators_agree_with_statsmodels_and_scipy() {
             at_ours >= llf - 1e-6,
             "{k}: statsmodels loglike at our params {at_ours} < its llf {llf} - 1e-6"
         );
-        if at_ours > f(&r["llf_tight"]) + 1e-6 {
-            // statsmodels' own likelihood is higher at our parameters: its optimiser stopped early on a
-            // flat ridge, so its parameters are not the MLE and a parameter comparison is meaningless.
+        // The reported log-likelihood is statsmodels' at the same parameters (issue 13).
+        assert!(
+            (fit.loglike - at_ours).abs() < 1e-6,
+            "{k}: reported loglike {} differs from statsmodels' loglike at our params {at_ours} by {}",
+            fit.loglike,
+            fit.loglike - at_ours
+        );
+        if at_ours > f(&r["llf_tight"]) + 1e-3 {
+            // statsmodels' own likelihood is clearly higher at our parameters: its optimiser stopped early on
+            // a flat ridge, so its parameters are not the MLE and a parameter comparison is meaningless.
             eprintln!(
-                "{k}: ours better than statsmodels by {} in its own loglike: parameter check skipped",
-                at_ours - llf
+                "{k}: SKIPPED parameter check: ours better than statsmodels (tight) by {} in its own loglike",
+                at_ours - f(&r["llf_tight"])
             );
+            skipped.push(k.clone());
             continue;
         }
+        assert_eq!(ours.len(), theirs.len(), "{k}: parameter count");
         for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
             assert!(
                 rel(*a, *b) < 1e-4 || (a - b).abs() < 1e-6,
@@ -339,4 +349,5 @@ fn estimators_agree_with_statsmodels_and_scipy() {
             );
         }
     }
+    eprintln!("ARIMA parameter comparisons skipped (ours better by > 1e-3): {skipped:?}");
 }

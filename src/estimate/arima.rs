@@ -10,7 +10,7 @@
 //! BFGS with numerical gradients, started from Hannan-Rissanen estimates.
 
 use crate::estimate::EstimateError;
-use crate::estimate::kalman::{constrain_stationary, filter, unconstrain_stationary};
+use crate::estimate::kalman::{constrain_stationary, filter, loglike_statsmodels, unconstrain_stationary};
 use crate::estimate::linalg::lstsq;
 use crate::estimate::optim::bfgs;
 use faer::Mat;
@@ -104,7 +104,7 @@ impl Arima {
 /// Exact log-likelihood of `y` (NaN = missing) at the given parameters (as statsmodels
 /// `ARIMA(...).loglike(params)`); `None` if the parameters are not stationary/invertible.
 pub fn loglike(y: &[f64], d: usize, mean: f64, ar: &[f64], ma: &[f64], sigma2: f64) -> Option<f64> {
-    filter(y, ar, ma, d, mean).map(|s| s.loglike(sigma2))
+    loglike_statsmodels(y, ar, ma, d, mean, sigma2)
 }
 
 fn diff(y: &[f64], d: usize) -> Vec<f64> {
@@ -263,7 +263,14 @@ pub fn fit_arima(y: &[f64], p: usize, d: usize, q: usize) -> Result<Arima, Estim
         iterations: res.iterations,
         detail: "filter failed at the optimum".into(),
     })?;
-    let (ll, sigma2) = sums.concentrated();
+    let sigma2 = sums.concentrated().1;
+    // The reported log-likelihood (and AIC/BIC) is statsmodels' at these parameters (issue 13); the
+    // concentrated objective above differs from it only by the diffuse-level terms of `loglike_statsmodels`.
+    let ll = loglike_statsmodels(y, &ar, &ma, d, mu, sigma2).ok_or_else(|| EstimateError::NoConvergence {
+        model: MODEL,
+        iterations: res.iterations,
+        detail: "statsmodels-form likelihood not finite at the optimum".into(),
+    })?;
     let k = (p + q + 1 + nm) as f64;
     Ok(Arima {
         p,

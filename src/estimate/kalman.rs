@@ -182,19 +182,45 @@ impl FilterSums {
 /// non-stationary system or a degenerate prediction variance.
 pub fn filter(y: &[f64], ar: &[f64], ma: &[f64], d: usize, mu: f64) -> Option<FilterSums> {
     let sys = system(ar, ma, d)?;
+    filter_system(y, sys, d, mu, false)
+}
+
+/// The log-likelihood exactly as statsmodels `ARIMA(y, order, trend).loglike(params)` computes it
+/// (SARIMAX defaults: `use_exact_diffuse=False`, `initial_variance=1e6`, `loglikelihood_burn=d`), at
+/// innovation variance `sigma2`. Two differences from [`filter`] (which keeps sigma^2 concentrable):
+/// * the approximately diffuse level (d = 1) has variance 1e6 in the data's units, not 1e6 sigma^2 (the
+///   cross-terms of the diffuse prior leave O(sigma^2 / 1e6) per step in the later terms: 0.0009 and
+///   0.004 on two hourly d = 1 series of issue 13);
+/// * the burn drops the first d *periods* (time steps), observed or not. A record that starts with
+///   missing values therefore keeps the first observation's diffuse term
+///   `-(ln 2 pi + ln(1e6 + ..) + v^2 / (1e6 + ..)) / 2`, about -7.8 (the 8.3 of the Jokioinen 2013 (2,1,1)
+///   case).
+pub fn loglike_statsmodels(y: &[f64], ar: &[f64], ma: &[f64], d: usize, mu: f64, sigma2: f64) -> Option<f64> {
+    if !(sigma2 > 0.0 && sigma2.is_finite()) {
+        return None;
+    }
+    let mut sys = system(ar, ma, d)?;
+    if d == 1 {
+        sys.p0[0][0] = 1e6 / sigma2;
+    }
+    filter_system(y, sys, d, mu, true).map(|s| s.loglike(sigma2))
+}
+
+fn filter_system(y: &[f64], sys: System, d: usize, mu: f64, burn_periods: bool) -> Option<FilterSums> {
     // One copy per state dimension: with the loop bounds known at compile time the small
     // matrix products are unrolled (same operations in the same order as a runtime bound).
     match sys.s {
-        1 => run::<1>(y, &sys, d, mu),
-        2 => run::<2>(y, &sys, d, mu),
-        3 => run::<3>(y, &sys, d, mu),
-        4 => run::<4>(y, &sys, d, mu),
-        5 => run::<5>(y, &sys, d, mu),
+        1 => run::<1>(y, &sys, d, mu, burn_periods),
+        2 => run::<2>(y, &sys, d, mu, burn_periods),
+        3 => run::<3>(y, &sys, d, mu, burn_periods),
+        4 => run::<4>(y, &sys, d, mu, burn_periods),
+        5 => run::<5>(y, &sys, d, mu, burn_periods),
         _ => None,
     }
 }
 
-fn run<const S: usize>(y: &[f64], sys: &System, d: usize, mu: f64) -> Option<FilterSums> {
+/// `burn_periods`: the first d time steps leave the likelihood (statsmodels); else the first d observed values.
+fn run<const S: usize>(y: &[f64], sys: &System, d: usize, mu: f64, burn_periods: bool) -> Option<FilterSums> {
     let s = S;
     let (t, r, z) = (&sys.t, &sys.r, &sys.z);
     let mut a = [0.0; MAXS];
@@ -213,7 +239,7 @@ fn run<const S: usize>(y: &[f64], sys: &System, d: usize, mu: f64) -> Option<Fil
     let mut converged = false;
     let (mut k_ss, mut f_ss) = ([0.0; MAXS], 0.0);
     let mut n_seen = 0usize;
-    for &yt in y {
+    for (t, &yt) in y.iter().enumerate() {
         let observed = yt.is_finite();
         let obs = if d == 0 { yt - mu } else { yt };
         let p_before = p;
@@ -245,7 +271,7 @@ fn run<const S: usize>(y: &[f64], sys: &System, d: usize, mu: f64) -> Option<Fil
                 }
             }
             let v = obs - za;
-            if n_seen >= d {
+            if (burn_periods && t >= d) || (!burn_periods && n_seen >= d) {
                 out.n += 1;
                 out.sum_ln_f += f.ln();
                 out.sum_v2_f += v * v / f;
