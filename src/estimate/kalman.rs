@@ -239,7 +239,7 @@ fn run<const S: usize>(y: &[f64], sys: &System, d: usize, mu: f64, burn_periods:
     let mut converged = false;
     let (mut k_ss, mut f_ss) = ([0.0; MAXS], 0.0);
     let mut n_seen = 0usize;
-    for (t, &yt) in y.iter().enumerate() {
+    for (step, &yt) in y.iter().enumerate() {
         let observed = yt.is_finite();
         let obs = if d == 0 { yt - mu } else { yt };
         let p_before = p;
@@ -271,7 +271,7 @@ fn run<const S: usize>(y: &[f64], sys: &System, d: usize, mu: f64, burn_periods:
                 }
             }
             let v = obs - za;
-            if (burn_periods && t >= d) || (!burn_periods && n_seen >= d) {
+            if (burn_periods && step >= d) || (!burn_periods && n_seen >= d) {
                 out.n += 1;
                 out.sum_ln_f += f.ln();
                 out.sum_v2_f += v * v / f;

@@ -372,7 +372,7 @@ mod tests {
     /// integrated grade over m cells + 2 sigma_n^2.
     #[test]
     fn two_observation_likelihood_closed_form() {
-        let (phi, s2e, s2n, mu, a, m) = (0.9, 0.04, 0.5, 0.3, 0.1, 5usize);
+        let (phi, s2e, s2n, mu, a, m) = (0.9f64, 0.04, 0.5, 0.3, 0.1, 5usize);
         // Var(a sum_{i=0}^{m-1} u_i), u stationary AR(1) with variance s2e / (1 - phi^2).
         let vu = s2e / (1.0 - phi * phi);
         let mut var = 0.0;
