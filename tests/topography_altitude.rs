@@ -30,6 +30,8 @@ enum Bias {
 }
 
 struct Case {
+    /// The exact grade on the grid (no noise, no outages): the oracle's data.
+    g_true: Vec<f64>,
     grade: Vec<f64>,
     altitude: Vec<f64>,
     truth: Topography,
@@ -82,7 +84,7 @@ fn simulate(seed: u64, hill_m: f64, var: f64, noise_m: f64, bias: Bias, length_m
         });
     }
     let (altitude, grade, _) = altitude_grade(&fd, &fixes, n, LS, WINDOW);
-    Case { grade, altitude, truth }
+    Case { g_true: g, grade, altitude, truth }
 }
 
 fn fit(c: &Case) -> Topography {
@@ -96,29 +98,80 @@ fn ols(c: &Case) -> Topography {
     fit_topography(&c.grade, LS, 50).unwrap().params().copied().expect("OLS fitted")
 }
 
-fn check(label: &str, m: &Topography, t: &Topography, extra_var: f64) {
+/// Two checks per parameter (phi, sigma_Y^2, L_h, mean), each |z| < 4 (failure probability about 6e-5 per
+/// check for a normal z):
+/// * against the *oracle*: the OLS fit of eq. 2.22 to the exact grade of the same realisation (no noise, no
+///   outages), in units of the altitude fit's reported SE. This is what the altitude noise must not spoil: the
+///   OLS fit on the GNSS-derived grade is many of these SEs away (printed beside it).
+/// * against the *population* truth, in units of the noise-free AR(1)'s asymptotic SE at the truth for the
+///   n cells (`(1 - phi^2) / n` for phi, `2 (1 + phi^2) / (n (1 - phi^2)) sigma_Y^4`, `sigma_Y^2 (1 + phi) /
+///   (n (1 - phi))`; L_h by the delta method), with phi's first-order small-sample bias `-(1 + 3 phi) / n`
+///   (Kendall 1954) added. A lower bound on the spread of any estimator from noisy altitude, so strict.
+///   Why not the fit's own SE here (as first written): with L_h 3 km (phi 0.99978, correlation distance 45 km)
+///   a 400 km mission holds about 9 correlation distances; the realised grade's own sample variance was 0.36
+///   for a population 1.0 (seed 110), and the fit's SE, evaluated at its (low) estimate, is then small too:
+///   even the noise-free oracle was 6 of those SEs from the population value. The fit itself was within 0.1
+///   SE of the oracle there.
+fn check(label: &str, m: &Topography, c: &Case, extra_var: f64) {
+    let t = &c.truth;
     assert_eq!(m.method, TopographyMethod::AltitudeKalman);
-    let z_phi = (m.phi - t.phi) / m.phi_se;
-    let z_var = (m.variance_pct2 - t.variance_pct2 - extra_var) / m.variance_se_pct2;
-    let z_lh = (m.hill_length_m - t.hill_length_m) / m.hill_length_se_m;
-    let z_mean = (m.mean_pct - t.mean_pct) / m.mean_se_pct;
+    let o = fit_topography(&c.g_true, LS, 50).unwrap().params().copied().expect("oracle fitted");
+    let n = c.g_true.len() as f64;
+    let p2 = t.phi * t.phi;
+    let se_phi = ((1.0 - p2) / n).sqrt();
+    let se_var = (2.0 * (1.0 + p2) / (n * (1.0 - p2))).sqrt() * t.variance_pct2;
+    let se_mean = (t.variance_pct2 * (1.0 + t.phi) / (n * (1.0 - t.phi))).sqrt();
+    let phi_expected = t.phi - (1.0 + 3.0 * t.phi) / n;
+    let lh_expected = opcycle::estimate::road::topography::hill_length_m(phi_expected, LS);
+    // Delta method at the truth: dL_h/dphi = L_h 2 / (sqrt(1 - phi^2) (pi - 2 asin phi)) (eq. 2.23).
+    let slope = lh_expected * 2.0
+        / ((1.0 - phi_expected * phi_expected).sqrt() * (std::f64::consts::PI - 2.0 * phi_expected.asin()));
+    let se_lh = slope * se_phi;
+    let zo = [
+        (m.phi - o.phi) / m.phi_se,
+        (m.variance_pct2 - o.variance_pct2 - extra_var) / m.variance_se_pct2,
+        (m.hill_length_m - o.hill_length_m) / m.hill_length_se_m,
+        (m.mean_pct - o.mean_pct) / m.mean_se_pct,
+    ];
+    let zt = [
+        (m.phi - phi_expected) / se_phi,
+        (m.variance_pct2 - t.variance_pct2 - extra_var) / se_var,
+        (m.hill_length_m - lh_expected) / se_lh,
+        (m.mean_pct - t.mean_pct) / se_mean,
+    ];
     println!(
-        "{label}: phi {:.6} (se {:.2e}, truth {:.6}, z {z_phi:+.2}) var {:.4} (se {:.4}, truth {:.4}, z {z_var:+.2}) \
-         L_h {:.0} m (se {:.0}, truth {:.0}, z {z_lh:+.2}) mean {:.3} (z {z_mean:+.2}) noise {:.3} m^2",
+        "{label}: phi {:.6} (se {:.2e}, oracle {:.6}, truth {:.6}) var {:.4} (se {:.4}, oracle {:.4}, truth {:.4}) \
+         L_h {:.0} m (se {:.0}, oracle {:.0}, truth {:.0}) mean {:.3} (se {:.3}, oracle {:.3}, truth {:.3}) noise {:.3} m^2\n    \
+         z vs oracle {:+.2} {:+.2} {:+.2} {:+.2}; z vs truth {:+.2} {:+.2} {:+.2} {:+.2}",
         m.phi,
         m.phi_se,
+        o.phi,
         t.phi,
         m.variance_pct2,
         m.variance_se_pct2,
+        o.variance_pct2,
         t.variance_pct2,
         m.hill_length_m,
         m.hill_length_se_m,
+        o.hill_length_m,
         t.hill_length_m,
         m.mean_pct,
-        m.altitude.unwrap().noise_var_m2
+        m.mean_se_pct,
+        o.mean_pct,
+        t.mean_pct,
+        m.altitude.unwrap().noise_var_m2,
+        zo[0],
+        zo[1],
+        zo[2],
+        zo[3],
+        zt[0],
+        zt[1],
+        zt[2],
+        zt[3]
     );
-    for (what, z) in [("phi", z_phi), ("variance", z_var), ("L_h", z_lh), ("mean", z_mean)] {
-        assert!(z.abs() < 4.0, "{label}: {what} {z:+.2} standard errors from the truth");
+    for (k, what) in ["phi", "variance", "L_h", "mean"].into_iter().enumerate() {
+        assert!(zo[k].abs() < 4.0, "{label}: {what} {:+.2} reported SEs from the noise-free oracle", zo[k]);
+        assert!(zt[k].abs() < 4.0, "{label}: {what} {:+.2} asymptotic SEs from the population truth", zt[k]);
     }
 }
 
@@ -137,7 +190,7 @@ fn white_noise_and_long_hills() {
                 "  OLS on the grid grade: phi {:.5} var {:.4} L_h {:.0} m",
                 o.phi, o.variance_pct2, o.hill_length_m
             );
-            check(&format!("L_h {hill} m, var {var}, noise {noise} m"), &m, &c.truth, 0.0);
+            check(&format!("L_h {hill} m, var {var}, noise {noise} m"), &m, &c, 0.0);
         }
     }
 }
@@ -150,7 +203,7 @@ fn slowly_varying_bias() {
     let sine_var = (2.0 * std::f64::consts::PI * 3.0 / 20_000.0 * 100.0).powi(2) / 2.0;
     for (i, (hill, var)) in [(1000.0, 1.0), (2400.0, 0.19)].into_iter().enumerate() {
         let c = simulate(300 + i as u64, hill, var, 1.5, Bias::Sine(3.0, 20_000.0), 400_000.0);
-        check(&format!("sine bias, L_h {hill}"), &fit(&c), &c.truth, sine_var);
+        check(&format!("sine bias, L_h {hill}"), &fit(&c), &c, sine_var);
         let c = simulate(400 + i as u64, hill, var, 1.5, Bias::GaussMarkov(2.0, 10_000.0), 400_000.0);
         let m = fit(&c);
         println!(
