@@ -88,7 +88,7 @@ fn simulate(seed: u64, hill_m: f64, var: f64, noise_m: f64, bias: Bias, length_m
 }
 
 fn fit(c: &Case) -> Topography {
-    match fit_topography_altitude(&[c.altitude.as_slice()], &[c.grade.as_slice()], LS, WINDOW, 50).unwrap() {
+    match fit_topography_altitude(&[c.altitude.as_slice()], &[c.grade.as_slice()], LS, WINDOW, WINDOW, 50).unwrap() {
         Fit::Fitted { params, .. } => params,
         Fit::NotFitted { reason } => panic!("not fitted: {reason}"),
     }

@@ -28,6 +28,10 @@ pub struct RoadFitConfig {
     /// `grade_window_m`, so their noise is independent; `topography_kalman`). Default 300.
     #[serde(default = "default_altitude_obs_spacing_m")]
     pub altitude_obs_spacing_m: f64,
+    /// Full width of the tricube smoother that made the grid altitude, m: ingest's `grade_window_m`
+    /// (default 300); modelled in the observation equation (`topography_kalman`). 0 = raw altitude.
+    #[serde(default = "default_altitude_obs_spacing_m")]
+    pub altitude_smoothing_window_m: f64,
 }
 
 fn default_altitude_obs_spacing_m() -> f64 {
@@ -43,6 +47,7 @@ impl Default for RoadFitConfig {
             events: EventRules::default(),
             curves: CurveRules::default(),
             altitude_obs_spacing_m: default_altitude_obs_spacing_m(),
+            altitude_smoothing_window_m: default_altitude_obs_spacing_m(),
         }
     }
 }
@@ -145,7 +150,14 @@ pub fn fit_road_soc(
     };
     // Topography from the altitude where the grid has one (GNSS: noisy), else from the grade (noise-free).
     let topography = match (grid.altitude_m, grid.grade_pct) {
-        (Some(h), g) => fit_topography_altitude(&[h], g.as_slice(), ls, cfg.altitude_obs_spacing_m, cfg.min_ar1_samples)?,
+        (Some(h), g) => fit_topography_altitude(
+            &[h],
+            g.as_slice(),
+            ls,
+            cfg.altitude_obs_spacing_m,
+            cfg.altitude_smoothing_window_m,
+            cfg.min_ar1_samples,
+        )?,
         (None, Some(g)) => fit_topography(g, ls, cfg.min_ar1_samples)?,
         (None, None) => absent("grade_pct"),
     };
@@ -224,6 +236,7 @@ fn per_road_type(
                 &g.map(|g| segments_of_class(g, &runs, class)).unwrap_or_default(),
                 ls,
                 cfg.altitude_obs_spacing_m,
+                cfg.altitude_smoothing_window_m,
                 cfg.min_ar1_samples,
             )?,
             (None, Some(g)) => fit_topography_segments(&segments_of_class(g, &runs, class), ls, cfg.min_ar1_samples)?,

@@ -188,13 +188,16 @@ fn hill_length_slope(phi: f64, spacing_m: f64) -> f64 {
 /// grade AR(1) per cell, altitude its integral, white altitude noise estimated jointly. `altitude` and `grade`
 /// are matching segments (same cells; e.g. the runs of one road type); every finite run of the altitude starts
 /// afresh (outages, mission separators). `obs_spacing_m`: used altitude points at least this far apart
-/// (at least ingest's `grade_window_m`, see the module doc of `topography_kalman`). `min_samples`: fewest
+/// (at least ingest's `grade_window_m`, see the module doc of `topography_kalman`). `smoothing_window_m`:
+/// full width of the tricube smoother that made the grid altitude (ingest's `grade_window_m`; 0 = raw
+/// altitude), modelled in the observation equation. `min_samples`: fewest
 /// altitude observations in the likelihood. The grade only gives `sample_variance_pct2` (for comparison).
 pub fn fit_topography_altitude(
     altitude: &[&[f64]],
     grade: &[&[f64]],
     spacing_m: f64,
     obs_spacing_m: f64,
+    smoothing_window_m: f64,
     min_samples: usize,
 ) -> Result<Fit<Topography>, RoadEstimateError> {
     for s in altitude.iter().chain(grade) {
@@ -202,7 +205,7 @@ pub fn fit_topography_altitude(
             return Err(EstimateError::NonFinite { model: "topography", index }.into());
         }
     }
-    let f = match fit_altitude_topography(altitude, spacing_m, obs_spacing_m, min_samples) {
+    let f = match fit_altitude_topography(altitude, spacing_m, obs_spacing_m, smoothing_window_m, min_samples) {
         Ok(f) => f,
         Err(reason) => return Ok(Fit::not_fitted(format!("altitude state-space fit: {reason}"))),
     };

@@ -6,22 +6,27 @@
 //! ```text
 //!   u_k = Y_k - mu,          u_{k+1} = phi u_k + e_k,      e_k ~ N(0, sigma_e^2)   (eq. 2.22, mean mu)
 //!   h_{k+1} = h_k + a (mu + u_k)                                                    (altitude = integral of grade)
-//!   z_j = h_{j m} + n_j,     n_j ~ N(0, sigma_n^2)                                  (observed every m cells)
+//!   z_j = sum_{k=-K..K} w_k h_{j m + k} + n_j,   n_j ~ N(0, sigma_n^2)               (observed every m cells)
 //! ```
-//! Why the observations are thinned to every `m = ceil(obs_spacing_m / L_s)` cells: the altitude on the
-//! mission grid is not the raw fix altitude but ingest's tricube local-linear intercept over a window of
-//! `grade_window_m` (default 300 m, `ingest::road`), so its noise is correlated over +-window/2. Two grid points
-//! at least one window apart share no fix with non-zero weight, so with `obs_spacing_m >= grade_window_m` the
-//! noise of the used points is independent (white, as the model says); the smoother's bias on the true
-//! altitude is of order h'' x (window/2)^2 x 0.14, centimetres for hills of a kilometre and more. sigma_n^2 is
-//! then the noise variance of the smoothed altitude (about a tenth of the fix noise variance with a fix every
-//! 20 m), not of the fixes.
+//! The grid altitude is not the raw fix altitude but ingest's tricube local-linear intercept over a window of
+//! `grade_window_m` (default 300 m, `ingest::road`): for fixes placed symmetrically about the cell that is the
+//! tricube-weighted mean of the fixes, so the observation equation carries the smoother's weights `w_k`
+//! (`Design`; K = 14 for 300 m on 10 m cells; `window_m = 0` gives `z_j = h_{j m} + n_j`). Without them (the
+//! first version of this module) the smoother's loss of the altitude's curvature read as a smoother grade:
+//! on 500 m hills with 0.5 m fix noise phi came out 1.9 of its SEs above the noise-free oracle and the noise
+//! variance at 0; with them 0.6 (`tests/topography_altitude.rs`).
+//! Why the observations are thinned to every `m = ceil(obs_spacing_m / L_s)` cells: the smoothed altitude's
+//! noise is correlated over +-window/2; two grid points at least one window apart share no fix with non-zero
+//! weight, so with `obs_spacing_m >= grade_window_m` the noise of the used points is independent (white, as
+//! the model says) and their windows do not overlap (`m >= 2 K + 1`). sigma_n^2 is then the noise variance
+//! of the smoothed altitude (about a tenth of the fix noise variance with a fix every 20 m), not of the fixes.
 //!
 //! Likelihood: each finite run of the altitude (NaN = missing: GNSS outage, or the separator between pooled
 //! missions) is a segment with its own start: the altitude is diffuse (its first observation fixes it,
-//! `h_0 | z_0 ~ N(z_0, sigma_n^2)`, and contributes no likelihood term: the exact diffuse limit), the grade starts
-//! from its stationary law `N(0, sigma_e^2 / (1 - phi^2))`. Between observations the state is propagated m
-//! cells at once (`T^m`, drift `m a mu`, covariance `sum T^i Q T'^i`). sigma_e^2 is concentrated out while
+//! and contributes no likelihood term: the exact diffuse limit, see `sums`), the grade starts from its
+//! stationary law `N(0, sigma_e^2 / (1 - phi^2))`. Between observations the state is propagated over the gap
+//! between two windows at once (`T^g`, drift `g a mu`, covariance `sum T^i Q T'^i`) and through the window
+//! with the weighted sum as a third state (`window_map`). sigma_e^2 is concentrated out while
 //! optimising (all variances scale together), then the observed information (numerical Hessian of the full
 //! log-likelihood in (atanh phi, ln sigma_e^2, ln sigma_n^2, mu), mapped to the natural parameters by the delta
 //! method) gives the standard errors of phi, sigma_e^2, sigma_n^2, mu and, by the delta method, of
@@ -85,6 +90,43 @@ fn thinned(segments: &[&[f64]], step: usize) -> Vec<Vec<f64>> {
 }
 
 type M2 = [[f64; 2]; 2];
+type M3 = [[f64; 3]; 3];
+
+/// How the grid altitude relates to the true altitude: cells of `a = L_s / 100` m per % of grade, used
+/// observations `m` cells apart, and the smoother's weights on the true altitude of cells `-K..=K` around the
+/// observed cell (`kernel.len() = 2 K + 1`, sum 1; `[1.0]` = the altitude observed at the cell itself).
+#[derive(Clone, Debug)]
+struct Design {
+    a: f64,
+    m: usize,
+    kernel: Vec<f64>,
+}
+
+impl Design {
+    /// `window_m`: full width of ingest's tricube local-linear smoother (`grade_window_m`); below two cells the
+    /// altitude is taken as observed at the cell. For fixes placed symmetrically about the cell the
+    /// local-linear intercept equals the tricube-weighted mean of the fixes (the slope term vanishes with the
+    /// weighted mean offset), so the grid altitude is `sum_k w_k h_{c+k}` plus noise with
+    /// `w_k = tricube(k L_s / (window / 2))` normalised; the fixes are replaced by the cells (dense-fix limit:
+    /// with a fix every 20 m on 10 m cells a Riemann sum of the same kernel).
+    fn new(spacing_m: f64, m: usize, window_m: f64) -> Design {
+        let half = window_m / 2.0;
+        let kc = if half >= spacing_m { (half / spacing_m).ceil() as usize - 1 } else { 0 };
+        let mut kernel: Vec<f64> = (0..=2 * kc)
+            .map(|i| {
+                let u = ((i as f64 - kc as f64) * spacing_m / half.max(spacing_m)).abs();
+                if u >= 1.0 { 0.0 } else { (1.0 - u * u * u).powi(3) }
+            })
+            .collect();
+        let sum: f64 = kernel.iter().sum();
+        kernel.iter_mut().for_each(|w| *w /= sum);
+        Design { a: spacing_m / 100.0, m, kernel }
+    }
+
+    fn half(&self) -> usize {
+        (self.kernel.len() - 1) / 2
+    }
+}
 
 /// m-step transition, drift per unit mean and covariance of the state [h, u] (unit sigma_e^2).
 fn propagate(phi: f64, a: f64, m: usize) -> (M2, f64, M2) {
@@ -99,6 +141,39 @@ fn propagate(phi: f64, a: f64, m: usize) -> (M2, f64, M2) {
         tm = mul(&t, &tm);
     }
     (tm, m as f64 * a, q)
+}
+
+/// The walk through one smoother window, from [h, u] at cell c - K to [h, u, S] at cell c + K with
+/// `S = sum_k w_k h_{c+k}`: `y = A x + d mean + eta`, eta ~ N(0, Q) (unit sigma_e^2). Returned as 3x3 with the
+/// input's third component (S at the window start) ignored (it starts at 0).
+fn window_map(phi: f64, d: &Design) -> (M3, [f64; 3], M3) {
+    let mut am: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]];
+    let mut dm = [0.0; 3];
+    let mut q: M3 = [[0.0; 3]; 3];
+    let t: M3 = [[1.0, d.a, 0.0], [0.0, phi, 0.0], [0.0, 0.0, 1.0]];
+    for (i, &w) in d.kernel.iter().enumerate() {
+        // Accumulate S += w h: row 2 += w row 0 (of A, d and Q's rows and columns).
+        for j in 0..3 {
+            am[2][j] += w * am[0][j];
+        }
+        dm[2] += w * dm[0];
+        for j in 0..3 {
+            q[2][j] += w * q[0][j];
+        }
+        for j in 0..3 {
+            q[j][2] += w * q[j][0];
+        }
+        if i + 1 == d.kernel.len() {
+            break;
+        }
+        // Advance one cell: y <- T y + [a mean, 0, 0] + [0, e, 0].
+        am = mul3(&t, &am);
+        dm = [dm[0] + d.a * dm[1] + d.a, phi * dm[1], dm[2]];
+        q = mul3_t(&mul3(&t, &q), &t);
+        q[1][1] += 1.0;
+    }
+    // The drift coefficient of u is zero (u is the centred grade): dm[1] stays 0.
+    (am, dm, q)
 }
 
 fn mul(x: &M2, y: &M2) -> M2 {
@@ -122,72 +197,152 @@ fn mul_t(x: &M2, y: &M2) -> M2 {
     r
 }
 
+fn mul3(x: &M3, y: &M3) -> M3 {
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = (0..3).map(|k| x[i][k] * y[k][j]).sum();
+        }
+    }
+    r
+}
+
+/// x y'
+fn mul3_t(x: &M3, y: &M3) -> M3 {
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = (0..3).map(|k| x[i][k] * y[j][k]).sum();
+        }
+    }
+    r
+}
+
 /// Kalman sums with sigma_e^2 = 1 and noise ratio `ratio = sigma_n^2 / sigma_e^2`: (n, sum ln F, sum v^2 / F).
-fn sums(obs: &[Vec<f64>], phi: f64, ratio: f64, mean: f64, a: f64, m: usize) -> Option<(usize, f64, f64)> {
+///
+/// Per segment the state [h, u] is carried at the end cell (c + K) of each observation's smoother window;
+/// from there the gap of `m - 2K` cells (`propagate`) and the next window (`window_map`) give the prediction
+/// of [h, u, S], S observed with noise. The first observation: the altitude is diffuse, so (exact diffuse
+/// limit, no likelihood term) with `S = h_{c-K} + S_rel` (the weights sum to 1) the walk is run from
+/// h_{c-K} = 0 and then `h_{c+K} = z_0 - n_0 + (h_rel - S_rel)`; u keeps its stationary law.
+fn sums(obs: &[Vec<f64>], phi: f64, ratio: f64, mean: f64, d: &Design) -> Option<(usize, f64, f64)> {
     if !(phi.abs() < 1.0 && ratio >= 0.0 && ratio.is_finite() && mean.is_finite()) {
         return None;
     }
-    let (tm, drift, q) = propagate(phi, a, m);
+    let kh = d.half();
+    if d.m < 2 * kh + 1 {
+        return None;
+    }
+    let (tg, drift_g, qg) = propagate(phi, d.a, d.m - 2 * kh);
+    let (aw, dw, qw) = window_map(phi, d);
     let var_u = 1.0 / (1.0 - phi * phi);
+    // First observation, relative walk from [0, u ~ N(0, var_u)].
+    let mean_rel = [dw[0] * mean, 0.0, dw[2] * mean];
+    let mut c_rel = qw;
+    for i in 0..3 {
+        for j in 0..3 {
+            c_rel[i][j] += aw[i][1] * var_u * aw[j][1];
+        }
+    }
+    // D = h_rel - S_rel; state after the first observation: [z_0 + E D, E u] with Var(h) = Var(D) + ratio.
+    let var_dd = c_rel[0][0] - 2.0 * c_rel[0][2] + c_rel[2][2];
+    let cov_du = c_rel[0][1] - c_rel[2][1];
+    let p_first: M2 = [[var_dd + ratio, cov_du], [cov_du, c_rel[1][1]]];
     let (mut n, mut sln, mut sv2) = (0usize, 0.0, 0.0);
     for z in obs {
-        let mut x = [z[0], 0.0];
-        let mut p: M2 = [[ratio, 0.0], [0.0, var_u]];
+        let mut x = [z[0] + mean_rel[0] - mean_rel[2], 0.0];
+        let mut p = p_first;
         for &zj in &z[1..] {
-            x = [tm[0][0] * x[0] + tm[0][1] * x[1] + drift * mean, tm[1][1] * x[1]];
-            let tp = mul(&tm, &p);
-            p = mul_t(&tp, &tm);
+            // Gap: [h, u] from window end to the next window's start.
+            let x2 = [tg[0][0] * x[0] + tg[0][1] * x[1] + drift_g * mean, tg[1][1] * x[1]];
+            let mut p2 = mul_t(&mul(&tg, &p), &tg);
             for i in 0..2 {
                 for j in 0..2 {
-                    p[i][j] += q[i][j];
+                    p2[i][j] += qg[i][j];
                 }
             }
-            let f = p[0][0] + ratio;
+            // Window: [h, u, S].
+            let y = [
+                aw[0][0] * x2[0] + aw[0][1] * x2[1] + dw[0] * mean,
+                aw[1][0] * x2[0] + aw[1][1] * x2[1] + dw[1] * mean,
+                aw[2][0] * x2[0] + aw[2][1] * x2[1] + dw[2] * mean,
+            ];
+            let mut p3 = qw;
+            for i in 0..3 {
+                for j in 0..3 {
+                    p3[i][j] += (0..2).map(|k| (0..2).map(|l| aw[i][k] * p2[k][l] * aw[j][l]).sum::<f64>()).sum::<f64>();
+                }
+            }
+            let f = p3[2][2] + ratio;
             if !(f > 0.0 && f.is_finite()) {
                 return None;
             }
-            let v = zj - x[0];
+            let v = zj - y[2];
             n += 1;
             sln += f.ln();
             sv2 += v * v / f;
-            let k = [p[0][0] / f, p[1][0] / f];
-            x = [x[0] + k[0] * v, x[1] + k[1] * v];
-            let (p00, p01, p11) = (p[0][0], p[0][1], p[1][1]);
-            p = [[p00 - k[0] * p00, p01 - k[0] * p01], [p01 - k[0] * p01, p11 - k[1] * p01]];
+            let k = [p3[0][2] / f, p3[1][2] / f];
+            x = [y[0] + k[0] * v, y[1] + k[1] * v];
+            p = [
+                [p3[0][0] - k[0] * p3[2][0], p3[0][1] - k[0] * p3[2][1]],
+                [p3[1][0] - k[1] * p3[2][0], p3[1][1] - k[1] * p3[2][1]],
+            ];
+            // Symmetrise against rounding.
+            let off = 0.5 * (p[0][1] + p[1][0]);
+            p[0][1] = off;
+            p[1][0] = off;
         }
     }
     Some((n, sln, sv2))
 }
 
 /// Exact log-likelihood of the thinned observations at the natural parameters.
-fn loglike_obs(obs: &[Vec<f64>], p: &AltitudeParams, a: f64, m: usize) -> Option<f64> {
+fn loglike_obs(obs: &[Vec<f64>], p: &AltitudeParams, d: &Design) -> Option<f64> {
     if !(p.sigma2_e > 0.0) {
         return None;
     }
-    let (n, sln, sv2) = sums(obs, p.phi, p.sigma2_n / p.sigma2_e, p.mean, a, m)?;
+    let (n, sln, sv2) = sums(obs, p.phi, p.sigma2_n / p.sigma2_e, p.mean, d)?;
     let n = n as f64;
     Some(-0.5 * (n * (2.0 * std::f64::consts::PI).ln() + sln + n * p.sigma2_e.ln() + sv2 / p.sigma2_e))
 }
 
 /// Exact log-likelihood of the altitude segments (NaN = missing; each finite run restarts) at `p`, observed
-/// every `step_cells` cells on a grid of `spacing_m`. `None` outside the parameter space.
-pub fn altitude_loglike(segments: &[&[f64]], spacing_m: f64, step_cells: usize, p: &AltitudeParams) -> Option<f64> {
-    let obs = thinned(segments, step_cells.max(1));
-    loglike_obs(&obs, p, spacing_m / 100.0, step_cells.max(1))
+/// every `step_cells` cells on a grid of `spacing_m`, the grid altitude being a tricube smoother of full
+/// width `window_m` (0: the altitude itself). `None` outside the parameter space or when the windows of two
+/// used observations overlap.
+pub fn altitude_loglike(
+    segments: &[&[f64]],
+    spacing_m: f64,
+    step_cells: usize,
+    window_m: f64,
+    p: &AltitudeParams,
+) -> Option<f64> {
+    let d = Design::new(spacing_m, step_cells.max(1), window_m);
+    let obs = thinned(segments, d.m);
+    loglike_obs(&obs, p, &d)
 }
 
-/// Maximum-likelihood fit. `obs_spacing_m`: distance between used observations (rounded up to whole cells);
-/// `min_obs`: fewer likelihood terms gives `Err` with the reason (too little data is not an input error, the
-/// caller reports it as not fitted). Starting values: a grid of hill lengths 0.3-10 km and noise variances
-/// 0.1-10 m^2, the best by concentrated likelihood refined by BFGS.
+/// Maximum-likelihood fit. `obs_spacing_m`: distance between used observations (rounded up to whole cells;
+/// at least `window_m`); `window_m`: full width of ingest's altitude smoother (`grade_window_m`, 0 = the grid
+/// altitude is the raw altitude); `min_obs`: fewer likelihood terms gives `Err` with the reason (too little
+/// data is not an input error, the caller reports it as not fitted). Starting values: a grid of hill lengths
+/// 0.3-10 km and noise variances 0.1-10 m^2, the best by concentrated likelihood refined by BFGS.
 pub fn fit_altitude_topography(
     segments: &[&[f64]],
     spacing_m: f64,
     obs_spacing_m: f64,
+    window_m: f64,
     min_obs: usize,
 ) -> Result<AltitudeFit, String> {
     let m = ((obs_spacing_m / spacing_m).ceil() as usize).max(1);
-    let a = spacing_m / 100.0;
+    let d = Design::new(spacing_m, m, window_m);
+    if m < 2 * d.half() + 1 {
+        return Err(format!(
+            "altitude observations {:.0} m apart overlap the smoother window of {window_m} m (need at least {:.0} m)",
+            m as f64 * spacing_m,
+            (2 * d.half() + 1) as f64 * spacing_m
+        ));
+    }
     let obs = thinned(segments, m);
     let n_obs: usize = obs.iter().map(|o| o.len() - 1).sum();
     if n_obs < min_obs.max(10) {
@@ -208,7 +363,7 @@ pub fn fit_altitude_topography(
     // Concentrated objective in (atanh phi, ln ratio, mean), per observation.
     let conc = |x: &[f64]| -> f64 {
         let phi = x[0].tanh();
-        match sums(&obs, phi, x[1].max(-40.0).exp(), x[2], a, m) {
+        match sums(&obs, phi, x[1].max(-40.0).exp(), x[2], &d) {
             Some((n, sln, sv2)) if sv2 > 0.0 => {
                 let nf = n as f64;
                 0.5 * (sln / nf + (sv2 / nf).ln())
@@ -240,11 +395,11 @@ pub fn fit_altitude_topography(
     }
     let ratio = res.x[1].max(-40.0).exp();
     let mean = res.x[2];
-    let (n, _, sv2) = sums(&obs, phi, ratio, mean, a, m).ok_or("likelihood not finite at the optimum")?;
+    let (n, _, sv2) = sums(&obs, phi, ratio, mean, &d).ok_or("likelihood not finite at the optimum")?;
     let sigma2_e = sv2 / n as f64;
     let params = AltitudeParams { phi, sigma2_e, sigma2_n: ratio * sigma2_e, mean };
-    let loglike = loglike_obs(&obs, &params, a, m).ok_or("likelihood not finite at the optimum")?;
-    let cov = observed_information_cov(&obs, &params, a, m);
+    let loglike = loglike_obs(&obs, &params, &d).ok_or("likelihood not finite at the optimum")?;
+    let cov = observed_information_cov(&obs, &params, &d);
     Ok(AltitudeFit { params, cov, loglike, n_obs, n_segments: obs.len(), step_cells: m, iterations: res.iterations })
 }
 
@@ -252,11 +407,11 @@ pub fn fit_altitude_topography(
 /// u = (atanh phi, ln sigma_e^2, ln sigma_n^2, mean) (central differences, step 1e-3; the likelihood is exactly
 /// quadratic in the mean), mapped by the delta method: Cov = D H_u^{-1} D, D = diag(1 - phi^2, sigma_e^2,
 /// sigma_n^2, 1).
-fn observed_information_cov(obs: &[Vec<f64>], p: &AltitudeParams, a: f64, m: usize) -> Option<[[f64; 4]; 4]> {
+fn observed_information_cov(obs: &[Vec<f64>], p: &AltitudeParams, d: &Design) -> Option<[[f64; 4]; 4]> {
     let u0 = [p.phi.atanh(), p.sigma2_e.ln(), p.sigma2_n.max(1e-300).ln(), p.mean];
     let f = |u: &[f64; 4]| -> f64 {
         let q = AltitudeParams { phi: u[0].tanh(), sigma2_e: u[1].exp(), sigma2_n: u[2].exp(), mean: u[3] };
-        loglike_obs(obs, &q, a, m).map_or(f64::NAN, |l| -l)
+        loglike_obs(obs, &q, d).map_or(f64::NAN, |l| -l)
     };
     let h = [1e-3, 1e-3, 1e-3, 1e-2];
     // At the boundary sigma_n^2 -> 0 (a nearly noise-free altitude) the likelihood is flat in ln sigma_n^2:
@@ -395,9 +550,76 @@ mod tests {
             }
             s
         };
-        let got = altitude_loglike(&[seg.as_slice()], a * 100.0, m, &AltitudeParams { phi, sigma2_e: s2e, sigma2_n: s2n, mean: mu })
+        let got = altitude_loglike(&[seg.as_slice()], a * 100.0, m, 0.0, &AltitudeParams { phi, sigma2_e: s2e, sigma2_n: s2n, mean: mu })
             .unwrap();
         assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+    }
+
+    /// With a smoother window the diffuse Kalman likelihood equals the Gaussian density of the contrasts
+    /// z_j - z_0 (the diffuse altitude is a common constant of all z: the weights sum to 1), computed here by
+    /// brute force from the explicit linear map of the grade path to the contrasts.
+    #[test]
+    fn smoothed_likelihood_equals_brute_force_contrasts() {
+        let (phi, s2e, s2n, mu, ls) = (0.95f64, 0.03, 0.2, -0.4, 10.0);
+        let (window, m, nobs) = (100.0, 11usize, 5usize);
+        let d = Design::new(ls, m, window);
+        let kh = d.half();
+        assert_eq!(d.kernel.len(), 9, "window 100 m on 10 m cells: k = -4..4 (tricube 0 at +-5)");
+        assert!((d.kernel.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        let a = ls / 100.0;
+        let z: Vec<f64> = (0..nobs).map(|j| 100.0 + 0.37 * j as f64 - 0.2 * ((j * j) % 3) as f64).collect();
+        let mut seg = vec![0.0; (nobs - 1) * m + 1];
+        for (j, &zj) in z.iter().enumerate() {
+            seg[j * m] = zj;
+        }
+        let got = altitude_loglike(&[seg.as_slice()], ls, m, window, &AltitudeParams { phi, sigma2_e: s2e, sigma2_n: s2n, mean: mu })
+            .unwrap();
+        // Grade cells from the first window's start (global index 0 = cell -K of observation 0).
+        let g = (nobs - 1) * m + 2 * kh + 1;
+        let vu = s2e / (1.0 - phi * phi);
+        let jn = nobs - 1;
+        let mut b = vec![vec![0.0; g]; jn];
+        for (jj, row) in b.iter_mut().enumerate() {
+            let j = jj + 1;
+            for (ki, &w) in d.kernel.iter().enumerate() {
+                // h at global index q = h_0 + a sum_{i<q} (mu + u_i); observation j uses q = j m + ki.
+                for (i, bi) in row.iter_mut().enumerate() {
+                    let inc = |q: usize| if i < q { 1.0 } else { 0.0 };
+                    *bi += a * w * (inc(j * m + ki) - inc(ki));
+                }
+            }
+        }
+        let mut c = vec![vec![0.0; jn]; jn];
+        for r in 0..jn {
+            for s in 0..jn {
+                let mut acc = 0.0;
+                for i in 0..g {
+                    for k in 0..g {
+                        acc += b[r][i] * vu * phi.powi((i as i32 - k as i32).abs()) * b[s][k];
+                    }
+                }
+                c[r][s] = acc + s2n * if r == s { 2.0 } else { 1.0 };
+            }
+        }
+        let resid: Vec<f64> = (1..nobs).map(|j| z[j] - z[0] - a * mu * (j * m) as f64).collect();
+        // Cholesky.
+        let mut l = vec![vec![0.0; jn]; jn];
+        for i in 0..jn {
+            for j in 0..=i {
+                let s: f64 = c[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+                l[i][j] = if i == j { s.sqrt() } else { s / l[j][j] };
+            }
+        }
+        let mut y = vec![0.0; jn];
+        for i in 0..jn {
+            y[i] = (resid[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
+        }
+        let logdet: f64 = (0..jn).map(|i| 2.0 * l[i][i].ln()).sum();
+        let want = -0.5 * (jn as f64 * (2.0 * std::f64::consts::PI).ln() + logdet + y.iter().map(|v| v * v).sum::<f64>());
+        assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        // Overlapping windows are refused.
+        assert!(altitude_loglike(&[seg.as_slice()], ls, 8, window, &AltitudeParams { phi, sigma2_e: s2e, sigma2_n: s2n, mean: mu })
+            .is_none());
     }
 
     #[test]

@@ -27,6 +27,9 @@ pub struct EstimateRoadConfig {
     /// Distance between the altitude points the topography's state-space fit uses, m: at least ingest's
     /// `grade_window_m` (default 300), so the smoothed altitude's noise is independent between them.
     pub altitude_obs_spacing_m: f64,
+    /// Full width of the smoother that made the grid altitude, m: must equal ingest's `grade_window_m`
+    /// (default 300; the mission file does not record it). 0 = the grid altitude is raw.
+    pub altitude_smoothing_window_m: f64,
     /// Curve detection rule and minimum number of curves.
     pub curves: CurveConfig,
     /// Point events (stop signs, give way, traffic lights, speed bumps).
@@ -47,6 +50,7 @@ impl Default for EstimateRoadConfig {
             min_transitions: 1,
             min_ar1_samples: 50,
             altitude_obs_spacing_m: 300.0,
+            altitude_smoothing_window_m: 300.0,
             curves: CurveConfig::default(),
             events: EventConfig::default(),
             mission: MissionConfig::default(),
@@ -158,6 +162,15 @@ impl EstimateRoadConfig {
             return Err(bad("min_ar1_samples", format!("must be at least 3, got {}", self.min_ar1_samples)));
         }
         positive("altitude_obs_spacing_m", self.altitude_obs_spacing_m)?;
+        if !(self.altitude_smoothing_window_m >= 0.0 && self.altitude_smoothing_window_m <= self.altitude_obs_spacing_m) {
+            return Err(bad(
+                "altitude_smoothing_window_m",
+                format!(
+                    "must be >= 0 and at most altitude_obs_spacing_m ({}), got {}",
+                    self.altitude_obs_spacing_m, self.altitude_smoothing_window_m
+                ),
+            ));
+        }
         if self.draws > 20 {
             return Err(bad("draws", format!("at most 20 draws are written, got {}", self.draws)));
         }
@@ -206,6 +219,7 @@ impl EstimateRoadConfig {
                 min_curves: self.curves.min_curves,
             },
             altitude_obs_spacing_m: self.altitude_obs_spacing_m,
+            altitude_smoothing_window_m: self.altitude_smoothing_window_m,
         }
     }
 
@@ -236,5 +250,11 @@ mod tests {
         assert!(bad.validate().is_err());
         let bad: EstimateRoadConfig = toml::from_str("[curves]\nmax_radius_m = -1.0").unwrap();
         assert!(bad.validate().is_err());
+        // The smoother window may not exceed the spacing of the used altitude points (windows would overlap).
+        let bad: EstimateRoadConfig = toml::from_str("altitude_smoothing_window_m = 400.0").unwrap();
+        assert!(matches!(bad.validate(), Err(RoadStageError::Config { field, .. }) if field == "estimate.road.altitude_smoothing_window_m"));
+        let ok: EstimateRoadConfig = toml::from_str("altitude_smoothing_window_m = 0.0").unwrap();
+        assert_eq!(ok.road_fit().altitude_smoothing_window_m, 0.0);
+        ok.validate().unwrap();
     }
 }
