@@ -73,7 +73,15 @@ def arima(case):
     m = ARIMA(y, order=(p, d, q), trend="c" if d == 0 else "n")
     r = m.fit()
     # Tight optimiser settings: statsmodels' default L-BFGS stops early on flat likelihoods.
-    rt = m.fit(start_params=r.params, method_kwargs={"maxiter": 5000, "pgtol": 1e-12, "factr": 10.0})
+    kw = {"maxiter": 5000, "pgtol": 1e-12, "factr": 10.0}
+    rt = m.fit(start_params=r.params, method_kwargs=dict(kw))  # fit() adds keys to the dict it is given
+    # The same tight optimiser also started from opcycle's estimate: on a flat ridge the tight run from
+    # statsmodels' default optimum can still stop short (issue 13: Jokioinen 2013 (2,0,1), 1.4e-5 below
+    # opcycle's point). The better of the two is statsmodels' best MLE; if opcycle's point is not a maximum,
+    # the run from it moves away and the parameter check fails as it should.
+    rt2 = m.fit(start_params=np.array(case["ours"]), method_kwargs=dict(kw))
+    if rt2.llf > rt.llf:
+        rt = rt2
     return {"params": r.params.tolist(), "llf": r.llf, "names": list(m.param_names),
             "params_tight": rt.params.tolist(), "llf_tight": rt.llf,
             "loglike_at_ours": float(m.loglike(np.array(case["ours"]))),
