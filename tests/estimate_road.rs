@@ -9,7 +9,7 @@ mod viewer;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use opcycle::estimate::road::topography::fit_topography_segments;
+use opcycle::estimate::road::topography::{fit_topography_altitude, TopographyMethod};
 use opcycle::estimate::road::Fit;
 use opcycle::ingest::{discover as ingest_discover, ingest_all, IngestConfig};
 use opcycle::mcapio::contract::read_mission;
@@ -60,6 +60,8 @@ fn sample_fleet_per_mission_and_pooled() {
     assert!(rep.all_ok(), "{rep:?}");
     assert_eq!(rep.files.len(), 8);
     let mut grades: Vec<Vec<f64>> = Vec::new();
+    // (start time, grade, altitude) of the missions with GNSS altitude, for the pooled check.
+    let mut with_alt: Vec<(u64, Vec<f64>, Vec<f64>)> = Vec::new();
     let mut mission_stops = 0;
     let mut n_topo = 0;
     for f in &rep.files {
@@ -82,9 +84,14 @@ fn sample_fleet_per_mission_and_pooled() {
                         assert!(t.phi > 0.5 && t.phi < 1.0 && t.variance_pct2 > 0.0, "{t:?}");
                         n_topo += 1;
                     }
-                    Fit::NotFitted { reason } => assert!(reason.contains("not stationary"), "{}: {reason}", f.input),
+                    // The altitude state-space fit of a short mission may not identify the grade's correlation.
+                    Fit::NotFitted { reason } => {
+                        assert!(reason.contains("not stationary") || reason.contains("not identified"), "{}: {reason}", f.input)
+                    }
                 }
                 grades.push(g.to_vec());
+                let h = m.grid.get(GridSignal::AltitudeM).expect("a GNSS grade comes with the altitude");
+                with_alt.push((m.summary.start_ns, g.to_vec(), h.to_vec()));
             }
             None => {
                 // BF-R12's receiver gives no altitude: no grade, topography not fitted, with the reason.
@@ -108,15 +115,24 @@ fn sample_fleet_per_mission_and_pooled() {
     assert!(same(&raw, &serde_json::to_value(&doc).unwrap()));
     assert!(doc.pooled && doc.sources.len() == 8);
     assert_eq!(doc.grid.n_cells, doc.sources.iter().map(|s| s.n_cells).sum::<usize>() + 7);
-    // Pooling adds no AR(1) difference across missions: identical to pooling the missions' segments.
-    let segs: Vec<&[f64]> = grades.iter().map(Vec::as_slice).collect();
-    // (The pool orders missions by start time, so sums run in another order: 1e-12 relative.)
-    let Fit::Fitted { params: want, n_used: want_n, .. } = fit_topography_segments(&segs, 10.0, 50).unwrap() else { panic!() };
+    // Pooling joins no altitude across missions (each mission's altitude restarts the state-space filter):
+    // identical to fitting the missions' segments, in the pool's order (start time), so bit-identical.
+    assert_eq!(with_alt.len(), 6);
+    with_alt.sort_by_key(|w| w.0);
+    let gsegs: Vec<&[f64]> = with_alt.iter().map(|w| w.1.as_slice()).collect();
+    let hsegs: Vec<&[f64]> = with_alt.iter().map(|w| w.2.as_slice()).collect();
+    let Fit::Fitted { params: want, n_used: want_n, .. } = fit_topography_altitude(&hsegs, &gsegs, 10.0, 300.0, 300.0, 50).unwrap()
+    else {
+        panic!()
+    };
     let Fit::Fitted { params: got, n_used, .. } = &doc.road.topography else { panic!("{:?}", doc.road.topography) };
+    assert_eq!(got.method, TopographyMethod::AltitudeKalman);
     assert_eq!((*n_used, got.n_segments), (want_n, want.n_segments));
-    for (a, b) in [(got.phi, want.phi), (got.sigma2_e_pct2, want.sigma2_e_pct2), (got.variance_pct2, want.variance_pct2)] {
-        assert!((a - b).abs() <= 1e-12 * b.abs(), "{got:?} vs {want:?}");
-    }
+    assert_eq!(got, &want);
+    println!(
+        "pooled topography (altitude fit): phi {:.5} (se {:.5}) var {:.4} (se {:.4}) L_h {:.0} m (se {:.0}), noise {:?}",
+        got.phi, got.phi_se, got.variance_pct2, got.variance_se_pct2, got.hill_length_m, got.hill_length_se_m, got.altitude
+    );
     assert_eq!(doc.mission.stops.durations_s.len(), mission_stops);
     assert!(doc.road.speed_signs.is_fitted() && doc.road.road_type.is_fitted());
     assert!(doc.models.iter().filter(|m| m.fitted).count() > 15);

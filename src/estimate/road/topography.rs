@@ -191,7 +191,8 @@ fn hill_length_slope(phi: f64, spacing_m: f64) -> f64 {
 /// (at least ingest's `grade_window_m`, see the module doc of `topography_kalman`). `smoothing_window_m`:
 /// full width of the tricube smoother that made the grid altitude (ingest's `grade_window_m`; 0 = raw
 /// altitude), modelled in the observation equation. `min_samples`: fewest
-/// altitude observations in the likelihood. The grade only gives `sample_variance_pct2` (for comparison).
+/// grid cells spanned by the used altitude observations (the grade fit's `min_ar1_samples` in the same unit).
+/// The grade only gives `sample_variance_pct2` (for comparison).
 pub fn fit_topography_altitude(
     altitude: &[&[f64]],
     grade: &[&[f64]],
@@ -215,6 +216,18 @@ pub fn fit_topography_altitude(
         return Ok(Fit::not_fitted(format!(
             "altitude state-space fit: observed information not positive definite at phi {}, sigma_e^2 {} %^2, noise {} m^2",
             p.phi, p.sigma2_e, p.sigma2_n
+        )));
+    }
+    // The grade's correlation is not identified when the SE of atanh(phi) (the scale the likelihood was
+    // maximised on; atanh phi ~ ln(2 / (1 - phi)) / 2) exceeds 1, i.e. (1 - phi) uncertain by a factor of
+    // e^2 either way: seen on a 12 km sample mission (phi 0.21, se(phi) 349, L_h 46 m). Such an estimate says
+    // the data do not tell, not that the road has 46 m hills.
+    let se_atanh = se[0] / (1.0 - p.phi * p.phi);
+    if !(se_atanh <= 1.0) {
+        return Ok(Fit::not_fitted(format!(
+            "altitude state-space fit: grade correlation not identified by the altitude (phi {:.4}, se of atanh phi \
+             {se_atanh:.2} > 1): too little altitude data",
+            p.phi
         )));
     }
     let gsegs: Vec<&[f64]> =

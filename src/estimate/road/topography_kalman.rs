@@ -324,7 +324,8 @@ pub fn altitude_loglike(
 
 /// Maximum-likelihood fit. `obs_spacing_m`: distance between used observations (rounded up to whole cells;
 /// at least `window_m`); `window_m`: full width of ingest's altitude smoother (`grade_window_m`, 0 = the grid
-/// altitude is the raw altitude); `min_obs`: fewer likelihood terms gives `Err` with the reason (too little
+/// altitude is the raw altitude); `min_cells`: fewer grid cells spanned by the used observations (or fewer
+/// than 10 likelihood terms) gives `Err` with the reason (too little
 /// data is not an input error, the caller reports it as not fitted). Starting values: a grid of hill lengths
 /// 0.3-10 km and noise variances 0.1-10 m^2, the best by concentrated likelihood refined by BFGS.
 pub fn fit_altitude_topography(
@@ -332,7 +333,7 @@ pub fn fit_altitude_topography(
     spacing_m: f64,
     obs_spacing_m: f64,
     window_m: f64,
-    min_obs: usize,
+    min_cells: usize,
 ) -> Result<AltitudeFit, String> {
     let m = ((obs_spacing_m / spacing_m).ceil() as usize).max(1);
     let d = Design::new(spacing_m, m, window_m);
@@ -345,12 +346,15 @@ pub fn fit_altitude_topography(
     }
     let obs = thinned(segments, m);
     let n_obs: usize = obs.iter().map(|o| o.len() - 1).sum();
-    if n_obs < min_obs.max(10) {
+    // `min_cells` keeps the meaning of the grade fit's minimum (grid cells of data, `min_ar1_samples`): the
+    // used observations must span at least that many cells; below 10 likelihood terms the four parameters
+    // are not estimable whatever the distance.
+    if n_obs * m < min_cells || n_obs < 10 {
         return Err(format!(
-            "{n_obs} altitude observations {:.0} m apart in {} segment(s), need at least {}",
+            "{n_obs} altitude observations {:.0} m apart in {} segment(s) ({} cells), need at least 10 and {min_cells} cells",
             m as f64 * spacing_m,
             obs.len(),
-            min_obs.max(10)
+            n_obs * m
         ));
     }
     // Mean grade start: total rise over total run.
@@ -391,7 +395,7 @@ pub fn fit_altitude_topography(
     }
     let phi = res.x[0].tanh();
     if phi >= 1.0 - 1e-12 {
-        return Err(format!("grade AR(1) at the unit-root boundary (phi = {phi})"));
+        return Err(format!("grade AR(1) not stationary: phi at the unit-root boundary ({phi})"));
     }
     let ratio = res.x[1].max(-40.0).exp();
     let mean = res.x[2];
