@@ -24,6 +24,7 @@ mod sim_doc;
 mod sim_vecto;
 mod soc_real_data;
 mod synth_viewer;
+mod topography_altitude;
 mod untrusted;
 mod vecto_topography;
 mod vin_ingest;
