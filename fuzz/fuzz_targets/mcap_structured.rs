@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::sync::OnceLock;
 
-use libfuzzer_sys::arbitrary::{self, Arbitrary};
+use libfuzzer_sys::arbitrary::{self, Arbitrary, Unstructured};
 use libfuzzer_sys::fuzz_target;
 use opcycle::ingest::j1939::encode_bam;
 use opcycle::mcapio::read::{Item, for_each};
@@ -62,7 +62,7 @@ fn sample() -> &'static Sample {
     })
 }
 
-#[derive(Arbitrary, Debug)]
+#[derive(Debug)]
 enum Op {
     Flip { msg: u16, at: u16, xor: u8 },
     Truncate { msg: u16, len: u16 },
@@ -75,7 +75,7 @@ enum Op {
     Bam { msg: u16, pgn: u32, source: u8, bytes: Vec<u8>, lose: u8, reverse: bool },
 }
 
-#[derive(Arbitrary, Debug)]
+#[derive(Debug)]
 struct Plan {
     start: u32,
     stride: u8,
@@ -83,6 +83,43 @@ struct Plan {
     ops: Vec<Op>,
     identity: Option<(String, String, String)>,
     chunked: bool,
+}
+
+// Written out (not derived) so that the build needs no proc-macro beyond what the main crate uses.
+impl<'a> Arbitrary<'a> for Op {
+    fn arbitrary(u: &mut Unstructured<'a>) -> arbitrary::Result<Self> {
+        Ok(match u.int_in_range(0..=8u8)? {
+            0 => Op::Flip { msg: u.arbitrary()?, at: u.arbitrary()?, xor: u.arbitrary()? },
+            1 => Op::Truncate { msg: u.arbitrary()?, len: u.arbitrary()? },
+            2 => Op::Time { msg: u.arbitrary()?, t: u.arbitrary()? },
+            3 => Op::Shift { msg: u.arbitrary()?, dt_ms: u.arbitrary()? },
+            4 => Op::Drop { msg: u.arbitrary()? },
+            5 => Op::Repeat { msg: u.arbitrary()? },
+            6 => Op::Payload { msg: u.arbitrary()?, data: u.arbitrary()? },
+            7 => Op::Can { msg: u.arbitrary()?, id: u.arbitrary()?, extended: u.arbitrary()?, len: u.arbitrary()?, data: u.arbitrary()? },
+            _ => Op::Bam {
+                msg: u.arbitrary()?,
+                pgn: u.arbitrary()?,
+                source: u.arbitrary()?,
+                bytes: u.arbitrary()?,
+                lose: u.arbitrary()?,
+                reverse: u.arbitrary()?,
+            },
+        })
+    }
+}
+
+impl<'a> Arbitrary<'a> for Plan {
+    fn arbitrary(u: &mut Unstructured<'a>) -> arbitrary::Result<Self> {
+        Ok(Plan {
+            start: u.arbitrary()?,
+            stride: u.arbitrary()?,
+            count: u.arbitrary()?,
+            chunked: u.arbitrary()?,
+            identity: u.arbitrary()?,
+            ops: u.arbitrary_iter()?.take(64).collect::<arbitrary::Result<Vec<Op>>>()?,
+        })
+    }
 }
 
 fn apply(msgs: &mut Vec<Msg>, op: Op, can: &Msg) {

@@ -27,6 +27,22 @@ pub enum VectoMissionError {
         /// Grid spacing, m.
         spacing_m: f64,
     },
+    /// The grid would have more than [`MAX_GRID_CELLS`] cells (a hostile or corrupt distance column).
+    #[error("VECTO cycle covers {length_m} m: more than {max} grid cells of {spacing_m} m; check the <s> column or use a larger --spacing-m")]
+    TooLong {
+        /// Cycle length, m.
+        length_m: f64,
+        /// Grid spacing, m.
+        spacing_m: f64,
+        /// The limit, cells.
+        max: usize,
+    },
+    /// The nominal driving time does not fit the time base (stop times or distances far beyond any cycle).
+    #[error("VECTO cycle lasts {duration_s} s at its target speeds: beyond {MAX_DURATION_S} s; check the <stop> and <s> columns")]
+    TooLongInTime {
+        /// Nominal duration, s.
+        duration_s: f64,
+    },
     /// The cycle never moves (every target speed is 0).
     #[error("VECTO cycle has no row with a target speed above 0")]
     NoSpeed,
@@ -34,6 +50,13 @@ pub enum VectoMissionError {
     #[error(transparent)]
     Grid(#[from] RoadEstimateError),
 }
+
+/// The most grid cells a cycle may have: 100,000 km at the default 10 m (the longest VECTO cycle is about
+/// 100 km); a few hundred MB of series at most.
+pub const MAX_GRID_CELLS: usize = 10_000_000;
+
+/// The longest nominal duration, s (10 years: far beyond any cycle, and far below the u64 ns time base).
+pub const MAX_DURATION_S: f64 = 3.2e8;
 
 /// Settings of the conversion.
 #[derive(Clone, Debug, PartialEq)]
@@ -56,6 +79,9 @@ pub fn vecto_mission(points: &[VectoPoint], imp: &VectoImport) -> Result<Mission
     let (s0, s_last) = (points.first().map_or(0.0, |p| p.s_m), points.last().map_or(0.0, |p| p.s_m));
     if l.is_nan() || l <= 0.0 || s_last - s0 < 2.0 * l {
         return Err(VectoMissionError::TooShort { length_m: s_last - s0, spacing_m: l });
+    }
+    if (s_last - s0) / l > MAX_GRID_CELLS as f64 {
+        return Err(VectoMissionError::TooLong { length_m: s_last - s0, spacing_m: l, max: MAX_GRID_CELLS });
     }
     let s: Vec<f64> = points.iter().map(|p| p.s_m).collect();
     let g: Vec<f64> = points.iter().map(|p| p.grade_pct).collect();
@@ -86,6 +112,11 @@ pub fn vecto_mission(points: &[VectoPoint], imp: &VectoImport) -> Result<Mission
             arrive[i] = leave[i - 1] + dt;
         }
         leave[i] = arrive[i] + points[i].stop_s;
+    }
+    let duration_s = leave.last().copied().unwrap_or(0.0);
+    // Also bounds every time below, so `start_ns + t * 1e9` cannot overflow.
+    if !duration_s.is_finite() || duration_s > MAX_DURATION_S || imp.start_ns > u64::MAX / 2 {
+        return Err(VectoMissionError::TooLongInTime { duration_s });
     }
     let mut t_ns = Vec::with_capacity(n);
     let mut limit = Vec::with_capacity(n);
