@@ -1,8 +1,8 @@
 //! Inputs the fuzz targets (`fuzz/`) found to crash, kept as regression tests: each must now give a clear
 //! error (or a result) and never a panic, an abort or unbounded memory.
 
-use opcycle::ingest::vecto::parse_vdri;
-use opcycle::ingest::vecto_mission::{MAX_GRID_CELLS, VectoImport, VectoMissionError, vecto_mission};
+use opcycle::formats::vecto::parse_vdri;
+use opcycle::import_vecto::{MAX_GRID_CELLS, VectoImport, VectoMissionError, vecto_mission};
 use opcycle::oc::MissionId;
 
 fn import() -> VectoImport {
