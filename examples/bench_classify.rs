@@ -10,8 +10,8 @@
 use std::time::Instant;
 
 use opcycle::classify::{ClassifyConfig, classify_mission};
-use opcycle::models::road::topography::{simulate_topography, topography_from_hill};
 use opcycle::mcapio::contract::{read_mission, write_mission};
+use opcycle::models::road::topography::{simulate_topography, topography_from_hill};
 use opcycle::oc::{DistanceGrid, GridSignal, MissionId, MissionOc, MissionSummary, Signal, TimeSeries};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -35,11 +35,7 @@ fn synthetic(i: usize, rng: &mut StdRng) -> MissionOc {
         step_s: 1.0,
         t_ns: (0..nt).map(|k| start_ns + k as u64 * 1_000_000_000).collect(),
         dist_m: (0..nt).map(|k| k as f64 * v).collect(),
-        signals: vec![
-            (Signal::WheelSpeedMps, vec![v; nt]),
-            (Signal::EngineSpeedRpm, vec![1200.0; nt]),
-            (Signal::FuelRateLph, vec![30.0; nt]),
-        ],
+        signals: vec![(Signal::WheelSpeedMps, vec![v; nt]), (Signal::EngineSpeedRpm, vec![1200.0; nt]), (Signal::FuelRateLph, vec![30.0; nt])],
     };
     MissionOc {
         summary: MissionSummary {
@@ -62,7 +58,12 @@ fn synthetic(i: usize, rng: &mut StdRng) -> MissionOc {
         grid: DistanceGrid {
             spacing_m: 10.0,
             t_ns,
-            signals: vec![(GridSignal::GradePct, grade), (GridSignal::SpeedLimitMps, limit), (GridSignal::RoadTypeCode, road), (GridSignal::MassKg, mass)],
+            signals: vec![
+                (GridSignal::GradePct, grade),
+                (GridSignal::SpeedLimitMps, limit),
+                (GridSignal::RoadTypeCode, road),
+                (GridSignal::MassKg, mass),
+            ],
         },
         time,
         events: vec![],
@@ -87,7 +88,12 @@ fn main() {
         .collect();
     let bytes: u64 = files.iter().map(|p| std::fs::metadata(p).map_or(0, |m| m.len())).sum();
     let cells: usize = missions.iter().map(|m| m.grid.len()).sum();
-    println!("generated {n} mission files ({:.0} MB, {cells} grid cells, {:.0} km) in {:.1} s", bytes as f64 / 1e6, cells as f64 / 100.0, t0.elapsed().as_secs_f64());
+    println!(
+        "generated {n} mission files ({:.0} MB, {cells} grid cells, {:.0} km) in {:.1} s",
+        bytes as f64 / 1e6,
+        cells as f64 / 100.0,
+        t0.elapsed().as_secs_f64()
+    );
     let cfg = ClassifyConfig::default();
 
     let t = Instant::now();

@@ -11,10 +11,10 @@ use support::road as common;
 
 use std::time::Instant;
 
-use opcycle::models::road::topography::fit_topography;
-use opcycle::models::road::{fit_road_soc, RoadFitConfig, RoadGrid};
 use opcycle::estimate::road::inputs::{MissionPart, RoadInputs};
-use opcycle::estimate::road::{fit_document, EstimateRoadConfig};
+use opcycle::estimate::road::{EstimateRoadConfig, fit_document};
+use opcycle::models::road::topography::fit_topography;
+use opcycle::models::road::{RoadFitConfig, RoadGrid, fit_road_soc};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 

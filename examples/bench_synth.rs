@@ -28,11 +28,7 @@ fn settings() -> SynthSettings {
         distance_m: Some(100_000.0),
         days: None,
         start_s: 1_704_096_000,
-        origin: RouteOrigin {
-            lat_deg: 57.7,
-            lon_deg: 12.0,
-            heading_deg: 0.0,
-        },
+        origin: RouteOrigin { lat_deg: 57.7, lon_deg: 12.0, heading_deg: 0.0 },
         start_altitude_m: 0.0,
         default_speed_kmh: 80.0,
         weather: WeatherSettings::default(),
@@ -44,20 +40,10 @@ fn settings() -> SynthSettings {
 }
 
 fn write_stage(doc: &SynthDoc, dir: &std::path::Path) -> usize {
-    let series: Vec<Series<'_>> = doc
-        .series
-        .iter()
-        .map(|s| Series {
-            topic: &s.topic,
-            t_ns: &s.t_ns,
-            values: &s.values,
-        })
-        .collect();
+    let series: Vec<Series<'_>> = doc.series.iter().map(|s| Series { topic: &s.topic, t_ns: &s.t_ns, values: &s.values }).collect();
     let dest = dir.join(format!("{}.oc.mcap", doc.oc.summary.id.stem()));
     write_doc(&dest, &doc.oc, &doc.grid_extra, &series, Default::default()).expect("write");
-    std::fs::metadata(&dest)
-        .map(|m| m.len() as usize)
-        .unwrap_or(0)
+    std::fs::metadata(&dest).map(|m| m.len() as usize).unwrap_or(0)
 }
 
 /// Every message of a dOC file, pre-encoded: (topic index, log time, bytes), and the topic names.
@@ -72,66 +58,34 @@ fn messages(doc: &SynthDoc) -> Encoded {
     for (g, v) in &oc.grid.signals {
         topics.push((format!("/grid/{}", g.name()), ros2::FLOAT64_MULTI_ARRAY));
         let c = topics.len() - 1;
-        msgs.extend(
-            v.iter()
-                .enumerate()
-                .map(|(k, x)| (c, t[k], ros2::encode_f64_array(&[*x]))),
-        );
+        msgs.extend(v.iter().enumerate().map(|(k, x)| (c, t[k], ros2::encode_f64_array(&[*x]))));
     }
     topics.push(("/grid/distance_m".into(), ros2::FLOAT64_MULTI_ARRAY));
     let c = topics.len() - 1;
-    msgs.extend(
-        (0..oc.grid.len()).map(|k| (c, t[k], ros2::encode_f64_array(&[oc.grid.dist_m(k)]))),
-    );
+    msgs.extend((0..oc.grid.len()).map(|k| (c, t[k], ros2::encode_f64_array(&[oc.grid.dist_m(k)]))));
     topics.push(("/gnss/track".into(), ros2::NAV_SAT_FIX));
     let c = topics.len() - 1;
-    msgs.extend(
-        oc.track
-            .iter()
-            .map(|f| (c, f.t_ns, ros2::encode_nav_sat_fix(f, "gnss"))),
-    );
+    msgs.extend(oc.track.iter().map(|f| (c, f.t_ns, ros2::encode_nav_sat_fix(f, "gnss"))));
     topics.push(("/events".into(), ros2::LOG));
     let c = topics.len() - 1;
-    msgs.extend(oc.events.iter().map(|e| {
-        (
-            c,
-            e.start_ns,
-            ros2::encode_log(e.start_ns, LogLevel::Info, e.kind.name(), &event_text(e)),
-        )
-    }));
+    msgs.extend(oc.events.iter().map(|e| (c, e.start_ns, ros2::encode_log(e.start_ns, LogLevel::Info, e.kind.name(), &event_text(e)))));
     for (name, v) in &doc.grid_extra {
         topics.push((format!("/synth/grid/{name}"), ros2::FLOAT64_MULTI_ARRAY));
         let c = topics.len() - 1;
-        msgs.extend(
-            v.iter()
-                .enumerate()
-                .map(|(k, x)| (c, t[k], ros2::encode_f64_array(&[*x]))),
-        );
+        msgs.extend(v.iter().enumerate().map(|(k, x)| (c, t[k], ros2::encode_f64_array(&[*x]))));
     }
     for s in &doc.series {
         topics.push((s.topic.clone(), ros2::FLOAT64_MULTI_ARRAY));
         let c = topics.len() - 1;
-        msgs.extend(
-            s.t_ns
-                .iter()
-                .zip(&s.values)
-                .map(|(tk, x)| (c, *tk, ros2::encode_f64_array(&[*x]))),
-        );
+        msgs.extend(s.t_ns.iter().zip(&s.values).map(|(tk, x)| (c, *tk, ros2::encode_f64_array(&[*x]))));
     }
     msgs.sort_by_key(|m| m.1);
     (topics, msgs)
 }
 
-fn bare_write(
-    topics: &[(String, &'static str)],
-    msgs: &[(usize, u64, Vec<u8>)],
-    dest: &std::path::Path,
-) {
+fn bare_write(topics: &[(String, &'static str)], msgs: &[(usize, u64, Vec<u8>)], dest: &std::path::Path) {
     let mut out = OutMcap::create(dest, OutOptions::default()).expect("create");
-    let ch: Vec<u16> = topics
-        .iter()
-        .map(|(t, s)| out.ros2_channel(t, s).expect("channel"))
-        .collect();
+    let ch: Vec<u16> = topics.iter().map(|(t, s)| out.ros2_channel(t, s).expect("channel")).collect();
     for (c, t, b) in msgs {
         out.write(ch[*c], *t, b).expect("write");
     }
@@ -141,15 +95,10 @@ fn bare_write(
 fn main() {
     let (road, mission) = opcycle::synth::truth::truth();
     let root = env!("CARGO_MANIFEST_DIR");
-    let w: opcycle::estimate::weather::run::WeatherSocFile = serde_json::from_str(
-        &std::fs::read_to_string(format!("{root}/examples/soc/weather_nyc_ewr.json")).unwrap(),
-    )
-    .unwrap();
-    let tr: opcycle::estimate::traffic::run::TrafficSocFile = serde_json::from_str(
-        &std::fs::read_to_string(format!("{root}/examples/soc/traffic_adot_mainline.json"))
-            .unwrap(),
-    )
-    .unwrap();
+    let w: opcycle::estimate::weather::run::WeatherSocFile =
+        serde_json::from_str(&std::fs::read_to_string(format!("{root}/examples/soc/weather_nyc_ewr.json")).unwrap()).unwrap();
+    let tr: opcycle::estimate::traffic::run::TrafficSocFile =
+        serde_json::from_str(&std::fs::read_to_string(format!("{root}/examples/soc/traffic_adot_mainline.json")).unwrap()).unwrap();
     let inp = SynthInputs {
         road: &road,
         mission: &mission,
@@ -170,17 +119,12 @@ fn main() {
         std::hint::black_box(&d);
     }
     let s = t0.elapsed().as_secs_f64();
-    println!(
-        "sampling: {k} dOCs x {km} km ({cells} cells) in {s:.3} s: {:.0} km/s on one core",
-        k as f64 * km / s
-    );
+    println!("sampling: {k} dOCs x {km} km ({cells} cells) in {s:.3} s: {:.0} km/s on one core", k as f64 * km / s);
 
     // 2. Whole stage vs bare write of the same messages, one core.
     let dir = std::env::temp_dir().join(format!("opcycle-bench-synth-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let docs: Vec<SynthDoc> = (0..k)
-        .map(|i| synthesize(&inp, &set, i, false).unwrap().remove(0))
-        .collect();
+    let docs: Vec<SynthDoc> = (0..k).map(|i| synthesize(&inp, &set, i, false).unwrap().remove(0)).collect();
     let enc: Vec<_> = docs.iter().map(messages).collect();
     let n_msgs: usize = enc.iter().map(|e| e.1.len()).sum();
     let t0 = Instant::now();
@@ -205,32 +149,17 @@ fn main() {
     );
 
     // 3. N dOCs with 1 and 2 threads.
-    let n: u64 = std::env::var("BENCH_SYNTH_N")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(200);
+    let n: u64 = std::env::var("BENCH_SYNTH_N").ok().and_then(|v| v.parse().ok()).unwrap_or(200);
     let mut walls = Vec::new();
     for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let sub = dir.join(format!("t{threads}"));
         std::fs::create_dir_all(&sub).unwrap();
         let t0 = Instant::now();
-        let total: usize = pool.install(|| {
-            (0..n)
-                .into_par_iter()
-                .map(|i| write_stage(&synthesize(&inp, &set, i, false).unwrap()[0], &sub))
-                .sum()
-        });
+        let total: usize = pool.install(|| (0..n).into_par_iter().map(|i| write_stage(&synthesize(&inp, &set, i, false).unwrap()[0], &sub)).sum());
         let wall = t0.elapsed().as_secs_f64();
         walls.push(wall);
-        println!(
-            "{n} dOCs x {km} km with {threads} thread(s): {wall:.2} s wall, {:.0} km/s, {:.0} MB",
-            n as f64 * km / wall,
-            total as f64 / 1e6
-        );
+        println!("{n} dOCs x {km} km with {threads} thread(s): {wall:.2} s wall, {:.0} km/s, {:.0} MB", n as f64 * km / wall, total as f64 / 1e6);
         let _ = std::fs::remove_dir_all(&sub);
     }
     println!("speed-up 1 -> 2 threads: {:.2}x", walls[0] / walls[1]);

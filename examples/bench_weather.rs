@@ -8,10 +8,10 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use opcycle::estimate::weather::run::{WeatherStageConfig, fit_record, read_hourly};
 use opcycle::models::arima::fit_arima;
 use opcycle::models::season::{Season, finite_runs};
 use opcycle::models::var::fit_var;
-use opcycle::estimate::weather::run::{WeatherStageConfig, fit_record, read_hourly};
 
 #[derive(serde::Deserialize)]
 struct Pipeline {

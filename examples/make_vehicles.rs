@@ -9,8 +9,7 @@ use opcycle::sim::vehspec::VehicleSpec;
 use std::path::{Path, PathBuf};
 
 fn read(p: &Path) -> String {
-    let b =
-        std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e} (set OPCYCLE_DATA)", p.display()));
+    let b = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e} (set OPCYCLE_DATA)", p.display()));
     String::from_utf8_lossy(&b).into_owned()
 }
 
@@ -27,22 +26,13 @@ fn write(out: &Path, v: &VehicleSpec) {
 
 fn main() {
     let data = opcycle::io::data::data_dir();
-    let out = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/vehicles"))
-        });
+    let out = std::env::args().nth(1).map(PathBuf::from).unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/vehicles")));
     std::fs::create_dir_all(&out).expect("create out dir");
     let vd = data.join("vecto/vehicles");
     let vacc = read(&vd.join("Truck.vacc"));
     let lh = vd.join("40t_Long_Haul_Truck");
     let f = |d: &Path, n: &str| read(&d.join(n));
-    let (axle40, ind40, dir40) = (
-        f(&lh, "Axle.vtlm"),
-        f(&lh, "Indirect_Gear.vtlm"),
-        f(&lh, "Direct_Gear.vtlm"),
-    );
+    let (axle40, ind40, dir40) = (f(&lh, "Axle.vtlm"), f(&lh, "Indirect_Gear.vtlm"), f(&lh, "Direct_Gear.vtlm"));
     let vrlm40 = f(&lh, "Retarder.vrlm");
     let t40 = {
         let (a, b, c, d, e) = (
@@ -87,11 +77,7 @@ fn main() {
             f(&dt, "12t_Delivery_Truck.vmap"),
             f(&dt, "12t_Delivery_Truck.vfld"),
         );
-        let (ax, ind, dir) = (
-            f(&dt, "Axle.vtlm"),
-            f(&dt, "Indirect_Gear.vtlm"),
-            f(&dt, "Direct_Gear.vtlm"),
-        );
+        let (ax, ind, dir) = (f(&dt, "Axle.vtlm"), f(&dt, "Indirect_Gear.vtlm"), f(&dt, "Direct_Gear.vtlm"));
         from_vecto(&VectoBuild {
             name: "vecto_12t_delivery",
             origin: "VECTO generic 12 t delivery truck (European Commission, EUPL-1.1; data/vecto/vehicles/12t_Delivery_Truck)",
@@ -120,13 +106,8 @@ fn main() {
     write(&out, &t12);
     let c5 = vd.join("Class5_Tractor_4x2");
     let tc5 = {
-        let (a, b, c, d, e) = (
-            f(&c5, "Class5_Tractor.vveh"),
-            f(&c5, "AMT_12.vgbx"),
-            f(&c5, "Engine_325kW_12.7l.veng"),
-            f(&c5, "325kW.vmap"),
-            f(&c5, "325kW.vfld"),
-        );
+        let (a, b, c, d, e) =
+            (f(&c5, "Class5_Tractor.vveh"), f(&c5, "AMT_12.vgbx"), f(&c5, "Engine_325kW_12.7l.veng"), f(&c5, "325kW.vmap"), f(&c5, "325kW.vfld"));
         from_vecto(&VectoBuild {
             name: "vecto_class5_tractor",
             origin: "VECTO declaration-mode Class-5 4x2 tractor with the 325 kW 12.7 l engine and a 12-speed AMT (European Commission, EUPL-1.1; data/vecto/vehicles/Class5_Tractor_4x2)",
@@ -157,12 +138,7 @@ fn main() {
     write(&out, &from_fastsim(&fs, &t40).expect("fastsim"));
     // The engine pair (case study: FH16 750 vs FH13 540). Volvo's published ratings: D16 750 hp,
     // 3,550 Nm; D13 540 hp, 2,600 Nm. The generic engine peaks at 2,300 Nm.
-    let t_max = t40
-        .engine
-        .full_load
-        .iter()
-        .map(|r| r[1])
-        .fold(0.0, f64::max);
+    let t_max = t40.engine.full_load.iter().map(|r| r[1]).fold(0.0, f64::max);
     write(
         &out,
         &scale_engine(
@@ -173,14 +149,5 @@ fn main() {
             "Larger engine of the pair (like the FH16 750: 3,550 Nm); +250 kg curb mass is an assumed extra mass of the 16 l engine.",
         ),
     );
-    write(
-        &out,
-        &scale_engine(
-            &t40,
-            "pair_small_engine_2600nm",
-            2600.0 / t_max,
-            0.0,
-            "Smaller engine of the pair (like the FH13 540: 2,600 Nm).",
-        ),
-    );
+    write(&out, &scale_engine(&t40, "pair_small_engine_2600nm", 2600.0 / t_max, 0.0, "Smaller engine of the pair (like the FH13 540: 2,600 Nm)."));
 }

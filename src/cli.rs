@@ -97,7 +97,6 @@ pub enum Command {
         #[arg(long)]
         data: Option<PathBuf>,
     },
-
 }
 
 /// Entry point used by `main`.

@@ -63,9 +63,7 @@ impl Default for ClassifyConfig {
 }
 
 fn check_edges(what: &'static str, edges: &[f64]) -> Result<(), BevError> {
-    let ok = !edges.is_empty()
-        && edges.iter().all(|x| x.is_finite() && *x > 0.0)
-        && edges.windows(2).all(|w| w[0] < w[1]);
+    let ok = !edges.is_empty() && edges.iter().all(|x| x.is_finite() && *x > 0.0) && edges.windows(2).all(|w| w[0] < w[1]);
     if ok {
         Ok(())
     } else {

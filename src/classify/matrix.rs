@@ -190,14 +190,5 @@ pub fn build_matrix(customer: &str, missions: &[MissionClass], cfg: &ClassifyCon
         }
     }
     let overall_mode = overall.map(|k| cells[k]);
-    MissionMatrix {
-        customer: customer.to_string(),
-        distance_labels,
-        duration_labels,
-        cells,
-        unclassified,
-        mode_cells,
-        overall_mode,
-        references,
-    }
+    MissionMatrix { customer: customer.to_string(), distance_labels, duration_labels, cells, unclassified, mode_cells, overall_mode, references }
 }

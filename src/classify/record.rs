@@ -1,10 +1,10 @@
 //! Flat records of the bird's-eye view: one row per mission and one per matrix cell, the same columns in
 //! Parquet, CSV and MCAP metadata (one place defines them).
 
+use super::config::labels_lower_inclusive;
 use super::config::{ClassifyConfig, labels_upper_inclusive};
 use super::matrix::{MissionMatrix, ReferenceRole};
 use super::mission::{MissionClass, ROAD_TYPES};
-use super::config::labels_lower_inclusive;
 
 /// One value of a record.
 #[derive(Clone, Debug, PartialEq)]

@@ -14,11 +14,11 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use tables::write_tables;
 use crate::classify::record::{matrix_records, mission_record, reference_role};
 use crate::classify::{ClassifyConfig, MissionClass, MissionMatrix, ReferenceRole, build_matrix, classify_mission};
 use crate::io::report::Outcome;
 use crate::mcapio::{McapIoError, contract};
+use tables::write_tables;
 
 /// Arguments of `opcycle classify`.
 #[derive(clap::Args, Debug)]
@@ -106,10 +106,8 @@ pub struct ClassifyReport {
 
 /// Mission files under `inputs`: files as given, folders searched recursively for `*.oc.mcap`; sorted.
 pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, ClassifyError> {
-    let found = crate::io::inputs::discover(inputs, ".oc.mcap").map_err(|e| ClassifyError::Input {
-        path: inputs.first().cloned().unwrap_or_default(),
-        detail: e.to_string(),
-    })?;
+    let found = crate::io::inputs::discover(inputs, ".oc.mcap")
+        .map_err(|e| ClassifyError::Input { path: inputs.first().cloned().unwrap_or_default(), detail: e.to_string() })?;
     Ok(found.into_iter().map(|(p, _)| p).collect())
 }
 
@@ -159,7 +157,9 @@ pub fn mission_line(m: &MissionClass, cfg: &ClassifyConfig, reference: &str) -> 
 }
 
 fn matrix_lines(m: &MissionMatrix, missions: &[&Classified]) -> Vec<String> {
-    let cell = |c: &crate::classify::Cell| format!("{}, {}, {} ({} mission(s))", c.class, m.distance_labels[c.distance_bin], m.duration_labels[c.duration_bin], c.count);
+    let cell = |c: &crate::classify::Cell| {
+        format!("{}, {}, {} ({} mission(s))", c.class, m.distance_labels[c.distance_bin], m.duration_labels[c.duration_bin], c.count)
+    };
     let mut lines: Vec<String> = m.mode_cells.iter().map(|c| format!("mode cell of {}: {}", c.class, cell(c))).collect();
     if let Some(c) = &m.overall_mode {
         lines.push(format!("overall mode cell: {}", cell(c)));
@@ -215,7 +215,16 @@ pub fn classify_files(files: &[PathBuf], cfg: &ClassifyConfig, out: &Path) -> Re
         match r {
             Ok(c) => {
                 if let Some(first) = seen.get(&c.mission.id) {
-                    skipped.push((c.input.clone(), format!("duplicate mission {}/{}/{} (already read from {})", c.mission.id.customer, c.mission.id.vehicle, c.mission.id.stem(), first.display())));
+                    skipped.push((
+                        c.input.clone(),
+                        format!(
+                            "duplicate mission {}/{}/{} (already read from {})",
+                            c.mission.id.customer,
+                            c.mission.id.vehicle,
+                            c.mission.id.stem(),
+                            first.display()
+                        ),
+                    ));
                 } else {
                     seen.insert(c.mission.id.clone(), c.input.clone());
                     classified.push(c);

@@ -44,10 +44,37 @@ fn ar1_grade(var: f64, n: usize, seed: u64) -> Vec<f64> {
 fn labels_of_a_known_mission() {
     let n = 20_000; // 200 km
     let grade = ar1_grade(9.0, n, 7);
-    let limit: Vec<f64> = (0..n).map(|i| if i < n / 4 { 50.0 / 3.6 } else if i < n / 2 { 80.0 / 3.6 } else { f64::NAN }).collect();
-    let road: Vec<f64> = (0..n).map(|i| if i < n / 4 { 0.0 } else if i < n / 2 { 1.0 } else { 2.0 }).collect();
+    let limit: Vec<f64> = (0..n)
+        .map(|i| {
+            if i < n / 4 {
+                50.0 / 3.6
+            } else if i < n / 2 {
+                80.0 / 3.6
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
+    let road: Vec<f64> = (0..n)
+        .map(|i| {
+            if i < n / 4 {
+                0.0
+            } else if i < n / 2 {
+                1.0
+            } else {
+                2.0
+            }
+        })
+        .collect();
     let mass: Vec<f64> = (0..n).map(|i| if i < n / 2 { 15_000.0 } else { 39_000.0 }).collect();
-    let oc = mission("a", grade, vec![(GridSignal::SpeedLimitMps, limit), (GridSignal::RoadTypeCode, road), (GridSignal::MassKg, mass)], 200_000.0, 3.0 * 3600.0, 1.0);
+    let oc = mission(
+        "a",
+        grade,
+        vec![(GridSignal::SpeedLimitMps, limit), (GridSignal::RoadTypeCode, road), (GridSignal::MassKg, mass)],
+        200_000.0,
+        3.0 * 3600.0,
+        1.0,
+    );
     let c = classify_mission(&oc, &ClassifyConfig::default());
     let t = c.topography.as_ref().expect("topography");
     assert!((t.variance_raw_pct2 - 9.0).abs() < 2.0, "{}", t.variance_raw_pct2);

@@ -143,13 +143,7 @@ pub enum ConvertError {
 }
 
 /// Converts one CAN text export to MCAP; returns the number of frames written.
-pub fn convert(
-    input: &Path,
-    format: Option<CanTextFormat>,
-    start_ns: Option<u64>,
-    identity: &Identity,
-    dest: &Path,
-) -> Result<u64, ConvertError> {
+pub fn convert(input: &Path, format: Option<CanTextFormat>, start_ns: Option<u64>, identity: &Identity, dest: &Path) -> Result<u64, ConvertError> {
     let text = std::fs::read_to_string(input).map_err(|source| ConvertError::Read { path: input.to_path_buf(), source })?;
     let fmt = match format.or_else(|| CanTextFormat::sniff(&text)) {
         Some(f) => f,
@@ -197,7 +191,12 @@ pub fn convert(
             Err(source) => return Err(ConvertError::Line { path: input.to_path_buf(), source }),
         };
         if frame.t_ns < prev {
-            return Err(ConvertError::Backwards { path: input.to_path_buf(), line: i + 1, t_s: frame.t_ns as f64 * 1e-9, prev_s: prev as f64 * 1e-9 });
+            return Err(ConvertError::Backwards {
+                path: input.to_path_buf(),
+                line: i + 1,
+                t_s: frame.t_ns as f64 * 1e-9,
+                prev_s: prev as f64 * 1e-9,
+            });
         }
         prev = frame.t_ns;
         out.write(ch, frame.t_ns, &ros2::encode_can_frame(&frame))?;
@@ -206,6 +205,5 @@ pub fn convert(
     out.finish()?;
     Ok(n)
 }
-
 
 pub use crate::formats::time::parse_start;

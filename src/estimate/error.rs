@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
-use crate::models::EstimateError;
 use crate::mcapio::McapIoError;
+use crate::models::EstimateError;
 
 /// What can go wrong in `opcycle estimate weather|traffic`.
 #[derive(Debug, thiserror::Error)]
@@ -62,7 +62,9 @@ pub enum StageError {
         detail: String,
     },
     /// Time does not increase: a duplicated or backwards timestamp.
-    #[error("{path}: {at}: time {time} is {kind} the previous sample's {previous} ({previous_at}); sort the record and remove duplicates (a local-time column repeats an hour when daylight saving ends: use a UTC column)")]
+    #[error(
+        "{path}: {at}: time {time} is {kind} the previous sample's {previous} ({previous_at}); sort the record and remove duplicates (a local-time column repeats an hour when daylight saving ends: use a UTC column)"
+    )]
     TimeOrder {
         /// The file.
         path: PathBuf,

@@ -75,7 +75,11 @@ impl EstimateConfig {
 }
 
 fn missing(table: &str) -> StageError {
-    StageError::Config { table: table.into(), field: "(table)".into(), problem: "the pipeline TOML has no such table; see docs/estimate-weather-traffic.md".into() }
+    StageError::Config {
+        table: table.into(),
+        field: "(table)".into(),
+        problem: "the pipeline TOML has no such table; see docs/estimate-weather-traffic.md".into(),
+    }
 }
 
 /// Runs a parsed `estimate` command, printing one line per input. `Ok(true)`: every input
@@ -86,7 +90,11 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
         EstimateWhat::Weather(a) => {
             let w = cfg.weather.as_ref().ok_or_else(|| missing("estimate.weather"))?;
             if a.name.is_some() && a.inputs.len() > 1 {
-                return Err(StageError::Config { table: "command line".into(), field: "--name".into(), problem: "give --name with a single input only".into() });
+                return Err(StageError::Config {
+                    table: "command line".into(),
+                    field: "--name".into(),
+                    problem: "give --name with a single input only".into(),
+                });
             }
             check_name(a.name.as_deref())?;
             let mut failed = 0;
@@ -94,7 +102,13 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
                 let name = a.name.clone().unwrap_or_else(|| format!("{}.weather.soc", crate::io::paths::component(&stem(input))));
                 match weather::run::run_one(input, w, &a.out, &name) {
                     Ok(d) => {
-                        crate::io::report::ok_line(format_args!("{}: {} hours -> {} and {}", input.display(), d.soc.hours, d.json.display(), d.mcap.display()));
+                        crate::io::report::ok_line(format_args!(
+                            "{}: {} hours -> {} and {}",
+                            input.display(),
+                            d.soc.hours,
+                            d.json.display(),
+                            d.mcap.display()
+                        ));
                         print_lines(&d.soc.fitted, &d.soc.not_fitted, &d.soc.warnings);
                     }
                     Err(e) => {
@@ -132,8 +146,11 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
 /// `--name` becomes a file name: it must be one safe path component ([`crate::io::paths`]).
 fn check_name(name: Option<&str>) -> Result<(), StageError> {
     match name {
-        Some(n) => crate::io::paths::check_file_name("--name", n)
-            .map_err(|problem| StageError::Config { table: "command line".into(), field: "--name".into(), problem }),
+        Some(n) => crate::io::paths::check_file_name("--name", n).map_err(|problem| StageError::Config {
+            table: "command line".into(),
+            field: "--name".into(),
+            problem,
+        }),
         None => Ok(()),
     }
 }

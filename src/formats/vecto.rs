@@ -92,11 +92,7 @@ const COLUMNS: [&str; 4] = ["<s>", "<v>", "<grad>", "<stop>"];
 /// (case-insensitive). Every error names the line.
 pub fn parse_vdri(text: &str) -> Result<Vec<VectoPoint>, VectoError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
     let (hline, header) = lines.next().ok_or(VectoError::Empty)?;
     let names: Vec<String> = header.split(',').map(|f| f.trim().to_ascii_lowercase()).collect();
     if names.len() != 4 || names.iter().zip(COLUMNS).any(|(a, b)| a != b) {
@@ -110,9 +106,7 @@ pub fn parse_vdri(text: &str) -> Result<Vec<VectoPoint>, VectoError> {
         }
         let mut vals = [0.0f64; 4];
         for (k, (f, col)) in fields.iter().zip(COLUMNS).enumerate() {
-            let v: f64 = f
-                .parse()
-                .map_err(|_| VectoError::BadNumber { line, column: col, text: (*f).to_string() })?;
+            let v: f64 = f.parse().map_err(|_| VectoError::BadNumber { line, column: col, text: (*f).to_string() })?;
             if !v.is_finite() {
                 return Err(VectoError::OutOfRange { line, column: col, value: v, why: "must be finite" });
             }

@@ -13,9 +13,9 @@
 
 pub mod run;
 
+use crate::formats::vecto::VectoPoint;
 use crate::models::road::RoadEstimateError;
 use crate::models::road::grid::resample_piecewise_constant;
-use crate::formats::vecto::VectoPoint;
 use crate::oc::{DistanceGrid, Event, EventKind, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
 
 /// Why a cycle cannot become a mission.

@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-use crate::io::report::Outcome;
 use crate::formats::vecto::{VectoError, parse_vdri};
 use crate::import_vecto::{VectoImport, VectoMissionError, vecto_mission};
+use crate::io::report::Outcome;
 use crate::mcapio::{McapIoError, contract};
 use crate::oc::MissionId;
 

@@ -205,7 +205,10 @@ impl IngestConfig {
             return Err(ConfigError { field: "time_step_s".into(), problem: "above 60 s standstills vanish; use 0.1-10 s".into() });
         }
         if self.grade_window_m < 2.0 * self.grid_spacing_m {
-            return Err(ConfigError { field: "grade_window_m".into(), problem: format!("must be at least twice grid_spacing_m ({})", self.grid_spacing_m) });
+            return Err(ConfigError {
+                field: "grade_window_m".into(),
+                problem: format!("must be at least twice grid_spacing_m ({})", self.grid_spacing_m),
+            });
         }
         if self.mission_stop_min_s < self.min_standstill_s {
             return Err(ConfigError { field: "mission_stop_min_s".into(), problem: "must be >= min_standstill_s".into() });

@@ -81,7 +81,11 @@ pub fn build_mission(
                 let dur = (k - a) as f64 * step_s;
                 let engine_off = engine.is_some_and(|v| v[a..k].iter().any(|x| *x < 100.0));
                 let kind = if dur >= cfg.mission_stop_min_s || engine_off { EventKind::MissionStop } else { EventKind::RoadStop };
-                if kind == EventKind::MissionStop { mission_stops += 1 } else { road_stops += 1 }
+                if kind == EventKind::MissionStop {
+                    mission_stops += 1
+                } else {
+                    road_stops += 1
+                }
                 mk(kind, tl.bin_start_ns(a), dur, &mut events);
             }
         } else {
@@ -98,7 +102,14 @@ pub fn build_mission(
     if !c.fixes.is_empty() {
         let outage_ns = (cfg.gnss_outage_s * 1e9) as u64;
         let mut prev = t_start;
-        for f in fixes.iter().chain(std::iter::once(&GnssFix { t_ns: t_end, lat_deg: f64::NAN, lon_deg: f64::NAN, alt_m: f64::NAN, valid: true, horiz_std_m: f64::NAN })) {
+        for f in fixes.iter().chain(std::iter::once(&GnssFix {
+            t_ns: t_end,
+            lat_deg: f64::NAN,
+            lon_deg: f64::NAN,
+            alt_m: f64::NAN,
+            valid: true,
+            horiz_std_m: f64::NAN,
+        })) {
             if f.t_ns.saturating_sub(prev) >= outage_ns {
                 mk(EventKind::GnssOutage, prev, (f.t_ns - prev) as f64 * 1e-9, &mut events);
             }
@@ -106,7 +117,14 @@ pub fn build_mission(
         }
         for j in track.jumps.iter().filter(|f| f.t_ns >= t_start && f.t_ns < t_end) {
             // The event sits where the receiver claimed to be, so the map shows the outlier.
-            events.push(Event { kind: EventKind::GnssJump, start_ns: j.t_ns, duration_s: 0.0, dist_m: dist(j.t_ns), lat_deg: j.lat_deg, lon_deg: j.lon_deg });
+            events.push(Event {
+                kind: EventKind::GnssJump,
+                start_ns: j.t_ns,
+                duration_s: 0.0,
+                dist_m: dist(j.t_ns),
+                lat_deg: j.lat_deg,
+                lon_deg: j.lon_deg,
+            });
         }
     }
     for &(t, kind, lat, lon) in c.map_events.iter().filter(|m| m.0 >= t_start && m.0 < t_end) {
@@ -126,24 +144,23 @@ pub fn build_mission(
     let n = e - s;
     let t_ns: Vec<u64> = (s..e).map(|k| tl.bin_start_ns(k) + tl.step_ns / 2).collect();
     let dist_m: Vec<f64> = (0..n).map(|i| cum[i] - 0.5 * tl.dist_inc[s + i]).collect();
-    let signals: Vec<(Signal, Vec<f64>)> = tl
-        .series
-        .iter()
-        .filter(|(_, v)| v[s..e].iter().any(|x| x.is_finite()))
-        .map(|(sig, v)| (*sig, v[s..e].to_vec()))
-        .collect();
+    let signals: Vec<(Signal, Vec<f64>)> =
+        tl.series.iter().filter(|(_, v)| v[s..e].iter().any(|x| x.is_finite())).map(|(sig, v)| (*sig, v[s..e].to_vec())).collect();
     let time = TimeSeries { step_s, t_ns, dist_m, signals };
 
     // Distances by source.
     let distance_m = cum.last().copied().unwrap_or(0.0);
     let wheel = if tl.distance_source == "wheel" { distance_m } else { f64::NAN };
-    let odo = tl.get(Signal::TotalDistanceM).map(|o| {
-        let v: Vec<f64> = o[s..e].iter().copied().filter(|x| x.is_finite()).collect();
-        match (v.first(), v.last()) {
-            (Some(a), Some(b)) => b - a,
-            _ => f64::NAN,
-        }
-    }).unwrap_or(f64::NAN);
+    let odo = tl
+        .get(Signal::TotalDistanceM)
+        .map(|o| {
+            let v: Vec<f64> = o[s..e].iter().copied().filter(|x| x.is_finite()).collect();
+            match (v.first(), v.last()) {
+                (Some(a), Some(b)) => b - a,
+                _ => f64::NAN,
+            }
+        })
+        .unwrap_or(f64::NAN);
     let gnss = gnss_track_length_m(&fixes);
     let mut warnings: Vec<String> = file_warnings.to_vec();
     if wheel.is_finite() && odo.is_finite() && odo > 500.0 && ((wheel - odo) / odo).abs() > cfg.distance_tolerance {

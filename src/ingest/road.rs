@@ -19,10 +19,13 @@ use crate::oc::{DistanceGrid, GnssFix, GridSignal, Signal};
 /// Cumulative distance at bin ends for bins `s..e` (mission-relative, starting at 0).
 pub fn cumulative(tl: &Timeline, s: usize, e: usize) -> Vec<f64> {
     let mut acc = 0.0;
-    tl.dist_inc[s..e].iter().map(|d| {
-        acc += d;
-        acc
-    }).collect()
+    tl.dist_inc[s..e]
+        .iter()
+        .map(|d| {
+            acc += d;
+            acc
+        })
+        .collect()
 }
 
 /// Distance (m, mission-relative) at time `t_ns`, linear within bins.
@@ -398,9 +401,8 @@ mod tests {
         let mut rng = rand::rngs::StdRng::seed_from_u64(7);
         let nd = Normal::new(0.0, 3.0).unwrap();
         let n = 4000;
-        let fixes: Vec<GnssFix> = (0..n)
-            .map(|i| GnssFix { t_ns: i, lat_deg: 0.0, lon_deg: 0.0, alt_m: nd.sample(&mut rng), valid: true, horiz_std_m: 1.0 })
-            .collect();
+        let fixes: Vec<GnssFix> =
+            (0..n).map(|i| GnssFix { t_ns: i, lat_deg: 0.0, lon_deg: 0.0, alt_m: nd.sample(&mut rng), valid: true, horiz_std_m: 1.0 }).collect();
         let fd: Vec<f64> = (0..n).map(|i| 20.0 * i as f64).collect();
         let npts = 8000;
         let (_, g, noise) = altitude_grade(&fd, &fixes, npts, 10.0, 400.0);

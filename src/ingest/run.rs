@@ -3,8 +3,6 @@
 
 pub mod decode;
 
-
-
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
@@ -43,7 +41,9 @@ pub enum IngestError {
         detail: String,
     },
     /// The log's samples span more time than one log can (a logger clock jump, or merged logs).
-    #[error("{path}: samples span {days:.1} days, from log time {first_s:.3} s to {last_s:.3} s (more than 7 days: a logger clock jump? split the log, or fix its timestamps)")]
+    #[error(
+        "{path}: samples span {days:.1} days, from log time {first_s:.3} s to {last_s:.3} s (more than 7 days: a logger clock jump? split the log, or fix its timestamps)"
+    )]
     TimeSpan {
         /// The file.
         path: PathBuf,
@@ -63,7 +63,9 @@ pub enum IngestError {
         detail: String,
     },
     /// Two or more inputs carry the same identity, so they would write the same mission files.
-    #[error("{path}: identity {identity} is also claimed by {others}; none of these files was ingested (two logs must not write the same missions): give each log its own log_id in its opcycle.identity metadata (or its own file name under <customer>/<vehicle>/)")]
+    #[error(
+        "{path}: identity {identity} is also claimed by {others}; none of these files was ingested (two logs must not write the same missions): give each log its own log_id in its opcycle.identity metadata (or its own file name under <customer>/<vehicle>/)"
+    )]
     DuplicateIdentity {
         /// The file.
         path: PathBuf,
@@ -161,25 +163,13 @@ fn folder_identity(path: &Path, root: Option<&Path>) -> Option<(String, String)>
 
 /// Ingests one log: reads it in one pass, splits it into missions and writes each mission's OC
 /// to `<out>/<customer>/<vehicle>/<log>.m<k>.oc.mcap`.
-pub fn ingest_file(
-    path: &Path,
-    root: Option<&Path>,
-    cfg: &IngestConfig,
-    dbc: &[DbcExtra],
-    out: &Path,
-) -> Result<FileReport, IngestError> {
+pub fn ingest_file(path: &Path, root: Option<&Path>, cfg: &IngestConfig, dbc: &[DbcExtra], out: &Path) -> Result<FileReport, IngestError> {
     let meta = read::metadata_named(path, crate::mcapio::IDENTITY_METADATA)?;
     ingest_with_identity(path, &resolve_identity(path, root, meta.as_ref()), cfg, dbc, out)
 }
 
 /// [`ingest_file`] with the identity already decided (see [`plan_identities`]).
-pub fn ingest_with_identity(
-    path: &Path,
-    ident: &InputIdentity,
-    cfg: &IngestConfig,
-    dbc: &[DbcExtra],
-    out: &Path,
-) -> Result<FileReport, IngestError> {
+pub fn ingest_with_identity(path: &Path, ident: &InputIdentity, cfg: &IngestConfig, dbc: &[DbcExtra], out: &Path) -> Result<FileReport, IngestError> {
     let mut dec = Decoder::new(cfg, dbc);
     let res = read::for_each(path, |item| -> Result<(), ChannelError> {
         match item {
@@ -224,9 +214,11 @@ pub fn ingest_with_identity(
     if let Some(w) = warning {
         warnings.push(w);
     }
-    let has_motion = c.signals.contains_key(&Signal::WheelSpeedMps) || c.signals.contains_key(&Signal::TotalDistanceM) || c.fixes.iter().any(|f| f.valid);
+    let has_motion =
+        c.signals.contains_key(&Signal::WheelSpeedMps) || c.signals.contains_key(&Signal::TotalDistanceM) || c.fixes.iter().any(|f| f.valid);
     if !has_motion {
-        let seen: Vec<String> = c.topics.iter().map(|(t, s)| format!("{t} ({})", if s.schema.is_empty() { "no schema" } else { &s.schema })).collect();
+        let seen: Vec<String> =
+            c.topics.iter().map(|(t, s)| format!("{t} ({})", if s.schema.is_empty() { "no schema" } else { &s.schema })).collect();
         return Err(IngestError::NoData {
             path: path.to_path_buf(),
             detail: format!(

@@ -150,10 +150,8 @@ impl Timeline {
                     }
                 };
                 if d > 1.0 {
-                    self.warnings.push(format!(
-                        "wheel speed missing for {dt:.1} s from log time {:.3} s: {d:.0} m filled from the {how}",
-                        t0 as f64 * 1e-9
-                    ));
+                    self.warnings
+                        .push(format!("wheel speed missing for {dt:.1} s from log time {:.3} s: {d:.0} m filled from the {how}", t0 as f64 * 1e-9));
                 }
                 let share = d / (k1 - k0) as f64;
                 for k in k0..k1 {
@@ -193,9 +191,7 @@ impl Timeline {
         let step_s = self.step_ns as f64 * 1e-9;
         let engine = self.get(Signal::EngineSpeedRpm);
         let speed = self.speed();
-        let alive: Vec<bool> = (0..n)
-            .map(|k| self.activity[k] > 0.0 && !engine.is_some_and(|e| e[k] < 100.0))
-            .collect();
+        let alive: Vec<bool> = (0..n).map(|k| self.activity[k] > 0.0 && !engine.is_some_and(|e| e[k] < 100.0)).collect();
         let key_off_bins = (cfg.key_off_gap_s / step_s).ceil() as usize;
         let long_bins = (cfg.long_standstill_s / step_s).ceil() as usize;
         // mark split bins
@@ -224,7 +220,11 @@ impl Timeline {
                     k += 1;
                 }
                 if k - s >= long_bins {
-                    split[s..k].iter_mut().for_each(|x| if x.is_none() { *x = Some("long_standstill") });
+                    split[s..k].iter_mut().for_each(|x| {
+                        if x.is_none() {
+                            *x = Some("long_standstill")
+                        }
+                    });
                 }
             } else {
                 k += 1;

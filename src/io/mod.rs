@@ -3,7 +3,7 @@
 //! exit-code map ([`report`]), and the location of the bundled data ([`data`]).
 
 pub mod atomic;
-pub mod inputs;
-pub mod report;
-pub mod paths;
 pub mod data;
+pub mod inputs;
+pub mod paths;
+pub mod report;

@@ -20,9 +20,7 @@ use super::read::{self, Item, ReadError};
 use super::ros2::{self, LogLevel};
 use super::write::{OutMcap, OutOptions};
 use super::{IDENTITY_METADATA, McapIoError};
-use crate::oc::{
-    DistanceGrid, Event, EventKind, GridSignal, MissionId, MissionOc, MissionSummary, Signal, TimeSeries,
-};
+use crate::oc::{DistanceGrid, Event, EventKind, GridSignal, MissionId, MissionOc, MissionSummary, Signal, TimeSeries};
 
 /// Metadata record name of the mission summary.
 pub const MISSION_METADATA: &str = "opcycle.mission";
@@ -132,11 +130,7 @@ pub fn write_mission(dest: &Path, oc: &MissionOc) -> Result<(), McapIoError> {
 
 /// [`write_mission`], then `extra` adds further channels, messages or metadata before the file is finished
 /// (used by `synth` for its weather, traffic and provenance records).
-pub fn write_mission_with(
-    dest: &Path,
-    oc: &MissionOc,
-    extra: impl FnOnce(&mut OutMcap) -> Result<(), McapIoError>,
-) -> Result<(), McapIoError> {
+pub fn write_mission_with(dest: &Path, oc: &MissionOc, extra: impl FnOnce(&mut OutMcap) -> Result<(), McapIoError>) -> Result<(), McapIoError> {
     let mut out = OutMcap::create(dest, OutOptions::default())?;
     let s = &oc.summary;
     let mut ident = BTreeMap::new();
@@ -317,12 +311,8 @@ pub fn read_mission(path: &Path) -> Result<MissionOc, ContractError> {
     let tm = time_meta.ok_or_else(|| bad(format!("no {TIME_METADATA} metadata")))?;
     let step_s: f64 = tm.get("step_s").and_then(|v| v.parse().ok()).ok_or_else(|| bad("time step missing".into()))?;
     let tlen = time_dist.len();
-    let mut time = TimeSeries {
-        step_s,
-        t_ns: time_dist.iter().map(|x| x.0).collect(),
-        dist_m: time_dist.iter().map(|x| x.1).collect(),
-        signals: Vec::new(),
-    };
+    let mut time =
+        TimeSeries { step_s, t_ns: time_dist.iter().map(|x| x.0).collect(), dist_m: time_dist.iter().map(|x| x.1).collect(), signals: Vec::new() };
     let index: BTreeMap<u64, usize> = time.t_ns.iter().enumerate().map(|(i, &t)| (t, i)).collect();
     for name in tm.get("signals").map(|s| s.as_str()).unwrap_or("").split(',').filter(|s| !s.is_empty()) {
         let sig = Signal::from_name(name).ok_or_else(|| bad(format!("unknown time signal {name}")))?;

@@ -162,10 +162,7 @@ pub fn decode_location_fix(buf: &[u8]) -> Result<GnssFix, ProtobufError> {
             (f, w) => skip(&mut c, f, w)?,
         }
     }
-    fix.valid = fix.lat_deg.is_finite()
-        && fix.lon_deg.is_finite()
-        && fix.lat_deg.abs() <= 90.0
-        && fix.lon_deg.abs() <= 180.0;
+    fix.valid = fix.lat_deg.is_finite() && fix.lon_deg.is_finite() && fix.lat_deg.abs() <= 90.0 && fix.lon_deg.abs() <= 180.0;
     Ok(fix)
 }
 
@@ -230,10 +227,7 @@ pub fn location_fix_descriptor_set() -> Vec<u8> {
     const MESSAGE: u64 = 11;
     const UINT32: u64 = 13;
     const INT32: u64 = 5;
-    let ts = message_desc(
-        "Timestamp",
-        &[field_desc("seconds", 1, false, UINT64, None), field_desc("nanos", 2, false, INT32, None)],
-    );
+    let ts = message_desc("Timestamp", &[field_desc("seconds", 1, false, UINT64, None), field_desc("nanos", 2, false, INT32, None)]);
     let ts_file = file_desc("google/protobuf/timestamp.proto", "google.protobuf", &[], &ts);
     let fix = message_desc(
         "LocationFix",

@@ -76,10 +76,7 @@ struct ChannelInfo {
 ///
 /// `f` may stop the pass by returning `Err`; that error is returned as `Ok(Err(..))`-free: it is
 /// passed through as the outer `Err` of type `E` via [`ReadError::Callback`].
-pub fn for_each<E>(
-    path: &Path,
-    mut f: impl FnMut(Item<'_>) -> Result<(), E>,
-) -> Result<ReadStats, ReadError<E>> {
+pub fn for_each<E>(path: &Path, mut f: impl FnMut(Item<'_>) -> Result<(), E>) -> Result<ReadStats, ReadError<E>> {
     let io_err = |source| ReadError::Mcap(McapIoError::Io { path: path.to_path_buf(), source });
     let mut file = File::open(path).map_err(io_err)?;
     let file_len = file.metadata().map_err(io_err)?.len() as usize;
@@ -175,12 +172,7 @@ fn read_full(file: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
 }
 
 fn corrupt<E>(path: &Path, stats: &ReadStats, last_time_ns: Option<u64>, e: McapError) -> ReadError<E> {
-    ReadError::Mcap(McapIoError::Corrupt {
-        path: path.to_path_buf(),
-        offset: stats.bytes,
-        last_time_ns,
-        detail: e.to_string(),
-    })
+    ReadError::Mcap(McapIoError::Corrupt { path: path.to_path_buf(), offset: stats.bytes, last_time_ns, detail: e.to_string() })
 }
 
 /// An error of a read pass: the file's, or the callback's.

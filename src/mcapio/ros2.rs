@@ -89,7 +89,13 @@ pub fn encode_nav_sat_fix(fix: &GnssFix, frame_id: &str) -> Vec<u8> {
     let var = fix.horiz_std_m * fix.horiz_std_m;
     let known = var.is_finite();
     for i in 0..9 {
-        let v = if known && (i == 0 || i == 4) { var } else if known && i == 8 { 4.0 * var } else { 0.0 };
+        let v = if known && (i == 0 || i == 4) {
+            var
+        } else if known && i == 8 {
+            4.0 * var
+        } else {
+            0.0
+        };
         w.f64(v);
     }
     w.u8(if known { 2 } else { 0 });
@@ -111,11 +117,7 @@ pub fn decode_nav_sat_fix(buf: &[u8]) -> Result<GnssFix, CdrError> {
         *c = r.f64()?;
     }
     let cov_type = r.u8()?;
-    let horiz_std_m = if cov_type > 0 && cov[0] >= 0.0 && cov[4] >= 0.0 {
-        (0.5 * (cov[0] + cov[4])).sqrt()
-    } else {
-        f64::NAN
-    };
+    let horiz_std_m = if cov_type > 0 && cov[0] >= 0.0 && cov[4] >= 0.0 { (0.5 * (cov[0] + cov[4])).sqrt() } else { f64::NAN };
     Ok(GnssFix { t_ns, lat_deg, lon_deg, alt_m, valid: status >= 0, horiz_std_m })
 }
 

@@ -16,10 +16,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use super::McapIoError;
 use super::read::{self, Item, ReadError};
 use super::ros2::{self, LogLevel};
 use super::write::{OutMcap, OutOptions};
-use super::McapIoError;
 
 /// Why topic fields could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -84,7 +84,10 @@ pub fn read_fields(path: &Path, fields: &[(&str, &str)]) -> Result<FieldValues, 
         } else if m.encoding == "cdr" && m.schema == ros2::FLOAT64_MULTI_ARRAY {
             let d = ros2::decode_f64_array(m.data).map_err(|e| bad(e.to_string()))?;
             for k in wanted {
-                let i: usize = fields[k].1.parse().map_err(|_| bad(format!("field `{}` must be an element index for {}", fields[k].1, ros2::FLOAT64_MULTI_ARRAY)))?;
+                let i: usize = fields[k]
+                    .1
+                    .parse()
+                    .map_err(|_| bad(format!("field `{}` must be an element index for {}", fields[k].1, ros2::FLOAT64_MULTI_ARRAY)))?;
                 values[k].push((m.log_time, d.get(i).copied().unwrap_or(f64::NAN)));
             }
         } else {

@@ -45,23 +45,13 @@ impl Ar1 {
 
 fn check_finite(x: &[f64]) -> Result<(), EstimateError> {
     match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(EstimateError::NonFinite {
-            model: MODEL,
-            index,
-        }),
+        Some(index) => Err(EstimateError::NonFinite { model: MODEL, index }),
         None => Ok(()),
     }
 }
 
 fn check_stationary(phi: f64) -> Result<(), EstimateError> {
-    if phi.abs() < 1.0 {
-        Ok(())
-    } else {
-        Err(EstimateError::NotStationary {
-            model: MODEL,
-            detail: format!("phi = {phi} (|phi| >= 1)"),
-        })
-    }
+    if phi.abs() < 1.0 { Ok(()) } else { Err(EstimateError::NotStationary { model: MODEL, detail: format!("phi = {phi} (|phi| >= 1)") }) }
 }
 
 /// OLS with intercept, exactly as statsmodels `AutoReg(x, lags=1, trend='c').fit()`.
@@ -87,10 +77,7 @@ pub fn fit_ols_segments(segments: &[&[f64]]) -> Result<Ar1, EstimateError> {
     let mut offset = 0;
     for s in segments {
         check_finite(s).map_err(|e| match e {
-            EstimateError::NonFinite { model, index } => EstimateError::NonFinite {
-                model,
-                index: index + offset,
-            },
+            EstimateError::NonFinite { model, index } => EstimateError::NonFinite { model, index: index + offset },
             other => other,
         })?;
         offset += s.len();
@@ -98,11 +85,7 @@ pub fn fit_ols_segments(segments: &[&[f64]]) -> Result<Ar1, EstimateError> {
     let n: usize = segments.iter().map(|s| s.len()).sum();
     let m: usize = segments.iter().map(|s| s.len().saturating_sub(1)).sum();
     if m < 2 {
-        return Err(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed: 3,
-            got: n,
-        });
+        return Err(EstimateError::TooFewSamples { model: MODEL, needed: 3, got: n });
     }
     let mf = m as f64;
     // Two-pass centred sums for accuracy.
@@ -123,10 +106,7 @@ pub fn fit_ols_segments(segments: &[&[f64]]) -> Result<Ar1, EstimateError> {
         }
     }
     if !(sxx > 0.0) || sxx <= 1e-300 * mf {
-        return Err(EstimateError::Singular {
-            model: MODEL,
-            detail: "lagged values have zero variance".into(),
-        });
+        return Err(EstimateError::Singular { model: MODEL, detail: "lagged values have zero variance".into() });
     }
     let phi = sxy / sxx;
     let c = ybar - phi * xbar;
@@ -138,12 +118,7 @@ pub fn fit_ols_segments(segments: &[&[f64]]) -> Result<Ar1, EstimateError> {
         }
     }
     check_stationary(phi)?;
-    Ok(Ar1 {
-        c,
-        phi,
-        sigma2_e: ssr / mf,
-        n,
-    })
+    Ok(Ar1 { c, phi, sigma2_e: ssr / mf, n })
 }
 
 /// Yule-Walker fit, as statsmodels `yule_walker(x, order=1, method='mle')` (demeaned, autocovariances
@@ -156,34 +131,18 @@ pub fn fit_yule_walker(x: &[f64]) -> Result<Ar1, EstimateError> {
     check_finite(x)?;
     let n = x.len();
     if n < 3 {
-        return Err(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed: 3,
-            got: n,
-        });
+        return Err(EstimateError::TooFewSamples { model: MODEL, needed: 3, got: n });
     }
     let nf = n as f64;
     let mean = x.iter().sum::<f64>() / nf;
     let r0 = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / nf;
-    let r1 = x
-        .windows(2)
-        .map(|w| (w[0] - mean) * (w[1] - mean))
-        .sum::<f64>()
-        / nf;
+    let r1 = x.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f64>() / nf;
     if !(r0 > 0.0) {
-        return Err(EstimateError::Singular {
-            model: MODEL,
-            detail: "series has zero variance".into(),
-        });
+        return Err(EstimateError::Singular { model: MODEL, detail: "series has zero variance".into() });
     }
     let phi = r1 / r0;
     check_stationary(phi)?;
-    Ok(Ar1 {
-        c: mean * (1.0 - phi),
-        phi,
-        sigma2_e: r0 - phi * r1,
-        n,
-    })
+    Ok(Ar1 { c: mean * (1.0 - phi), phi, sigma2_e: r0 - phi * r1, n })
 }
 
 /// Simulate `n` values x_0..x_{n-1} of the AR(1) with x_0 = `x0` (pass [`Ar1::mean`] for a start at the
@@ -215,25 +174,14 @@ mod tests {
     fn recovers_known_parameters() {
         // Tolerance: 4 standard errors. se(phi) ~ sqrt((1-phi^2)/m), se(sigma2) ~ sigma2 sqrt(2/m),
         // se(mean) ~ sqrt(sigma2/(1-phi)^2 / m).
-        let truth = Ar1 {
-            c: 1.5,
-            phi: 0.8,
-            sigma2_e: 0.25,
-            n: 0,
-        };
+        let truth = Ar1 { c: 1.5, phi: 0.8, sigma2_e: 0.25, n: 0 };
         for seed in [1u64, 2, 3, 4, 5] {
             let mut rng = StdRng::seed_from_u64(seed);
             let x = simulate(&truth, 20_000, truth.mean(), &mut rng);
             let m = (x.len() - 1) as f64;
             for fit in [fit_ols(&x).unwrap(), fit_yule_walker(&x).unwrap()] {
-                assert!(
-                    (fit.phi - truth.phi).abs() < 4.0 * ((1.0 - 0.64) / m).sqrt(),
-                    "{fit:?}"
-                );
-                assert!(
-                    (fit.sigma2_e - 0.25).abs() < 4.0 * 0.25 * (2.0 / m).sqrt(),
-                    "{fit:?}"
-                );
+                assert!((fit.phi - truth.phi).abs() < 4.0 * ((1.0 - 0.64) / m).sqrt(), "{fit:?}");
+                assert!((fit.sigma2_e - 0.25).abs() < 4.0 * 0.25 * (2.0 / m).sqrt(), "{fit:?}");
                 let se_mean = (0.25 / 0.04 / m).sqrt();
                 assert!((fit.mean() - truth.mean()).abs() < 4.0 * se_mean, "{fit:?}");
                 assert_eq!(fit.n, x.len());
@@ -243,12 +191,7 @@ mod tests {
 
     #[test]
     fn segments_equal_single_when_one_segment_and_ignore_gaps() {
-        let truth = Ar1 {
-            c: 0.0,
-            phi: 0.5,
-            sigma2_e: 1.0,
-            n: 0,
-        };
+        let truth = Ar1 { c: 0.0, phi: 0.5, sigma2_e: 1.0, n: 0 };
         let mut rng = StdRng::seed_from_u64(9);
         let x = simulate(&truth, 500, 0.0, &mut rng);
         assert_eq!(fit_ols(&x).unwrap(), fit_ols_segments(&[&x]).unwrap());
@@ -265,41 +208,18 @@ mod tests {
 
     #[test]
     fn input_errors() {
-        assert!(matches!(
-            fit_ols(&[1.0, 2.0]),
-            Err(EstimateError::TooFewSamples { .. })
-        ));
-        assert!(matches!(
-            fit_ols(&[1.0, f64::NAN, 2.0, 3.0]),
-            Err(EstimateError::NonFinite { index: 1, .. })
-        ));
-        assert!(matches!(
-            fit_ols_segments(&[&[1.0, 2.0, 1.5], &[1.0, f64::INFINITY]]),
-            Err(EstimateError::NonFinite { index: 4, .. })
-        ));
-        assert!(matches!(
-            fit_ols(&[2.0; 10]),
-            Err(EstimateError::Singular { .. })
-        ));
-        assert!(matches!(
-            fit_yule_walker(&[2.0; 10]),
-            Err(EstimateError::Singular { .. })
-        ));
+        assert!(matches!(fit_ols(&[1.0, 2.0]), Err(EstimateError::TooFewSamples { .. })));
+        assert!(matches!(fit_ols(&[1.0, f64::NAN, 2.0, 3.0]), Err(EstimateError::NonFinite { index: 1, .. })));
+        assert!(matches!(fit_ols_segments(&[&[1.0, 2.0, 1.5], &[1.0, f64::INFINITY]]), Err(EstimateError::NonFinite { index: 4, .. })));
+        assert!(matches!(fit_ols(&[2.0; 10]), Err(EstimateError::Singular { .. })));
+        assert!(matches!(fit_yule_walker(&[2.0; 10]), Err(EstimateError::Singular { .. })));
         let explosive: Vec<f64> = (0..20).map(|k| 1.5f64.powi(k)).collect();
-        assert!(matches!(
-            fit_ols(&explosive),
-            Err(EstimateError::NotStationary { .. })
-        ));
+        assert!(matches!(fit_ols(&explosive), Err(EstimateError::NotStationary { .. })));
     }
 
     #[test]
     fn mean_and_variance() {
-        let m = Ar1 {
-            c: 2.0,
-            phi: 0.5,
-            sigma2_e: 3.0,
-            n: 1,
-        };
+        let m = Ar1 { c: 2.0, phi: 0.5, sigma2_e: 3.0, n: 1 };
         assert_eq!(m.mean(), 4.0);
         assert_eq!(m.variance(), 4.0);
     }

@@ -50,8 +50,7 @@ pub struct Arima {
 impl Arima {
     /// Thesis constant c_P = mu (1 - sum phi_j) for d = 0, 0 for d = 1 (eq. 2.30).
     pub fn intercept(&self) -> f64 {
-        self.mean
-            .map_or(0.0, |m| m * (1.0 - self.ar.iter().sum::<f64>()))
+        self.mean.map_or(0.0, |m| m * (1.0 - self.ar.iter().sum::<f64>()))
     }
 
     /// Parameters in statsmodels order: [const (d = 0 only), ar.L1.., ma.L1.., sigma2].
@@ -108,11 +107,7 @@ pub fn loglike(y: &[f64], d: usize, mean: f64, ar: &[f64], ma: &[f64], sigma2: f
 }
 
 fn diff(y: &[f64], d: usize) -> Vec<f64> {
-    if d == 0 {
-        y.to_vec()
-    } else {
-        y.windows(2).map(|w| w[1] - w[0]).collect()
-    }
+    if d == 0 { y.to_vec() } else { y.windows(2).map(|w| w[1] - w[0]).collect() }
 }
 
 /// Hannan-Rissanen starting values on the (differenced, demeaned) series w with NaN gaps: long AR by
@@ -120,10 +115,7 @@ fn diff(y: &[f64], d: usize) -> Vec<f64> {
 /// dropped. Falls back to zeros when a regression is singular.
 fn hannan_rissanen(w: &[f64], p: usize, q: usize) -> (Vec<f64>, Vec<f64>) {
     let zeros = (vec![0.0; p], vec![0.0; q]);
-    let ols = |rows: &[usize],
-               cols: &dyn Fn(usize, usize) -> f64,
-               k: usize,
-               target: &dyn Fn(usize) -> f64| {
+    let ols = |rows: &[usize], cols: &dyn Fn(usize, usize) -> f64, k: usize, target: &dyn Fn(usize) -> f64| {
         if rows.len() <= 2 * k + 2 {
             return None;
         }
@@ -134,9 +126,7 @@ fn hannan_rissanen(w: &[f64], p: usize, q: usize) -> (Vec<f64>, Vec<f64>) {
     let mut resid = vec![f64::NAN; w.len()];
     if q > 0 {
         let m = (p + q + 5).max(10);
-        let rows: Vec<usize> = (m..w.len())
-            .filter(|&t| (t - m..=t).all(|i| w[i].is_finite()))
-            .collect();
+        let rows: Vec<usize> = (m..w.len()).filter(|&t| (t - m..=t).all(|i| w[i].is_finite())).collect();
         let Some(beta) = ols(&rows, &|t, c| w[t - c - 1], m, &|t| w[t]) else {
             return zeros;
         };
@@ -148,19 +138,10 @@ fn hannan_rissanen(w: &[f64], p: usize, q: usize) -> (Vec<f64>, Vec<f64>) {
         return zeros;
     }
     let lag = p.max(q);
-    let rows: Vec<usize> = (lag..w.len())
-        .filter(|&t| {
-            w[t].is_finite()
-                && (1..=p).all(|j| w[t - j].is_finite())
-                && (1..=q).all(|j| resid[t - j].is_finite())
-        })
-        .collect();
+    let rows: Vec<usize> =
+        (lag..w.len()).filter(|&t| w[t].is_finite() && (1..=p).all(|j| w[t - j].is_finite()) && (1..=q).all(|j| resid[t - j].is_finite())).collect();
     let cols = |t: usize, c: usize| {
-        if c < p {
-            w[t - c - 1]
-        } else {
-            resid[t - (c - p) - 1]
-        }
+        if c < p { w[t - c - 1] } else { resid[t - (c - p) - 1] }
     };
     match ols(&rows, &cols, p + q, &|t| w[t]) {
         Some(b) => (b[..p].to_vec(), b[p..].to_vec()),
@@ -197,35 +178,22 @@ pub fn fit_arima(y: &[f64], p: usize, d: usize, q: usize) -> Result<Arima, Estim
         });
     }
     if let Some(index) = y.iter().position(|v| v.is_infinite()) {
-        return Err(EstimateError::NonFinite {
-            model: MODEL,
-            index,
-        });
+        return Err(EstimateError::NonFinite { model: MODEL, index });
     }
     let n_missing = y.iter().filter(|v| v.is_nan()).count();
     let w = diff(y, d);
     let fin: Vec<f64> = w.iter().copied().filter(|v| v.is_finite()).collect();
     let needed = 10 + 2 * (p + q);
     if fin.len() < needed {
-        return Err(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed,
-            got: fin.len(),
-        });
+        return Err(EstimateError::TooFewSamples { model: MODEL, needed, got: fin.len() });
     }
     let mean_w = fin.iter().sum::<f64>() / fin.len() as f64;
     let var_w = fin.iter().map(|v| (v - mean_w).powi(2)).sum::<f64>() / fin.len() as f64;
     if !(var_w > 0.0) {
-        return Err(EstimateError::Singular {
-            model: MODEL,
-            detail: "series (or its difference) is constant".into(),
-        });
+        return Err(EstimateError::Singular { model: MODEL, detail: "series (or its difference) is constant".into() });
     }
     let sd = var_w.sqrt();
-    let wc: Vec<f64> = w
-        .iter()
-        .map(|v| v - if d == 0 { mean_w } else { 0.0 })
-        .collect();
+    let wc: Vec<f64> = w.iter().map(|v| v - if d == 0 { mean_w } else { 0.0 }).collect();
     let (ar0, ma0) = hannan_rissanen(&wc, p, q);
     let nm = usize::from(d == 0);
     let mut x0 = vec![0.0; nm];
@@ -234,10 +202,7 @@ pub fn fit_arima(y: &[f64], p: usize, d: usize, q: usize) -> Result<Arima, Estim
     let decode = |x: &[f64]| {
         let mu = if d == 0 { mean_w + sd * x[0] } else { 0.0 };
         let ar = constrain_stationary(&x[nm..nm + p]);
-        let ma: Vec<f64> = constrain_stationary(&x[nm + p..])
-            .iter()
-            .map(|v| -v)
-            .collect();
+        let ma: Vec<f64> = constrain_stationary(&x[nm + p..]).iter().map(|v| -v).collect();
         (mu, ar, ma)
     };
     let nobs_scale = fin.len() as f64;
@@ -345,13 +310,7 @@ pub struct ArimaSelection {
 /// Grid search over p <= max_p, q <= max_q (each <= 3) at the d given or chosen by [`choose_d`]
 /// (with [`DEFAULT_PHI_MAX_FOR_D0`]); the best candidate minimises `criterion` (first on ties, grid
 /// order p-major). Fails only if no candidate could be fitted.
-pub fn select_arima(
-    y: &[f64],
-    max_p: usize,
-    max_q: usize,
-    d: Option<usize>,
-    criterion: Criterion,
-) -> Result<ArimaSelection, EstimateError> {
+pub fn select_arima(y: &[f64], max_p: usize, max_q: usize, d: Option<usize>, criterion: Criterion) -> Result<ArimaSelection, EstimateError> {
     let (d, level_phi) = match d {
         Some(d) => (d, None),
         None => {
@@ -370,12 +329,7 @@ pub fn select_arima(
                         Criterion::Aic => m.aic,
                         Criterion::Bic => m.bic,
                     };
-                    candidates.push(Candidate {
-                        p,
-                        q,
-                        value: Some(v),
-                        error: None,
-                    });
+                    candidates.push(Candidate { p, q, value: Some(v), error: None });
                     let better = best.as_ref().is_none_or(|b| {
                         v < match criterion {
                             Criterion::Aic => b.aic,
@@ -387,40 +341,21 @@ pub fn select_arima(
                     }
                 }
                 Err(e) => {
-                    candidates.push(Candidate {
-                        p,
-                        q,
-                        value: None,
-                        error: Some(e.to_string()),
-                    });
+                    candidates.push(Candidate { p, q, value: None, error: Some(e.to_string()) });
                     last_err = Some(e);
                 }
             }
         }
     }
     match best {
-        Some(best) => Ok(ArimaSelection {
-            best,
-            criterion,
-            level_phi,
-            candidates,
-        }),
-        None => Err(last_err.unwrap_or(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed: 1,
-            got: 0,
-        })),
+        Some(best) => Ok(ArimaSelection { best, criterion, level_phi, candidates }),
+        None => Err(last_err.unwrap_or(EstimateError::TooFewSamples { model: MODEL, needed: 1, got: 0 })),
     }
 }
 
 /// Simulate `n` samples of the ARIMA. d = 0: starts at the mean after a discarded burn-in of 1000
 /// steps; d = 1: the differences are simulated the same way and cumulated from `y0`.
-pub fn simulate_arima<R: rand::Rng + ?Sized>(
-    model: &Arima,
-    n: usize,
-    y0: f64,
-    rng: &mut R,
-) -> Vec<f64> {
+pub fn simulate_arima<R: rand::Rng + ?Sized>(model: &Arima, n: usize, y0: f64, rng: &mut R) -> Vec<f64> {
     use rand_distr::{Distribution, StandardNormal};
     let burn = 1000;
     let sd = model.sigma2_e.max(0.0).sqrt();
@@ -465,20 +400,7 @@ mod tests {
     use rand::rngs::StdRng;
 
     fn model(mean: Option<f64>, d: usize, ar: Vec<f64>, ma: Vec<f64>, s2: f64) -> Arima {
-        Arima {
-            p: ar.len(),
-            d,
-            q: ma.len(),
-            mean,
-            ar,
-            ma,
-            sigma2_e: s2,
-            loglike: 0.0,
-            aic: 0.0,
-            bic: 0.0,
-            n_obs: 0,
-            n_missing: 0,
-        }
+        Arima { p: ar.len(), d, q: ma.len(), mean, ar, ma, sigma2_e: s2, loglike: 0.0, aic: 0.0, bic: 0.0, n_obs: 0, n_missing: 0 }
     }
 
     #[test]
@@ -500,9 +422,7 @@ mod tests {
         let (mu, phi, s2) = (0.2, 0.6, 0.8);
         let ll = loglike(&y, 0, mu, &[phi], &[], s2).unwrap();
         // Closed form with the gap: y[5] | y[3] has mean mu + phi^2 (y3 - mu), var s2 (1 + phi^2).
-        let n = |x: f64, m: f64, v: f64| {
-            -0.5 * (2.0 * std::f64::consts::PI * v).ln() - 0.5 * (x - m).powi(2) / v
-        };
+        let n = |x: f64, m: f64, v: f64| -0.5 * (2.0 * std::f64::consts::PI * v).ln() - 0.5 * (x - m).powi(2) / v;
         let mut want = n(y[0], mu, s2 / (1.0 - phi * phi));
         for t in [1, 2, 3, 6] {
             want += n(y[t], mu + phi * (y[t - 1] - mu), s2);
@@ -527,17 +447,10 @@ mod tests {
                     *v = f64::NAN;
                 }
                 let fit = fit_arima(&y, truth.p, truth.d, truth.q).unwrap();
-                for (a, b) in fit
-                    .ar
-                    .iter()
-                    .zip(&truth.ar)
-                    .chain(fit.ma.iter().zip(&truth.ma))
-                {
+                for (a, b) in fit.ar.iter().zip(&truth.ar).chain(fit.ma.iter().zip(&truth.ma)) {
                     assert!((a - b).abs() < 0.12, "{fit:?}");
                 }
-                assert!(
-                    (fit.sigma2_e / truth.sigma2_e - 1.0).abs() < 4.0 * (2.0f64 / 5000.0).sqrt()
-                );
+                assert!((fit.sigma2_e / truth.sigma2_e - 1.0).abs() < 4.0 * (2.0f64 / 5000.0).sqrt());
                 assert_eq!(fit.n_missing, 30);
                 if let (Some(m), Some(t)) = (fit.mean, truth.mean) {
                     assert!((m - t).abs() < 0.2, "{fit:?}");
@@ -556,9 +469,6 @@ mod tests {
         assert_eq!((sel.best.p, sel.best.q), (1, 0), "{:?}", sel.candidates);
         assert_eq!(sel.candidates.len(), 9);
         assert!(fit_arima(&y, 1, 2, 0).is_err());
-        assert!(matches!(
-            fit_arima(&[1.0; 50], 1, 0, 0),
-            Err(EstimateError::Singular { .. })
-        ));
+        assert!(matches!(fit_arima(&[1.0; 50], 1, 0, 0), Err(EstimateError::Singular { .. })));
     }
 }

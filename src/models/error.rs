@@ -17,9 +17,7 @@ pub enum EstimateError {
         got: usize,
     },
     /// A NaN or infinity where the estimator needs a finite value.
-    #[error(
-        "{model}: non-finite value at index {index}; drop it, or split the record into finite segments"
-    )]
+    #[error("{model}: non-finite value at index {index}; drop it, or split the record into finite segments")]
     NonFinite {
         /// Model being estimated.
         model: &'static str,
@@ -43,9 +41,7 @@ pub enum EstimateError {
         detail: String,
     },
     /// An iterative optimiser did not converge.
-    #[error(
-        "{model}: no convergence after {iterations} iterations: {detail}; try another order or check the data"
-    )]
+    #[error("{model}: no convergence after {iterations} iterations: {detail}; try another order or check the data")]
     NoConvergence {
         /// Model being estimated.
         model: &'static str,

@@ -95,12 +95,7 @@ pub struct PerSeason<T> {
 impl<T> PerSeason<T> {
     /// Build by calling `f` for each season.
     pub fn from_fn(mut f: impl FnMut(Season) -> T) -> Self {
-        PerSeason {
-            djf: f(Season::Djf),
-            mam: f(Season::Mam),
-            jja: f(Season::Jja),
-            son: f(Season::Son),
-        }
+        PerSeason { djf: f(Season::Djf), mam: f(Season::Mam), jja: f(Season::Jja), son: f(Season::Son) }
     }
 
     /// Value of one season.

@@ -31,9 +31,7 @@ impl GammaFit {
     /// Log-likelihood of `x` under this distribution (sum of ln f(x_i), eq. B.5).
     pub fn loglike(&self, x: &[f64]) -> f64 {
         let (a, b) = (self.shape, self.rate);
-        x.iter()
-            .map(|&v| a * b.ln() - ln_gamma(a) + (a - 1.0) * v.ln() - b * v)
-            .sum()
+        x.iter().map(|&v| a * b.ln() - ln_gamma(a) + (a - 1.0) * v.ln() - b * v).sum()
     }
 }
 
@@ -47,42 +45,24 @@ impl GammaFit {
 /// equal (s = 0: the shape is unbounded, `Singular`).
 pub fn fit_gamma(x: &[f64]) -> Result<GammaFit, EstimateError> {
     if let Some(index) = x.iter().position(|v| !v.is_finite()) {
-        return Err(EstimateError::NonFinite {
-            model: MODEL,
-            index,
-        });
+        return Err(EstimateError::NonFinite { model: MODEL, index });
     }
     if let Some(i) = x.iter().position(|&v| v <= 0.0) {
-        return Err(EstimateError::InvalidInput {
-            model: MODEL,
-            what: "x",
-            detail: format!("sample {i} is {} but Gamma amounts must be > 0", x[i]),
-        });
+        return Err(EstimateError::InvalidInput { model: MODEL, what: "x", detail: format!("sample {i} is {} but Gamma amounts must be > 0", x[i]) });
     }
     let n = x.len();
     if n < 2 {
-        return Err(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed: 2,
-            got: n,
-        });
+        return Err(EstimateError::TooFewSamples { model: MODEL, needed: 2, got: n });
     }
     let nf = n as f64;
     let mean = x.iter().sum::<f64>() / nf;
     let mean_ln = x.iter().map(|v| v.ln()).sum::<f64>() / nf;
     let s = mean.ln() - mean_ln;
     if !(s > 0.0) {
-        return Err(EstimateError::Singular {
-            model: MODEL,
-            detail: "all samples equal: the shape is unbounded".into(),
-        });
+        return Err(EstimateError::Singular { model: MODEL, detail: "all samples equal: the shape is unbounded".into() });
     }
     let shape = solve_shape(s)?;
-    Ok(GammaFit {
-        shape,
-        rate: shape / mean,
-        n,
-    })
+    Ok(GammaFit { shape, rate: shape / mean, n })
 }
 
 /// Solve ln(a) - psi(a) = s for a > 0 (the function is strictly decreasing from +inf to 0).
@@ -126,25 +106,15 @@ fn solve_shape(s: f64) -> Result<f64, EstimateError> {
             break;
         }
     }
-    Err(EstimateError::NoConvergence {
-        model: MODEL,
-        iterations: 200,
-        detail: format!("shape equation ln a - psi(a) = {s}, last a = {a}"),
-    })
+    Err(EstimateError::NoConvergence { model: MODEL, iterations: 200, detail: format!("shape equation ln a - psi(a) = {s}, last a = {a}") })
 }
 
 /// Draw `n` samples from Ga(shape, rate). Returns an error for non-positive or non-finite parameters.
-pub fn simulate_gamma<R: rand::Rng + ?Sized>(
-    model: &GammaFit,
-    n: usize,
-    rng: &mut R,
-) -> Result<Vec<f64>, EstimateError> {
-    let dist = rand_distr::Gamma::new(model.shape, 1.0 / model.rate).map_err(|e| {
-        EstimateError::InvalidInput {
-            model: MODEL,
-            what: "model",
-            detail: format!("shape {} rate {}: {e}", model.shape, model.rate),
-        }
+pub fn simulate_gamma<R: rand::Rng + ?Sized>(model: &GammaFit, n: usize, rng: &mut R) -> Result<Vec<f64>, EstimateError> {
+    let dist = rand_distr::Gamma::new(model.shape, 1.0 / model.rate).map_err(|e| EstimateError::InvalidInput {
+        model: MODEL,
+        what: "model",
+        detail: format!("shape {} rate {}: {e}", model.shape, model.rate),
     })?;
     Ok((0..n).map(|_| dist.sample(rng)).collect())
 }
@@ -180,32 +150,16 @@ mod tests {
         let fit = fit_gamma(&x).unwrap();
         let l0 = fit.loglike(&x);
         for da in [-1e-4, 1e-4] {
-            let other = GammaFit {
-                shape: fit.shape + da,
-                rate: (fit.shape + da) / fit.mean(),
-                ..fit
-            };
+            let other = GammaFit { shape: fit.shape + da, rate: (fit.shape + da) / fit.mean(), ..fit };
             assert!(other.loglike(&x) < l0);
         }
     }
 
     #[test]
     fn input_errors() {
-        assert!(matches!(
-            fit_gamma(&[1.0]),
-            Err(EstimateError::TooFewSamples { .. })
-        ));
-        assert!(matches!(
-            fit_gamma(&[1.0, 0.0]),
-            Err(EstimateError::InvalidInput { .. })
-        ));
-        assert!(matches!(
-            fit_gamma(&[1.0, f64::NAN]),
-            Err(EstimateError::NonFinite { index: 1, .. })
-        ));
-        assert!(matches!(
-            fit_gamma(&[0.3, 0.3, 0.3]),
-            Err(EstimateError::Singular { .. })
-        ));
+        assert!(matches!(fit_gamma(&[1.0]), Err(EstimateError::TooFewSamples { .. })));
+        assert!(matches!(fit_gamma(&[1.0, 0.0]), Err(EstimateError::InvalidInput { .. })));
+        assert!(matches!(fit_gamma(&[1.0, f64::NAN]), Err(EstimateError::NonFinite { index: 1, .. })));
+        assert!(matches!(fit_gamma(&[0.3, 0.3, 0.3]), Err(EstimateError::Singular { .. })));
     }
 }

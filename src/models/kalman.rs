@@ -121,13 +121,7 @@ fn system(ar: &[f64], ma: &[f64], d: usize) -> Option<System> {
         ra[i + 1] = v;
     }
     let pa = lyapunov(&ta, &ra, m)?;
-    let mut sys = System {
-        s,
-        t: [[0.0; MAXS]; MAXS],
-        r: [0.0; MAXS],
-        z: [0.0; MAXS],
-        p0: [[0.0; MAXS]; MAXS],
-    };
+    let mut sys = System { s, t: [[0.0; MAXS]; MAXS], r: [0.0; MAXS], z: [0.0; MAXS], p0: [[0.0; MAXS]; MAXS] };
     for i in 0..m {
         for j in 0..m {
             sys.t[i + d][j + d] = ta[i][j];
@@ -161,19 +155,14 @@ impl FilterSums {
     pub fn concentrated(&self) -> (f64, f64) {
         let n = self.n as f64;
         let s2 = self.sum_v2_f / n;
-        let ll = -0.5 * n * ((2.0 * std::f64::consts::PI).ln() + 1.0)
-            - 0.5 * self.sum_ln_f
-            - 0.5 * n * s2.ln();
+        let ll = -0.5 * n * ((2.0 * std::f64::consts::PI).ln() + 1.0) - 0.5 * self.sum_ln_f - 0.5 * n * s2.ln();
         (ll, s2)
     }
 
     /// Log-likelihood at a given sigma^2.
     pub fn loglike(&self, sigma2: f64) -> f64 {
         let n = self.n as f64;
-        -0.5 * n * (2.0 * std::f64::consts::PI).ln()
-            - 0.5 * self.sum_ln_f
-            - 0.5 * n * sigma2.ln()
-            - 0.5 * self.sum_v2_f / sigma2
+        -0.5 * n * (2.0 * std::f64::consts::PI).ln() - 0.5 * self.sum_ln_f - 0.5 * n * sigma2.ln() - 0.5 * self.sum_v2_f / sigma2
     }
 }
 
@@ -231,11 +220,7 @@ fn run<const S: usize>(y: &[f64], sys: &System, d: usize, mu: f64, burn_periods:
             rr[i][j] = r[i] * r[j];
         }
     }
-    let mut out = FilterSums {
-        n: 0,
-        sum_ln_f: 0.0,
-        sum_v2_f: 0.0,
-    };
+    let mut out = FilterSums { n: 0, sum_ln_f: 0.0, sum_v2_f: 0.0 };
     let mut converged = false;
     let (mut k_ss, mut f_ss) = ([0.0; MAXS], 0.0);
     let mut n_seen = 0usize;

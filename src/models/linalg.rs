@@ -18,11 +18,7 @@ pub fn lstsq(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Option<Mat<f64>> {
         return None;
     }
     let x = qr.solve_lstsq(b);
-    if x.col_iter().all(|c| c.iter().all(|v| v.is_finite())) {
-        Some(x)
-    } else {
-        None
-    }
+    if x.col_iter().all(|c| c.iter().all(|v| v.is_finite())) { Some(x) } else { None }
 }
 
 /// Largest modulus of the eigenvalues of a square matrix (`None` if the eigen solver fails).
@@ -39,9 +35,7 @@ pub fn cholesky_lower(m: MatRef<'_, f64>) -> Option<Mat<f64>> {
 
 /// Copy a faer matrix into row-major nested vectors (for serialisation).
 pub fn to_rows(m: MatRef<'_, f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect()
+    (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
 }
 
 #[cfg(test)]

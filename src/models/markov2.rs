@@ -37,13 +37,7 @@ pub struct DryWetChain {
 
 impl DryWetChain {
     /// Build from counts (eq. 2.33). Errors when a row of counts is empty (state never left).
-    pub fn from_counts(
-        f_h11: u64,
-        f_h12: u64,
-        f_h21: u64,
-        f_h22: u64,
-        wet_threshold_mm: f64,
-    ) -> Result<Self, EstimateError> {
+    pub fn from_counts(f_h11: u64, f_h12: u64, f_h21: u64, f_h22: u64, wet_threshold_mm: f64) -> Result<Self, EstimateError> {
         if f_h11 + f_h12 == 0 || f_h21 + f_h22 == 0 {
             let state = if f_h11 + f_h12 == 0 { "dry" } else { "wet" };
             return Err(EstimateError::InvalidInput {
@@ -76,11 +70,7 @@ impl DryWetChain {
 /// Classify one amount: `Some(true)` wet, `Some(false)` dry, `None` missing (NaN). Negative amounts are
 /// errors in [`fit_dry_wet_segments`].
 pub fn is_wet(amount: f64, wet_threshold_mm: f64) -> Option<bool> {
-    if amount.is_nan() {
-        None
-    } else {
-        Some(amount > 0.0 && amount >= wet_threshold_mm)
-    }
+    if amount.is_nan() { None } else { Some(amount > 0.0 && amount >= wet_threshold_mm) }
 }
 
 /// Count transitions inside each segment (consecutive steps, both observed; NaN = missing breaks the
@@ -88,10 +78,7 @@ pub fn is_wet(amount: f64, wet_threshold_mm: f64) -> Option<bool> {
 ///
 /// Errors: infinite or negative amounts (`NonFinite` / `InvalidInput`, index over the concatenation),
 /// a negative or non-finite threshold, or a state that is never left (see [`DryWetChain::from_counts`]).
-pub fn fit_dry_wet_segments(
-    segments: &[&[f64]],
-    wet_threshold_mm: f64,
-) -> Result<DryWetChain, EstimateError> {
+pub fn fit_dry_wet_segments(segments: &[&[f64]], wet_threshold_mm: f64) -> Result<DryWetChain, EstimateError> {
     if !(wet_threshold_mm >= 0.0) || !wet_threshold_mm.is_finite() {
         return Err(EstimateError::InvalidInput {
             model: MODEL,
@@ -104,24 +91,14 @@ pub fn fit_dry_wet_segments(
     for s in segments {
         for (i, &v) in s.iter().enumerate() {
             if v.is_infinite() {
-                return Err(EstimateError::NonFinite {
-                    model: MODEL,
-                    index: offset + i,
-                });
+                return Err(EstimateError::NonFinite { model: MODEL, index: offset + i });
             }
             if v < 0.0 {
-                return Err(EstimateError::InvalidInput {
-                    model: MODEL,
-                    what: "amount",
-                    detail: format!("sample {} is {v} < 0", offset + i),
-                });
+                return Err(EstimateError::InvalidInput { model: MODEL, what: "amount", detail: format!("sample {} is {v} < 0", offset + i) });
             }
         }
         for w in s.windows(2) {
-            if let (Some(a), Some(b)) = (
-                is_wet(w[0], wet_threshold_mm),
-                is_wet(w[1], wet_threshold_mm),
-            ) {
+            if let (Some(a), Some(b)) = (is_wet(w[0], wet_threshold_mm), is_wet(w[1], wet_threshold_mm)) {
                 f[a as usize][b as usize] += 1;
             }
         }
@@ -131,12 +108,7 @@ pub fn fit_dry_wet_segments(
 }
 
 /// Simulate `n` dry/wet states (true = wet) starting from `wet0`.
-pub fn simulate_dry_wet<R: rand::Rng + ?Sized>(
-    chain: &DryWetChain,
-    n: usize,
-    wet0: bool,
-    rng: &mut R,
-) -> Vec<bool> {
+pub fn simulate_dry_wet<R: rand::Rng + ?Sized>(chain: &DryWetChain, n: usize, wet0: bool, rng: &mut R) -> Vec<bool> {
     let mut out = Vec::with_capacity(n);
     if n == 0 {
         return out;
@@ -145,11 +117,7 @@ pub fn simulate_dry_wet<R: rand::Rng + ?Sized>(
     out.push(wet);
     for _ in 1..n {
         let u: f64 = rng.random();
-        wet = if wet {
-            u < chain.p_h22
-        } else {
-            u >= chain.p_h11
-        };
+        wet = if wet { u < chain.p_h22 } else { u >= chain.p_h11 };
         out.push(wet);
     }
     out
@@ -164,18 +132,13 @@ pub fn simulate_precipitation<R: rand::Rng + ?Sized>(
     wet0: bool,
     rng: &mut R,
 ) -> Result<Vec<f64>, EstimateError> {
-    let dist = rand_distr::Gamma::new(amount.shape, 1.0 / amount.rate).map_err(|e| {
-        EstimateError::InvalidInput {
-            model: MODEL,
-            what: "amount",
-            detail: format!("shape {} rate {}: {e}", amount.shape, amount.rate),
-        }
+    let dist = rand_distr::Gamma::new(amount.shape, 1.0 / amount.rate).map_err(|e| EstimateError::InvalidInput {
+        model: MODEL,
+        what: "amount",
+        detail: format!("shape {} rate {}: {e}", amount.shape, amount.rate),
     })?;
     let states = simulate_dry_wet(chain, n, wet0, rng);
-    Ok(states
-        .into_iter()
-        .map(|w| if w { dist.sample(rng) } else { 0.0 })
-        .collect())
+    Ok(states.into_iter().map(|w| if w { dist.sample(rng) } else { 0.0 }).collect())
 }
 
 #[cfg(test)]
@@ -208,28 +171,16 @@ mod tests {
             let fit = fit_dry_wet_segments(&[&x], 0.1).unwrap();
             let n_dry = (fit.f_h11 + fit.f_h12) as f64;
             let n_wet = (fit.f_h21 + fit.f_h22) as f64;
-            assert!(
-                (fit.p_h11 - 0.9).abs() < 4.0 * (0.09 / n_dry).sqrt(),
-                "{fit:?}"
-            );
-            assert!(
-                (fit.p_h22 - 0.7).abs() < 4.0 * (0.21 / n_wet).sqrt(),
-                "{fit:?}"
-            );
+            assert!((fit.p_h11 - 0.9).abs() < 4.0 * (0.09 / n_dry).sqrt(), "{fit:?}");
+            assert!((fit.p_h22 - 0.7).abs() < 4.0 * (0.21 / n_wet).sqrt(), "{fit:?}");
             assert!((fit.wet_share() - 0.25).abs() < 0.02);
         }
     }
 
     #[test]
     fn input_errors() {
-        assert!(matches!(
-            fit_dry_wet_segments(&[&[0.0, -1.0]], 0.1),
-            Err(EstimateError::InvalidInput { .. })
-        ));
-        assert!(matches!(
-            fit_dry_wet_segments(&[&[0.0, 0.0, 0.0]], 0.1),
-            Err(EstimateError::InvalidInput { what: "counts", .. })
-        ));
+        assert!(matches!(fit_dry_wet_segments(&[&[0.0, -1.0]], 0.1), Err(EstimateError::InvalidInput { .. })));
+        assert!(matches!(fit_dry_wet_segments(&[&[0.0, 0.0, 0.0]], 0.1), Err(EstimateError::InvalidInput { what: "counts", .. })));
         assert!(fit_dry_wet_segments(&[&[0.0, 1.0]], f64::NAN).is_err());
     }
 }

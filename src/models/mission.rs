@@ -17,7 +17,7 @@ use rand_distr::{Distribution, Exp, LogNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::models::road::curviness::fit_lognormal;
-use crate::models::road::events::{fit_intensity, fit_uniform, simulate_poisson_locations, PoissonIntensity, UniformBounds};
+use crate::models::road::events::{PoissonIntensity, UniformBounds, fit_intensity, fit_uniform, simulate_poisson_locations};
 use crate::models::road::{Fit, RoadEstimateError, Standstill, UsedUnit};
 
 /// Log-normal parameters: `log x ~ N(mu, sigma^2)`.
@@ -64,11 +64,7 @@ pub struct MissionStops {
 }
 
 /// Fit the mission stops (`is_mission_stop` standstills) over a mission of `mission_length_m`.
-pub fn fit_mission_stops(
-    standstills: &[Standstill],
-    mission_length_m: f64,
-    rules: &MissionRules,
-) -> Result<MissionStops, RoadEstimateError> {
+pub fn fit_mission_stops(standstills: &[Standstill], mission_length_m: f64, rules: &MissionRules) -> Result<MissionStops, RoadEstimateError> {
     for (index, s) in standstills.iter().enumerate() {
         if !(s.dist_m.is_finite() && s.dist_m >= 0.0 && s.duration_s.is_finite() && s.duration_s > 0.0) {
             return Err(RoadEstimateError::InvalidValue {
@@ -199,14 +195,7 @@ pub fn fit_cargo(
         } else {
             (None, None)
         };
-        legs.push(CargoLeg {
-            start_m: w[0],
-            end_m: w[1],
-            mass_kg,
-            payload_kg: mass_kg.zip(curb_mass_kg).map(|(m, c)| m - c),
-            mad_kg,
-            n_samples: n,
-        });
+        legs.push(CargoLeg { start_m: w[0], end_m: w[1], mass_kg, payload_kg: mass_kg.zip(curb_mass_kg).map(|(m, c)| m - c), mad_kg, n_samples: n });
     }
     let changes = cargo_changes(&legs, rules.min_change_kg);
     Ok(Fit::Fitted { params: CargoProfile { legs, changes }, n_used: mass.len() as u64, unit: UsedUnit::Samples })
@@ -331,7 +320,7 @@ pub fn simulate_pto<R: Rng + ?Sized>(s: &PtoSummary, duration_s: f64, step_s: f6
 
 #[path = "mission_soc.rs"]
 mod soc;
-pub use soc::{fit_mission_soc, MissionInput, MissionSoc};
+pub use soc::{MissionInput, MissionSoc, fit_mission_soc};
 
 /// Cargo change events between consecutive legs: mass differences of at least `min_change_kg`,
 /// placed at the start of the later leg (loading positive, unloading negative).

@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{CargoProfile, cargo_changes, MassSample, MissionRules, MissionStops, PtoSummary, fit_cargo, fit_mission_stops, fit_pto};
+use super::{CargoProfile, MassSample, MissionRules, MissionStops, PtoSummary, cargo_changes, fit_cargo, fit_mission_stops, fit_pto};
 use crate::models::road::{Fit, RoadEstimateError, Standstill, UsedUnit};
 
 /// The mission inputs of one mission, as plain views.
@@ -44,11 +44,7 @@ pub struct MissionSoc {
 }
 
 /// Fit the mission sOC from one or more missions (pooled as described in the module docs).
-pub fn fit_mission_soc(
-    missions: &[MissionInput<'_>],
-    curb_mass_kg: Option<f64>,
-    rules: &MissionRules,
-) -> Result<MissionSoc, RoadEstimateError> {
+pub fn fit_mission_soc(missions: &[MissionInput<'_>], curb_mass_kg: Option<f64>, rules: &MissionRules) -> Result<MissionSoc, RoadEstimateError> {
     let mut offset = 0.0;
     let mut standstills = Vec::new();
     let mut legs = Vec::new();
@@ -115,9 +111,8 @@ mod tests {
     fn pooled_missions_by_hand() {
         let a_ss = [ss(1000.0, 600.0, true), ss(500.0, 10.0, false)];
         let b_ss = [ss(2000.0, 1200.0, true)];
-        let a_mass: Vec<MassSample> = (0..30)
-            .map(|k| MassSample { dist_m: k as f64 * 100.0, mass_kg: if k < 10 { 30_000.0 } else { 15_000.0 } })
-            .collect();
+        let a_mass: Vec<MassSample> =
+            (0..30).map(|k| MassSample { dist_m: k as f64 * 100.0, mass_kg: if k < 10 { 30_000.0 } else { 15_000.0 } }).collect();
         let b_mass: Vec<MassSample> = (0..40).map(|k| MassSample { dist_m: k as f64 * 100.0, mass_kg: 40_000.0 }).collect();
         let (t, p) = ([0.0, 1.0, 2.0, 3.0], [0.0, 10.0, 10.0, 0.0]);
         let m = [

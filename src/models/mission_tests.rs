@@ -53,9 +53,7 @@ fn known_truth_cargo() {
     for seed in 60..65u64 {
         let mut rng = StdRng::seed_from_u64(seed);
         let ms = simulate_mass_samples(&truth, 50.0, 800.0, &mut rng);
-        let Fit::Fitted { params: p, .. } = fit_cargo(&ms, &[3e4, 7e4], 1e5, Some(15e3), &MissionRules::default()).unwrap() else {
-            panic!()
-        };
+        let Fit::Fitted { params: p, .. } = fit_cargo(&ms, &[3e4, 7e4], 1e5, Some(15e3), &MissionRules::default()).unwrap() else { panic!() };
         assert_eq!(p.legs.len(), 3);
         for (l, t) in p.legs.iter().zip(&truth.legs) {
             let se = 1.2533 * 800.0 / (l.n_samples as f64).sqrt();

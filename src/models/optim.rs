@@ -37,12 +37,7 @@ pub fn bfgs(mut f: impl FnMut(&[f64]) -> f64, x0: &[f64], gtol: f64, max_iter: u
     let mut x = x0.to_vec();
     let mut fx = f(&x);
     if n == 0 || !fx.is_finite() {
-        return Minimum {
-            x,
-            f: fx,
-            iterations: 0,
-            converged: n == 0,
-        };
+        return Minimum { x, f: fx, iterations: 0, converged: n == 0 };
     }
     let h = 1e-6;
     let mut g = grad(&mut f, &x, h);
@@ -53,16 +48,9 @@ pub fn bfgs(mut f: impl FnMut(&[f64]) -> f64, x0: &[f64], gtol: f64, max_iter: u
     let mut stall = 0;
     for it in 0..max_iter {
         if g.iter().all(|v| v.abs() < gtol) {
-            return Minimum {
-                x,
-                f: fx,
-                iterations: it,
-                converged: true,
-            };
+            return Minimum { x, f: fx, iterations: it, converged: true };
         }
-        let mut d: Vec<f64> = (0..n)
-            .map(|i| -(0..n).map(|j| hinv[i][j] * g[j]).sum::<f64>())
-            .collect();
+        let mut d: Vec<f64> = (0..n).map(|i| -(0..n).map(|j| hinv[i][j] * g[j]).sum::<f64>()).collect();
         let mut slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
         if !(slope < 0.0) {
             // Not a descent direction: reset to steepest descent.
@@ -86,27 +74,19 @@ pub fn bfgs(mut f: impl FnMut(&[f64]) -> f64, x0: &[f64], gtol: f64, max_iter: u
         }
         let Some((xn, fnew)) = accepted else {
             // No decrease possible along d: at the numerical optimum.
-            return Minimum {
-                x,
-                f: fx,
-                iterations: it,
-                converged: true,
-            };
+            return Minimum { x, f: fx, iterations: it, converged: true };
         };
         let gn = grad(&mut f, &xn, h);
         let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
         let y: Vec<f64> = gn.iter().zip(&g).map(|(a, b)| a - b).collect();
         let sy: f64 = s.iter().zip(&y).map(|(a, b)| a * b).sum();
         if sy > 1e-300 {
-            let hy: Vec<f64> = (0..n)
-                .map(|i| (0..n).map(|j| hinv[i][j] * y[j]).sum())
-                .collect();
+            let hy: Vec<f64> = (0..n).map(|i| (0..n).map(|j| hinv[i][j] * y[j]).sum()).collect();
             let yhy: f64 = y.iter().zip(&hy).map(|(a, b)| a * b).sum();
             let rho = 1.0 / sy;
             for i in 0..n {
                 for j in 0..n {
-                    hinv[i][j] +=
-                        rho * ((1.0 + rho * yhy) * s[i] * s[j] - hy[i] * s[j] - s[i] * hy[j]);
+                    hinv[i][j] += rho * ((1.0 + rho * yhy) * s[i] * s[j] - hy[i] * s[j] - s[i] * hy[j]);
                 }
             }
         }
@@ -117,23 +97,13 @@ pub fn bfgs(mut f: impl FnMut(&[f64]) -> f64, x0: &[f64], gtol: f64, max_iter: u
         if dec < 1e-15 * (1.0 + fx.abs()) {
             stall += 1;
             if stall >= 3 {
-                return Minimum {
-                    x,
-                    f: fx,
-                    iterations: it + 1,
-                    converged: true,
-                };
+                return Minimum { x, f: fx, iterations: it + 1, converged: true };
             }
         } else {
             stall = 0;
         }
     }
-    Minimum {
-        x,
-        f: fx,
-        iterations: max_iter,
-        converged: false,
-    }
+    Minimum { x, f: fx, iterations: max_iter, converged: false }
 }
 
 #[cfg(test)]
@@ -142,16 +112,8 @@ mod tests {
 
     #[test]
     fn rosenbrock() {
-        let m = bfgs(
-            |x| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2),
-            &[-1.2, 1.0],
-            1e-9,
-            1000,
-        );
+        let m = bfgs(|x| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2), &[-1.2, 1.0], 1e-9, 1000);
         assert!(m.converged);
-        assert!(
-            (m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5,
-            "{m:?}"
-        );
+        assert!((m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5, "{m:?}");
     }
 }

@@ -5,9 +5,7 @@ use crate::models::EstimateError;
 use std::ops::Range;
 
 /// Meteorological season (Northern-hemisphere naming): DJF, MAM, JJA, SON.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub enum Season {
     /// December, January, February.
     Djf,
@@ -30,11 +28,7 @@ impl Season {
             3..=5 => Ok(Season::Mam),
             6..=8 => Ok(Season::Jja),
             9..=11 => Ok(Season::Son),
-            _ => Err(EstimateError::InvalidInput {
-                model: "season",
-                what: "month",
-                detail: format!("{month} is not in 1..=12"),
-            }),
+            _ => Err(EstimateError::InvalidInput { model: "season", what: "month", detail: format!("{month} is not in 1..=12") }),
         }
     }
 
@@ -66,21 +60,14 @@ pub struct SeasonShares {
 /// Share of samples (hours, for an hourly record) per season. Errors on an empty input.
 pub fn fit_season_shares(seasons: &[Season]) -> Result<SeasonShares, EstimateError> {
     if seasons.is_empty() {
-        return Err(EstimateError::TooFewSamples {
-            model: "season",
-            needed: 1,
-            got: 0,
-        });
+        return Err(EstimateError::TooFewSamples { model: "season", needed: 1, got: 0 });
     }
     let mut n = [0usize; 4];
     for s in seasons {
         n[s.index()] += 1;
     }
     let tot = seasons.len() as f64;
-    Ok(SeasonShares {
-        share: n.map(|k| k as f64 / tot),
-        n,
-    })
+    Ok(SeasonShares { share: n.map(|k| k as f64 / tot), n })
 }
 
 /// Maximal runs of consecutive samples with the same season, in order.
@@ -131,12 +118,7 @@ mod tests {
         assert_eq!(civil_from_unix_s(0), (1970, 1, 1));
         assert_eq!(civil_from_unix_s(1_356_998_400), (2013, 1, 1));
         assert_eq!(civil_from_unix_s(951_782_400), (2000, 2, 29));
-        for (y, m, d, h) in [
-            (2013, 1, 1, 0),
-            (2016, 2, 29, 23),
-            (1969, 12, 31, 5),
-            (2100, 3, 1, 12),
-        ] {
+        for (y, m, d, h) in [(2013, 1, 1, 0), (2016, 2, 29, 23), (1969, 12, 31, 5), (2100, 3, 1, 12)] {
             let t = unix_s_from_civil(y, m, d, h);
             assert_eq!(civil_from_unix_s(t), (y, m, d));
             assert_eq!(t.rem_euclid(86_400), i64::from(h) * 3600);
@@ -155,14 +137,7 @@ mod tests {
         assert_eq!(f.n, [3, 1, 0, 0]);
         assert_eq!(f.share[0], 0.75);
         let r = season_runs(&s);
-        assert_eq!(
-            r,
-            vec![
-                (Season::Djf, 0..2),
-                (Season::Mam, 2..3),
-                (Season::Djf, 3..4)
-            ]
-        );
+        assert_eq!(r, vec![(Season::Djf, 0..2), (Season::Mam, 2..3), (Season::Djf, 3..4)]);
         let x = [1.0, f64::NAN, 2.0, 3.0, 4.0, f64::NAN, 5.0];
         assert_eq!(finite_runs(&x, 0..7, 2), vec![2..5]);
         assert_eq!(finite_runs(&x, 3..7, 1), vec![3..5, 6..7]);

@@ -60,9 +60,7 @@ pub fn day_number(t_h: f64) -> f64 {
 impl Sinusoids {
     /// Deterministic value at time `t_h` (hours since the epoch, see module docs).
     pub fn eval(&self, t_h: f64) -> f64 {
-        let mut v = self.mean
-            + self.daily.amplitude
-                * (OMEGA_D_RAD_PER_H * hour_of_day(t_h) + self.daily.phase_rad).sin();
+        let mut v = self.mean + self.daily.amplitude * (OMEGA_D_RAD_PER_H * hour_of_day(t_h) + self.daily.phase_rad).sin();
         if let Some(a) = self.annual {
             v += a.amplitude * (OMEGA_Y_RAD_PER_DAY * day_number(t_h) + a.phase_rad).sin();
         }
@@ -83,32 +81,18 @@ impl Sinusoids {
 /// harmonics (e.g. all samples at the same hour of day: `Singular`).
 pub fn fit_sinusoids(t_h: &[f64], x: &[f64], annual: bool) -> Result<Sinusoids, EstimateError> {
     if t_h.len() != x.len() {
-        return Err(EstimateError::InvalidInput {
-            model: MODEL,
-            what: "t_h",
-            detail: format!("{} times for {} values", t_h.len(), x.len()),
-        });
+        return Err(EstimateError::InvalidInput { model: MODEL, what: "t_h", detail: format!("{} times for {} values", t_h.len(), x.len()) });
     }
     if let Some(index) = t_h.iter().position(|v| !v.is_finite()) {
-        return Err(EstimateError::NonFinite {
-            model: MODEL,
-            index,
-        });
+        return Err(EstimateError::NonFinite { model: MODEL, index });
     }
     if let Some(index) = x.iter().position(|v| v.is_infinite()) {
-        return Err(EstimateError::NonFinite {
-            model: MODEL,
-            index,
-        });
+        return Err(EstimateError::NonFinite { model: MODEL, index });
     }
     let idx: Vec<usize> = (0..x.len()).filter(|&i| x[i].is_finite()).collect();
     let k = if annual { 5 } else { 3 };
     if idx.len() < 2 * k {
-        return Err(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed: 2 * k,
-            got: idx.len(),
-        });
+        return Err(EstimateError::TooFewSamples { model: MODEL, needed: 2 * k, got: idx.len() });
     }
     let a = Mat::from_fn(idx.len(), k, |r, c| {
         let t = t_h[idx[r]];
@@ -125,14 +109,9 @@ pub fn fit_sinusoids(t_h: &[f64], x: &[f64], annual: bool) -> Result<Sinusoids, 
     let b = Mat::from_fn(idx.len(), 1, |r, _| x[idx[r]]);
     let beta = lstsq(a.as_ref(), b.as_ref()).ok_or_else(|| EstimateError::Singular {
         model: MODEL,
-        detail:
-            "harmonic design matrix is rank deficient (too little spread in time of day / year)"
-                .into(),
+        detail: "harmonic design matrix is rank deficient (too little spread in time of day / year)".into(),
     })?;
-    let harm = |s: f64, c: f64| Harmonic {
-        amplitude: s.hypot(c),
-        phase_rad: c.atan2(s),
-    };
+    let harm = |s: f64, c: f64| Harmonic { amplitude: s.hypot(c), phase_rad: c.atan2(s) };
     Ok(Sinusoids {
         mean: beta[(0, 0)],
         daily: harm(beta[(1, 0)], beta[(2, 0)]),
@@ -153,14 +132,8 @@ mod tests {
         // 3 years hourly, white noise sd 2: se of each LS coefficient ~ sd sqrt(2/n) = 0.017; 4 se.
         let truth = Sinusoids {
             mean: 5.0,
-            daily: Harmonic {
-                amplitude: 3.0,
-                phase_rad: -2.0,
-            },
-            annual: Some(Harmonic {
-                amplitude: 10.0,
-                phase_rad: 1.0,
-            }),
+            daily: Harmonic { amplitude: 3.0, phase_rad: -2.0 },
+            annual: Some(Harmonic { amplitude: 10.0, phase_rad: 1.0 }),
             n: 0,
         };
         let t0 = 376_944.0; // 2013-01-01 in hours since 1970
@@ -168,10 +141,7 @@ mod tests {
             let mut rng = StdRng::seed_from_u64(seed);
             let noise = Normal::new(0.0, 2.0).unwrap();
             let t: Vec<f64> = (0..3 * 8760).map(|k| t0 + k as f64).collect();
-            let mut x: Vec<f64> = t
-                .iter()
-                .map(|&tk| truth.eval(tk) + noise.sample(&mut rng))
-                .collect();
+            let mut x: Vec<f64> = t.iter().map(|&tk| truth.eval(tk) + noise.sample(&mut rng)).collect();
             x[100] = f64::NAN;
             let fit = fit_sinusoids(&t, &x, true).unwrap();
             assert_eq!(fit.n, x.len() - 1);
@@ -190,9 +160,6 @@ mod tests {
         assert!(fit_sinusoids(&[0.0], &[1.0, 2.0], false).is_err());
         let t: Vec<f64> = (0..20).map(|k| 24.0 * k as f64).collect(); // always midnight
         let x: Vec<f64> = (0..20).map(|k| k as f64).collect();
-        assert!(matches!(
-            fit_sinusoids(&t, &x, false),
-            Err(EstimateError::Singular { .. })
-        ));
+        assert!(matches!(fit_sinusoids(&t, &x, false), Err(EstimateError::Singular { .. })));
     }
 }

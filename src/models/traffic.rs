@@ -47,60 +47,35 @@ pub struct Greenshields {
 impl Greenshields {
     /// Equilibrium speed at density k, km/h (clipped at 0 beyond jam density).
     pub fn speed_kmph(&self, density_veh_per_km: f64) -> f64 {
-        (self.free_flow_speed_kmph * (1.0 - density_veh_per_km / self.jam_density_veh_per_km))
-            .max(0.0)
+        (self.free_flow_speed_kmph * (1.0 - density_veh_per_km / self.jam_density_veh_per_km)).max(0.0)
     }
 }
 
 /// Least squares of speed on density (speed = a + b k; v_f = a, k_j = -a / b), over samples where
 /// both are finite. Errors: fewer than 3 samples, no density spread, or a non-negative slope (no
 /// speed drop with density: `Singular`).
-pub fn fit_greenshields(
-    density_veh_per_km: &[f64],
-    speed_kmph: &[f64],
-) -> Result<Greenshields, EstimateError> {
+pub fn fit_greenshields(density_veh_per_km: &[f64], speed_kmph: &[f64]) -> Result<Greenshields, EstimateError> {
     const MODEL: &str = "greenshields";
     if density_veh_per_km.len() != speed_kmph.len() {
-        return Err(EstimateError::InvalidInput {
-            model: MODEL,
-            what: "speed_kmph",
-            detail: "length differs from density".into(),
-        });
+        return Err(EstimateError::InvalidInput { model: MODEL, what: "speed_kmph", detail: "length differs from density".into() });
     }
-    let pts: Vec<(f64, f64)> = density_veh_per_km
-        .iter()
-        .zip(speed_kmph)
-        .filter(|(k, v)| k.is_finite() && v.is_finite())
-        .map(|(&k, &v)| (k, v))
-        .collect();
+    let pts: Vec<(f64, f64)> =
+        density_veh_per_km.iter().zip(speed_kmph).filter(|(k, v)| k.is_finite() && v.is_finite()).map(|(&k, &v)| (k, v)).collect();
     let n = pts.len();
     if n < 3 {
-        return Err(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed: 3,
-            got: n,
-        });
+        return Err(EstimateError::TooFewSamples { model: MODEL, needed: 3, got: n });
     }
     let nf = n as f64;
-    let (mk, mv) = (
-        pts.iter().map(|p| p.0).sum::<f64>() / nf,
-        pts.iter().map(|p| p.1).sum::<f64>() / nf,
-    );
+    let (mk, mv) = (pts.iter().map(|p| p.0).sum::<f64>() / nf, pts.iter().map(|p| p.1).sum::<f64>() / nf);
     let skk: f64 = pts.iter().map(|p| (p.0 - mk).powi(2)).sum();
     let skv: f64 = pts.iter().map(|p| (p.0 - mk) * (p.1 - mv)).sum();
     if !(skk > 0.0) {
-        return Err(EstimateError::Singular {
-            model: MODEL,
-            detail: "density has no spread".into(),
-        });
+        return Err(EstimateError::Singular { model: MODEL, detail: "density has no spread".into() });
     }
     let b = skv / skk;
     let a = mv - b * mk;
     if !(b < 0.0) || !(a > 0.0) {
-        return Err(EstimateError::Singular {
-            model: MODEL,
-            detail: format!("speed does not fall with density (intercept {a}, slope {b})"),
-        });
+        return Err(EstimateError::Singular { model: MODEL, detail: format!("speed does not fall with density (intercept {a}, slope {b})") });
     }
     let kj = -a / b;
     let ssr: f64 = pts.iter().map(|p| (p.1 - a - b * p.0).powi(2)).sum();
@@ -117,43 +92,25 @@ pub fn fit_greenshields(
 /// Fit the density model on samples at times `t_h` (hours since 1970 local, increasing), NaN =
 /// missing. Consecutive samples are those `step_h` apart (within 1 %); any larger time jump (e.g.
 /// overnight in a 06:00-21:00 record) or a NaN starts a new AR(1) segment: nothing is interpolated.
-pub fn fit_density(
-    t_h: &[f64],
-    density_veh_per_km: &[f64],
-    step_h: f64,
-) -> Result<DensityModel, EstimateError> {
+pub fn fit_density(t_h: &[f64], density_veh_per_km: &[f64], step_h: f64) -> Result<DensityModel, EstimateError> {
     if !(step_h > 0.0) {
-        return Err(EstimateError::InvalidInput {
-            model: "traffic",
-            what: "step_h",
-            detail: format!("{step_h} must be > 0"),
-        });
+        return Err(EstimateError::InvalidInput { model: "traffic", what: "step_h", detail: format!("{step_h} must be > 0") });
     }
     let det = fit_sinusoids(t_h, density_veh_per_km, false)?;
     let resid = det.residuals(t_h, density_veh_per_km);
     let mut segs: Vec<&[f64]> = Vec::new();
     let mut start = 0;
     for i in 0..=resid.len() {
-        let brk = i == resid.len()
-            || !resid[i].is_finite()
-            || (i > start && ((t_h[i] - t_h[i - 1]) - step_h).abs() > 0.01 * step_h);
+        let brk = i == resid.len() || !resid[i].is_finite() || (i > start && ((t_h[i] - t_h[i - 1]) - step_h).abs() > 0.01 * step_h);
         if brk {
             if i > start + 1 {
                 segs.push(&resid[start..i]);
             }
-            start = if i < resid.len() && resid[i].is_finite() {
-                i
-            } else {
-                i + 1
-            };
+            start = if i < resid.len() && resid[i].is_finite() { i } else { i + 1 };
         }
     }
     let residual = fit_ols_segments(&segs)?;
-    Ok(DensityModel {
-        deterministic: det,
-        residual,
-        step_h,
-    })
+    Ok(DensityModel { deterministic: det, residual, step_h })
 }
 
 /// Traffic of one road type: the fundamental diagram and the density per season.
@@ -184,18 +141,10 @@ pub fn fit_road_type(
     step_h: f64,
 ) -> Result<RoadTypeTraffic, EstimateError> {
     if season.len() != t_h.len() || density_veh_per_km.len() != t_h.len() {
-        return Err(EstimateError::InvalidInput {
-            model: "traffic",
-            what: "season",
-            detail: "lengths differ".into(),
-        });
+        return Err(EstimateError::InvalidInput { model: "traffic", what: "season", detail: "lengths differ".into() });
     }
     let density = PerSeason::from_fn(|s| {
-        let x: Vec<f64> = density_veh_per_km
-            .iter()
-            .zip(season)
-            .map(|(&d, &ss)| if ss == s { d } else { f64::NAN })
-            .collect();
+        let x: Vec<f64> = density_veh_per_km.iter().zip(season).map(|(&d, &ss)| if ss == s { d } else { f64::NAN }).collect();
         Fit::from_result(fit_density(t_h, &x, step_h), UsedUnit::Samples, |m| m.deterministic.n)
     });
     Ok(RoadTypeTraffic {
@@ -207,11 +156,7 @@ pub fn fit_road_type(
 
 /// Simulate densities at times `t_h` (assumed `model.step_h` apart): sinusoid + AR(1) residual
 /// started at 0. Negative densities are clipped to 0.
-pub fn simulate_density<R: rand::Rng + ?Sized>(
-    model: &DensityModel,
-    t_h: &[f64],
-    rng: &mut R,
-) -> Vec<f64> {
+pub fn simulate_density<R: rand::Rng + ?Sized>(model: &DensityModel, t_h: &[f64], rng: &mut R) -> Vec<f64> {
     let a = &model.residual;
     let sd = a.sigma2_e.max(0.0).sqrt();
     let mut r = 0.0;
@@ -239,10 +184,7 @@ mod tests {
         let k: Vec<f64> = (0..50).map(|i| i as f64).collect();
         let v: Vec<f64> = k.iter().map(|&x| 100.0 * (1.0 - x / 120.0)).collect();
         let g = fit_greenshields(&k, &v).unwrap();
-        assert!(
-            (g.free_flow_speed_kmph - 100.0).abs() < 1e-9
-                && (g.jam_density_veh_per_km - 120.0).abs() < 1e-9
-        );
+        assert!((g.free_flow_speed_kmph - 100.0).abs() < 1e-9 && (g.jam_density_veh_per_km - 120.0).abs() < 1e-9);
         assert!((g.capacity_veh_per_h - 3000.0).abs() < 1e-6);
         assert!(fit_greenshields(&k, &vec![1.0; 50]).is_err());
     }
@@ -251,21 +193,8 @@ mod tests {
     fn density_known_truth() {
         // 60 days of 5-min samples 06:00-21:00; tolerance 4 se: se(phi) ~ sqrt((1-phi^2)/m) ~ 0.003.
         let truth = DensityModel {
-            deterministic: Sinusoids {
-                mean: 20.0,
-                daily: Harmonic {
-                    amplitude: 8.0,
-                    phase_rad: -1.5,
-                },
-                annual: None,
-                n: 0,
-            },
-            residual: Ar1 {
-                c: 0.0,
-                phi: 0.9,
-                sigma2_e: 1.0,
-                n: 0,
-            },
+            deterministic: Sinusoids { mean: 20.0, daily: Harmonic { amplitude: 8.0, phase_rad: -1.5 }, annual: None, n: 0 },
+            residual: Ar1 { c: 0.0, phi: 0.9, sigma2_e: 1.0, n: 0 },
             step_h: 1.0 / 12.0,
         };
         for seed in [1u64, 2, 3] {
@@ -273,22 +202,14 @@ mod tests {
             let mut t = Vec::new();
             let mut x = Vec::new();
             for day in 0..60 {
-                let tt: Vec<f64> = (0..180)
-                    .map(|i| 24.0 * (19_000 + day) as f64 + 6.0 + i as f64 / 12.0)
-                    .collect();
+                let tt: Vec<f64> = (0..180).map(|i| 24.0 * (19_000 + day) as f64 + 6.0 + i as f64 / 12.0).collect();
                 x.extend(simulate_density(&truth, &tt, &mut rng));
                 t.extend(tt);
             }
             let fit = fit_density(&t, &x, 1.0 / 12.0).unwrap();
             let m = x.len() as f64;
-            assert!(
-                (fit.residual.phi - 0.9).abs() < 4.0 * (0.19 / m).sqrt() + 0.01,
-                "{fit:?}"
-            );
-            assert!(
-                (fit.deterministic.daily.amplitude - 8.0).abs() < 0.5,
-                "{fit:?}"
-            );
+            assert!((fit.residual.phi - 0.9).abs() < 4.0 * (0.19 / m).sqrt() + 0.01, "{fit:?}");
+            assert!((fit.deterministic.daily.amplitude - 8.0).abs() < 0.5, "{fit:?}");
             assert!((fit.deterministic.mean - 20.0).abs() < 0.5);
         }
     }

@@ -43,9 +43,7 @@ impl Var {
     /// Unconditional mean (I - sum Phi_j)^{-1} c, or `None` if singular.
     pub fn mean(&self) -> Option<Vec<f64>> {
         let k = self.k();
-        let a = Mat::from_fn(k, k, |r, s| {
-            f64::from(u8::from(r == s)) - self.phi.iter().map(|m| m[r][s]).sum::<f64>()
-        });
+        let a = Mat::from_fn(k, k, |r, s| f64::from(u8::from(r == s)) - self.phi.iter().map(|m| m[r][s]).sum::<f64>());
         let b = Mat::from_fn(k, 1, |r, _| self.c[r]);
         lstsq(a.as_ref(), b.as_ref()).map(|x| (0..k).map(|r| x[(r, 0)]).collect())
     }
@@ -63,17 +61,10 @@ fn check_segment(seg: &[&[f64]], k: usize, offset: usize) -> Result<usize, Estim
     let len = seg.first().map_or(0, |c| c.len());
     for col in seg {
         if col.len() != len {
-            return Err(EstimateError::InvalidInput {
-                model: MODEL,
-                what: "segments",
-                detail: "columns of a segment differ in length".into(),
-            });
+            return Err(EstimateError::InvalidInput { model: MODEL, what: "segments", detail: "columns of a segment differ in length".into() });
         }
         if let Some(i) = col.iter().position(|v| !v.is_finite()) {
-            return Err(EstimateError::NonFinite {
-                model: MODEL,
-                index: offset + i,
-            });
+            return Err(EstimateError::NonFinite { model: MODEL, index: offset + i });
         }
     }
     Ok(len)
@@ -96,11 +87,7 @@ fn fit_inner(segments: &[Vec<&[f64]>], p: usize, skip: usize) -> Result<Var, Est
     }
     let ncoef = k.saturating_mul(p).saturating_add(1);
     if k == 0 || rows <= ncoef {
-        return Err(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed: ncoef.saturating_add(1).saturating_add(p),
-            got: total,
-        });
+        return Err(EstimateError::TooFewSamples { model: MODEL, needed: ncoef.saturating_add(1).saturating_add(p), got: total });
     }
     let mut x = Mat::<f64>::zeros(rows, ncoef);
     let mut y = Mat::<f64>::zeros(rows, k);
@@ -131,13 +118,7 @@ fn fit_inner(segments: &[Vec<&[f64]>], p: usize, skip: usize) -> Result<Var, Est
     let sigma_u_mle = Mat::from_fn(k, k, |i, j| utu[(i, j)] / m);
     let sigma_u = Mat::from_fn(k, k, |i, j| utu[(i, j)] / df);
     let c = (0..k).map(|s| b[(0, s)]).collect();
-    let phi: Vec<Vec<Vec<f64>>> = (0..p)
-        .map(|j| {
-            (0..k)
-                .map(|r| (0..k).map(|s| b[(1 + j * k + s, r)]).collect())
-                .collect()
-        })
-        .collect();
+    let phi: Vec<Vec<Vec<f64>>> = (0..p).map(|j| (0..k).map(|r| (0..k).map(|s| b[(1 + j * k + s, r)]).collect()).collect()).collect();
     let radius = if p == 0 {
         0.0
     } else {
@@ -164,16 +145,7 @@ fn fit_inner(segments: &[Vec<&[f64]>], p: usize, skip: usize) -> Result<Var, Est
         }
         None => f64::NEG_INFINITY,
     };
-    Ok(Var {
-        p,
-        c,
-        phi,
-        sigma_u: to_rows(sigma_u.as_ref()),
-        sigma_u_mle: to_rows(sigma_u_mle.as_ref()),
-        m: rows,
-        spectral_radius: radius,
-        aic,
-    })
+    Ok(Var { p, c, phi, sigma_u: to_rows(sigma_u.as_ref()), sigma_u_mle: to_rows(sigma_u_mle.as_ref()), m: rows, spectral_radius: radius, aic })
 }
 
 /// Fit VAR(p) with constant on one record given as k columns of equal length (no NaN), as statsmodels
@@ -189,10 +161,7 @@ pub fn fit_var(columns: &[&[f64]], p: usize) -> Result<Var, EstimateError> {
 pub fn fit_var_segments(segments: &[Vec<&[f64]>], p: usize) -> Result<Var, EstimateError> {
     let v = fit_inner(segments, p, 0)?;
     if v.spectral_radius >= 1.0 {
-        return Err(EstimateError::NotStationary {
-            model: MODEL,
-            detail: format!("companion spectral radius {} >= 1", v.spectral_radius),
-        });
+        return Err(EstimateError::NotStationary { model: MODEL, detail: format!("companion spectral radius {} >= 1", v.spectral_radius) });
     }
     Ok(v)
 }
@@ -201,17 +170,10 @@ pub fn fit_var_segments(segments: &[Vec<&[f64]>], p: usize) -> Result<Var, Estim
 /// every order p = 0..=maxlags is fitted on the same samples (the first `maxlags` samples of each
 /// segment are only used as lags) and the p with the smallest AIC (first on ties) is returned with
 /// the AIC values. Then refit with [`fit_var_segments`] at the chosen p.
-pub fn select_order_aic(
-    segments: &[Vec<&[f64]>],
-    maxlags: usize,
-) -> Result<(usize, Vec<f64>), EstimateError> {
+pub fn select_order_aic(segments: &[Vec<&[f64]>], maxlags: usize) -> Result<(usize, Vec<f64>), EstimateError> {
     let longest = segments.iter().filter_map(|s| s.first()).map(|c| c.len()).max().unwrap_or(0);
     if maxlags >= longest {
-        return Err(EstimateError::TooFewSamples {
-            model: MODEL,
-            needed: maxlags.saturating_add(2),
-            got: longest,
-        });
+        return Err(EstimateError::TooFewSamples { model: MODEL, needed: maxlags.saturating_add(2), got: longest });
     }
     let mut aics = Vec::with_capacity(maxlags + 1);
     for p in 0..=maxlags {
@@ -223,25 +185,13 @@ pub fn select_order_aic(
 
 /// Simulate `n` steps of the VAR; the first p steps are set to `start` (length k, e.g. the mean).
 /// Returns k columns. Errors if sigma_u is not positive definite or `start` has the wrong length.
-pub fn simulate_var<R: rand::Rng + ?Sized>(
-    model: &Var,
-    n: usize,
-    start: &[f64],
-    rng: &mut R,
-) -> Result<Vec<Vec<f64>>, EstimateError> {
+pub fn simulate_var<R: rand::Rng + ?Sized>(model: &Var, n: usize, start: &[f64], rng: &mut R) -> Result<Vec<Vec<f64>>, EstimateError> {
     let k = model.k();
     if start.len() != k {
-        return Err(EstimateError::InvalidInput {
-            model: MODEL,
-            what: "start",
-            detail: format!("length {} != dimension {k}", start.len()),
-        });
+        return Err(EstimateError::InvalidInput { model: MODEL, what: "start", detail: format!("length {} != dimension {k}", start.len()) });
     }
     let s = Mat::from_fn(k, k, |i, j| model.sigma_u[i][j]);
-    let l = cholesky_lower(s.as_ref()).ok_or_else(|| EstimateError::Singular {
-        model: MODEL,
-        detail: "sigma_u is not positive definite".into(),
-    })?;
+    let l = cholesky_lower(s.as_ref()).ok_or_else(|| EstimateError::Singular { model: MODEL, detail: "sigma_u is not positive definite".into() })?;
     let mut out = vec![Vec::with_capacity(n); k];
     for t in 0..n {
         if t < model.p.max(1) {
@@ -275,10 +225,7 @@ mod tests {
         Var {
             p: 2,
             c: vec![1.0, -0.5],
-            phi: vec![
-                vec![vec![0.5, 0.1], vec![-0.2, 0.4]],
-                vec![vec![0.2, 0.0], vec![0.05, 0.1]],
-            ],
+            phi: vec![vec![vec![0.5, 0.1], vec![-0.2, 0.4]], vec![vec![0.2, 0.0], vec![0.05, 0.1]]],
             sigma_u: vec![vec![1.0, 0.3], vec![0.3, 0.5]],
             sigma_u_mle: vec![vec![1.0, 0.3], vec![0.3, 0.5]],
             m: 0,
@@ -323,15 +270,9 @@ mod tests {
     #[test]
     fn errors_and_segments() {
         let a = [1.0, 2.0, 3.0];
-        assert!(matches!(
-            fit_var(&[&a, &a], 1),
-            Err(EstimateError::TooFewSamples { .. })
-        ));
+        assert!(matches!(fit_var(&[&a, &a], 1), Err(EstimateError::TooFewSamples { .. })));
         let b = [1.0, f64::NAN, 3.0, 4.0, 5.0, 6.0];
-        assert!(matches!(
-            fit_var(&[&b, &b], 1),
-            Err(EstimateError::NonFinite { index: 1, .. })
-        ));
+        assert!(matches!(fit_var(&[&b, &b], 1), Err(EstimateError::NonFinite { index: 1, .. })));
         assert!(fit_var(&[&a[..], &b[..]], 1).is_err());
         // Empty input of every shape is an error, never a panic.
         let e: &[f64] = &[];
@@ -342,10 +283,7 @@ mod tests {
         }
         assert!(fit_var_segments(&[vec![&a[..], &a[..]]], usize::MAX).is_err());
         let x: Vec<f64> = (0..50).map(|i| ((i * 7919) % 13) as f64).collect();
-        assert!(matches!(
-            fit_var(&[&x, &x], 1),
-            Err(EstimateError::Singular { .. })
-        ));
+        assert!(matches!(fit_var(&[&x, &x], 1), Err(EstimateError::Singular { .. })));
         // Splitting a record in two loses exactly p rows.
         let mut rng = StdRng::seed_from_u64(5);
         let y = simulate_var(&truth(), 400, &[0.0, 0.0], &mut rng).unwrap();

@@ -14,9 +14,7 @@ use crate::models::ar1::{Ar1, fit_ols_segments};
 use crate::models::arima::{ArimaSelection, Criterion, select_arima};
 use crate::models::fit::{Fit, PerSeason, UsedUnit};
 use crate::models::gamma::{GammaFit, fit_gamma};
-use crate::models::markov2::{
-    DEFAULT_WET_THRESHOLD_MM, DryWetChain, fit_dry_wet_segments, is_wet,
-};
+use crate::models::markov2::{DEFAULT_WET_THRESHOLD_MM, DryWetChain, fit_dry_wet_segments, is_wet};
 use crate::models::season::{Season, SeasonShares, finite_runs, fit_season_shares, season_runs};
 use crate::models::sinusoid::{Sinusoids, fit_sinusoids};
 use crate::models::wind::{WindModel, WindRepresentation, fit_wind};
@@ -116,13 +114,7 @@ pub struct WeatherSoc {
 
 fn check(rec: &WeatherRecord<'_>) -> Result<(), EstimateError> {
     let n = rec.t_s.len();
-    let lens = [
-        rec.temp_c.len(),
-        rec.rh_pct.len(),
-        rec.pressure_hpa.len(),
-        rec.precip_mm.len(),
-        rec.wind_speed_mps.len(),
-    ];
+    let lens = [rec.temp_c.len(), rec.rh_pct.len(), rec.pressure_hpa.len(), rec.precip_mm.len(), rec.wind_speed_mps.len()];
     if lens.iter().any(|&l| l != n) || rec.wind_dir_deg.is_some_and(|d| d.len() != n) {
         return Err(EstimateError::InvalidInput {
             model: "weather",
@@ -134,112 +126,55 @@ fn check(rec: &WeatherRecord<'_>) -> Result<(), EstimateError> {
         return Err(EstimateError::InvalidInput {
             model: "weather",
             what: "t_s",
-            detail: format!(
-                "samples {i} and {} are not 3600 s apart: put the record on an hourly grid with NaN gaps",
-                i + 1
-            ),
+            detail: format!("samples {i} and {} are not 3600 s apart: put the record on an hourly grid with NaN gaps", i + 1),
         });
     }
     Ok(())
 }
 
-fn sinusoid_ar1(
-    t_h: &[f64],
-    x: &[f64],
-    runs: &[(Season, Range<usize>)],
-    min_run: usize,
-) -> Fit<SinusoidAr1> {
+fn sinusoid_ar1(t_h: &[f64], x: &[f64], runs: &[(Season, Range<usize>)], min_run: usize) -> Fit<SinusoidAr1> {
     let det = match fit_sinusoids(t_h, x, true) {
         Ok(d) => d,
         Err(e) => {
-            return Fit::NotFitted {
-                reason: e.to_string(),
-            };
+            return Fit::NotFitted { reason: e.to_string() };
         }
     };
     let resid = det.residuals(t_h, x);
     let residual = PerSeason::from_fn(|s| {
-        let segs: Vec<&[f64]> = runs
-            .iter()
-            .filter(|(rs, _)| *rs == s)
-            .flat_map(|(_, r)| finite_runs(&resid, r.clone(), min_run))
-            .map(|r| &resid[r])
-            .collect();
+        let segs: Vec<&[f64]> =
+            runs.iter().filter(|(rs, _)| *rs == s).flat_map(|(_, r)| finite_runs(&resid, r.clone(), min_run)).map(|r| &resid[r]).collect();
         Fit::from_result(fit_ols_segments(&segs), UsedUnit::Samples, |a| a.n)
     });
     let n_used = det.n;
-    Fit::Fitted {
-        params: SinusoidAr1 {
-            deterministic: det,
-            residual,
-        },
-        n_used: n_used as u64,
-        unit: UsedUnit::Samples,
-    }
+    Fit::Fitted { params: SinusoidAr1 { deterministic: det, residual }, n_used: n_used as u64, unit: UsedUnit::Samples }
 }
 
 /// Fit the whole weather sOC. Only a malformed record (lengths, time grid) is an error; every
 /// sub-model that cannot be estimated is reported as `NotFitted` with its reason.
-pub fn fit_weather_soc(
-    rec: &WeatherRecord<'_>,
-    cfg: &WeatherConfig,
-) -> Result<WeatherSoc, EstimateError> {
+pub fn fit_weather_soc(rec: &WeatherRecord<'_>, cfg: &WeatherConfig) -> Result<WeatherSoc, EstimateError> {
     check(rec)?;
-    let seasons: Vec<Season> = rec
-        .t_s
-        .iter()
-        .map(|&t| Season::from_unix_s(t, rec.utc_offset_s))
-        .collect();
+    let seasons: Vec<Season> = rec.t_s.iter().map(|&t| Season::from_unix_s(t, rec.utc_offset_s)).collect();
     let runs = season_runs(&seasons);
-    let t_h: Vec<f64> = rec
-        .t_s
-        .iter()
-        .map(|&t| (t + rec.utc_offset_s) as f64 / 3600.0)
-        .collect();
-    let season_ranges = |s: Season| {
-        runs.iter()
-            .filter(|(rs, _)| *rs == s)
-            .map(|(_, r)| r.clone())
-            .collect::<Vec<_>>()
-    };
+    let t_h: Vec<f64> = rec.t_s.iter().map(|&t| (t + rec.utc_offset_s) as f64 / 3600.0).collect();
+    let season_ranges = |s: Season| runs.iter().filter(|(rs, _)| *rs == s).map(|(_, r)| r.clone()).collect::<Vec<_>>();
 
     let precipitation = PerSeason::from_fn(|s| {
         let ranges = season_ranges(s);
         let segs: Vec<&[f64]> = ranges.iter().map(|r| &rec.precip_mm[r.clone()]).collect();
         match fit_dry_wet_segments(&segs, cfg.wet_threshold_mm) {
             Ok(occurrence) => {
-                let wet: Vec<f64> = segs
-                    .iter()
-                    .flat_map(|s| s.iter().copied())
-                    .filter(|&v| is_wet(v, cfg.wet_threshold_mm) == Some(true))
-                    .collect();
-                let n_used =
-                    (occurrence.f_h11 + occurrence.f_h12 + occurrence.f_h21 + occurrence.f_h22)
-                        as usize;
+                let wet: Vec<f64> = segs.iter().flat_map(|s| s.iter().copied()).filter(|&v| is_wet(v, cfg.wet_threshold_mm) == Some(true)).collect();
+                let n_used = (occurrence.f_h11 + occurrence.f_h12 + occurrence.f_h21 + occurrence.f_h22) as usize;
                 let amount = Fit::from_result(fit_gamma(&wet), UsedUnit::Samples, |g| g.n);
-                Fit::Fitted {
-                    params: Precipitation { occurrence, amount },
-                    n_used: n_used as u64,
-                    unit: UsedUnit::Transitions,
-                }
+                Fit::Fitted { params: Precipitation { occurrence, amount }, n_used: n_used as u64, unit: UsedUnit::Transitions }
             }
-            Err(e) => Fit::NotFitted {
-                reason: e.to_string(),
-            },
+            Err(e) => Fit::NotFitted { reason: e.to_string() },
         }
     });
     let wind = PerSeason::from_fn(|s| match rec.wind_dir_deg {
-        None => Fit::NotFitted {
-            reason: "absent: the record has no wind direction".into(),
-        },
+        None => Fit::NotFitted { reason: "absent: the record has no wind direction".into() },
         Some(dir) => Fit::from_result(
-            fit_wind(
-                rec.wind_speed_mps,
-                Some(dir),
-                &season_ranges(s),
-                cfg.wind_representation,
-                cfg.var_maxlags,
-            ),
+            fit_wind(rec.wind_speed_mps, Some(dir), &season_ranges(s), cfg.wind_representation, cfg.var_maxlags),
             UsedUnit::Samples,
             |w| w.n_used,
         ),
@@ -250,13 +185,7 @@ pub fn fit_weather_soc(
         temperature: sinusoid_ar1(&t_h, rec.temp_c, &runs, cfg.min_run_len),
         humidity: sinusoid_ar1(&t_h, rec.rh_pct, &runs, cfg.min_run_len),
         pressure: Fit::from_result(
-            select_arima(
-                rec.pressure_hpa,
-                cfg.arima_max_p,
-                cfg.arima_max_q,
-                None,
-                cfg.arima_criterion,
-            ),
+            select_arima(rec.pressure_hpa, cfg.arima_max_p, cfg.arima_max_q, None, cfg.arima_criterion),
             UsedUnit::Samples,
             |s| s.best.n_obs,
         ),

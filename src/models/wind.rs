@@ -70,12 +70,7 @@ pub fn mean_direction_deg(dir_deg: &[f64], speed: &[f64]) -> Option<(f64, f64)> 
 }
 
 /// The two VAR variables per sample (NaN where speed, or direction of a non-calm hour, is missing).
-pub fn var_variables(
-    speed: &[f64],
-    dir_deg: &[f64],
-    repr: WindRepresentation,
-    mean_dir_deg: f64,
-) -> (Vec<f64>, Vec<f64>) {
+pub fn var_variables(speed: &[f64], dir_deg: &[f64], repr: WindRepresentation, mean_dir_deg: f64) -> (Vec<f64>, Vec<f64>) {
     speed
         .iter()
         .zip(dir_deg)
@@ -83,11 +78,7 @@ pub fn var_variables(
             let calm = v == 0.0;
             match repr {
                 WindRepresentation::SpeedRelativeDirection => {
-                    let rel = if calm {
-                        0.0
-                    } else {
-                        wrap_deg(d - mean_dir_deg)
-                    };
+                    let rel = if calm { 0.0 } else { wrap_deg(d - mean_dir_deg) };
                     (v, if v.is_finite() { rel } else { f64::NAN })
                 }
                 WindRepresentation::Components => {
@@ -115,11 +106,7 @@ pub fn fit_wind(
     maxlags: usize,
 ) -> Result<WindModel, EstimateError> {
     let Some(dir) = dir_deg else {
-        return Err(EstimateError::InvalidInput {
-            model: "wind",
-            what: "dir_deg",
-            detail: "the record has no wind direction".into(),
-        });
+        return Err(EstimateError::InvalidInput { model: "wind", what: "dir_deg", detail: "the record has no wind direction".into() });
     };
     if dir.len() != speed_mps.len() {
         return Err(EstimateError::InvalidInput {
@@ -128,70 +115,34 @@ pub fn fit_wind(
             detail: format!("{} directions for {} speeds", dir.len(), speed_mps.len()),
         });
     }
-    let idx: Vec<usize> = ranges
-        .iter()
-        .flat_map(|r| r.clone())
-        .filter(|&i| i < dir.len())
-        .collect();
+    let idx: Vec<usize> = ranges.iter().flat_map(|r| r.clone()).filter(|&i| i < dir.len()).collect();
     let sp: Vec<f64> = idx.iter().map(|&i| speed_mps[i]).collect();
     let di: Vec<f64> = idx.iter().map(|&i| dir[i]).collect();
-    let (mean_dir, r_len) = mean_direction_deg(&di, &sp).ok_or(EstimateError::TooFewSamples {
-        model: "wind",
-        needed: 1,
-        got: 0,
-    })?;
+    let (mean_dir, r_len) = mean_direction_deg(&di, &sp).ok_or(EstimateError::TooFewSamples { model: "wind", needed: 1, got: 0 })?;
     let (a, b) = var_variables(speed_mps, dir, repr, mean_dir);
-    let both: Vec<f64> = a
-        .iter()
-        .zip(&b)
-        .map(|(x, y)| if y.is_finite() { *x } else { f64::NAN })
-        .collect();
+    let both: Vec<f64> = a.iter().zip(&b).map(|(x, y)| if y.is_finite() { *x } else { f64::NAN }).collect();
     let mut runs = Vec::new();
     for r in ranges {
-        runs.extend(crate::models::season::finite_runs(
-            &both,
-            r.clone(),
-            maxlags + 2,
-        ));
+        runs.extend(crate::models::season::finite_runs(&both, r.clone(), maxlags + 2));
     }
     let n_used = runs.iter().map(|r| r.len()).sum();
-    let segs: Vec<Vec<&[f64]>> = runs
-        .iter()
-        .map(|r| vec![&a[r.clone()], &b[r.clone()]])
-        .collect();
+    let segs: Vec<Vec<&[f64]>> = runs.iter().map(|r| vec![&a[r.clone()], &b[r.clone()]]).collect();
     let (p, aics) = select_order_aic(&segs, maxlags)?;
     let var = fit_var_segments(&segs, p)?;
-    Ok(WindModel {
-        representation: repr,
-        mean_direction_deg: mean_dir,
-        mean_resultant_length: r_len,
-        var,
-        aic_by_order: aics,
-        n_used,
-    })
+    Ok(WindModel { representation: repr, mean_direction_deg: mean_dir, mean_resultant_length: r_len, var, aic_by_order: aics, n_used })
 }
 
 /// Simulate `n` hours of (speed m/s, direction deg in [0, 360)) from the model, starting at the VAR
 /// mean. Negative simulated speeds are clipped to 0 (the Gaussian VAR does not know speed >= 0).
-pub fn simulate_wind<R: rand::Rng + ?Sized>(
-    model: &WindModel,
-    n: usize,
-    rng: &mut R,
-) -> Result<(Vec<f64>, Vec<f64>), EstimateError> {
+pub fn simulate_wind<R: rand::Rng + ?Sized>(model: &WindModel, n: usize, rng: &mut R) -> Result<(Vec<f64>, Vec<f64>), EstimateError> {
     let start = model.var.mean().unwrap_or_else(|| model.var.c.clone());
     let y = simulate_var(&model.var, n, &start, rng)?;
     let (a, b) = (&y[0], &y[1]);
     Ok(match model.representation {
-        WindRepresentation::SpeedRelativeDirection => a
-            .iter()
-            .zip(b)
-            .map(|(&v, &r)| (v.max(0.0), (r + model.mean_direction_deg).rem_euclid(360.0)))
-            .unzip(),
-        WindRepresentation::Components => a
-            .iter()
-            .zip(b)
-            .map(|(&u, &v)| (u.hypot(v), u.atan2(v).to_degrees().rem_euclid(360.0)))
-            .unzip(),
+        WindRepresentation::SpeedRelativeDirection => {
+            a.iter().zip(b).map(|(&v, &r)| (v.max(0.0), (r + model.mean_direction_deg).rem_euclid(360.0))).unzip()
+        }
+        WindRepresentation::Components => a.iter().zip(b).map(|(&u, &v)| (u.hypot(v), u.atan2(v).to_degrees().rem_euclid(360.0))).unzip(),
     })
 }
 
@@ -236,35 +187,12 @@ mod tests {
         for seed in [3u64, 4] {
             let mut rng = StdRng::seed_from_u64(seed);
             let (s, d) = simulate_wind(&truth, 30_000, &mut rng).unwrap();
-            let fit = fit_wind(
-                &s,
-                Some(&d),
-                std::slice::from_ref(&(0..s.len())),
-                WindRepresentation::SpeedRelativeDirection,
-                4,
-            )
-            .unwrap();
-            assert!(
-                wrap_deg(fit.mean_direction_deg - 350.0).abs() < 1.0,
-                "{fit:?}"
-            );
+            let fit = fit_wind(&s, Some(&d), std::slice::from_ref(&(0..s.len())), WindRepresentation::SpeedRelativeDirection, 4).unwrap();
+            assert!(wrap_deg(fit.mean_direction_deg - 350.0).abs() < 1.0, "{fit:?}");
             assert!((fit.var.phi[0][0][0] - 0.8).abs() < 0.05, "{fit:?}");
             assert!((fit.var.phi[0][1][1] - 0.6).abs() < 0.05, "{fit:?}");
         }
-        let e = fit_wind(
-            &[1.0; 10],
-            None,
-            std::slice::from_ref(&(0..10)),
-            WindRepresentation::Components,
-            2,
-        )
-        .unwrap_err();
-        assert!(matches!(
-            e,
-            EstimateError::InvalidInput {
-                what: "dir_deg",
-                ..
-            }
-        ));
+        let e = fit_wind(&[1.0; 10], None, std::slice::from_ref(&(0..10)), WindRepresentation::Components, 2).unwrap_err();
+        assert!(matches!(e, EstimateError::InvalidInput { what: "dir_deg", .. }));
     }
 }

@@ -41,7 +41,14 @@ const fn m(name: &'static str, pgn: u32, priority: u8, source: u8, period_ms: u3
 }
 
 /// Proprietary-B PGNs of the bench profile.
-pub(crate) const PROP_B: [(u32, u8); 6] = [(0xFF10, sa::ENGINE), (0xFF20, sa::TRANSMISSION), (0xFF30, sa::BRAKES), (0xFF40, sa::BODY), (0xFF50, sa::MANAGEMENT), (0xFF60, sa::INSTRUMENT_CLUSTER)];
+pub(crate) const PROP_B: [(u32, u8); 6] = [
+    (0xFF10, sa::ENGINE),
+    (0xFF20, sa::TRANSMISSION),
+    (0xFF30, sa::BRAKES),
+    (0xFF40, sa::BODY),
+    (0xFF50, sa::MANAGEMENT),
+    (0xFF60, sa::INSTRUMENT_CLUSTER),
+];
 
 /// The message table of a profile.
 pub fn message_table(profile: CanProfile) -> Vec<MessageDef> {

@@ -20,7 +20,17 @@ fn mission(cycle: &str, from_m: f64, to_m: f64, payload_kg: f64, stops: Vec<Miss
 }
 
 #[allow(clippy::too_many_arguments)]
-fn log(customer: &str, vehicle: &str, log_id: &str, start_unix_ns: u64, truck: TruckChoice, seed: u64, start: (f64, f64, f64), odo_km: f64, missions: Vec<MissionSpec>) -> LogSpec {
+fn log(
+    customer: &str,
+    vehicle: &str,
+    log_id: &str,
+    start_unix_ns: u64,
+    truck: TruckChoice,
+    seed: u64,
+    start: (f64, f64, f64),
+    odo_km: f64,
+    missions: Vec<MissionSpec>,
+) -> LogSpec {
     LogSpec {
         customer: customer.into(),
         vehicle: vehicle.into(),
@@ -63,7 +73,15 @@ pub fn sample_fleet() -> Vec<LogSpec> {
             (57.7530, 12.0350, 35.0),
             412_345.0,
             vec![
-                mission("RegionalDelivery", 14_000.0, 23_000.0, 0.0, vec![stop(300.0, 240.0, 26_000.0), stop(8_800.0, 180.0, -26_000.0)], 120.0, AfterMission::Idle { idle_s: 900.0 }),
+                mission(
+                    "RegionalDelivery",
+                    14_000.0,
+                    23_000.0,
+                    0.0,
+                    vec![stop(300.0, 240.0, 26_000.0), stop(8_800.0, 180.0, -26_000.0)],
+                    120.0,
+                    AfterMission::Idle { idle_s: 900.0 },
+                ),
                 mission("RegionalDelivery", 23_000.0, 29_000.0, 0.0, vec![stop(5_500.0, 240.0, 24_000.0)], 0.0, AfterMission::End { idle_s: 60.0 }),
             ],
         ),
@@ -77,8 +95,24 @@ pub fn sample_fleet() -> Vec<LogSpec> {
             gbg,
             187_020.0,
             vec![
-                mission("UrbanDelivery", 20_000.0, 27_000.0, 5_000.0, vec![stop(2_500.0, 180.0, -1_500.0), stop(5_200.0, 150.0, -1_500.0)], 90.0, AfterMission::KeyOff { idle_s: 30.0, off_s: 2_700.0 }),
-                mission("RegionalDelivery", 70_000.0, 79_000.0, 2_000.0, vec![stop(5_000.0, 200.0, -2_000.0)], 60.0, AfterMission::End { idle_s: 30.0 }),
+                mission(
+                    "UrbanDelivery",
+                    20_000.0,
+                    27_000.0,
+                    5_000.0,
+                    vec![stop(2_500.0, 180.0, -1_500.0), stop(5_200.0, 150.0, -1_500.0)],
+                    90.0,
+                    AfterMission::KeyOff { idle_s: 30.0, off_s: 2_700.0 },
+                ),
+                mission(
+                    "RegionalDelivery",
+                    70_000.0,
+                    79_000.0,
+                    2_000.0,
+                    vec![stop(5_000.0, 200.0, -2_000.0)],
+                    60.0,
+                    AfterMission::End { idle_s: 30.0 },
+                ),
             ],
         ),
         log(

@@ -30,11 +30,17 @@ fn check_spec(spec: &LogSpec) -> Result<(), GenError> {
         return bad("no missions".into());
     }
     let finite = [spec.start_lat_deg, spec.start_lon_deg, spec.start_alt_m, spec.odometer_start_m, spec.ambient_temp_c, spec.sea_level_pressure_kpa];
-    if finite.iter().any(|x| !x.is_finite()) || spec.start_lat_deg.abs() > 85.0 || spec.sea_level_pressure_kpa <= 50.0 || spec.odometer_start_m < 0.0 {
+    if finite.iter().any(|x| !x.is_finite()) || spec.start_lat_deg.abs() > 85.0 || spec.sea_level_pressure_kpa <= 50.0 || spec.odometer_start_m < 0.0
+    {
         return bad(format!("start values {finite:?} must be finite, |lat| <= 85, pressure > 50 kPa, odometer >= 0"));
     }
     let g = &spec.gnss;
-    if !(g.rate_hz > 0.0 && g.rate_hz <= 20.0) || g.horiz_noise_m < 0.0 || g.vert_noise_m < 0.0 || g.vert_bias_m < 0.0 || !(g.dropout_s.0 >= 1.0 && g.dropout_s.1.is_finite()) {
+    if !(g.rate_hz > 0.0 && g.rate_hz <= 20.0)
+        || g.horiz_noise_m < 0.0
+        || g.vert_noise_m < 0.0
+        || g.vert_bias_m < 0.0
+        || !(g.dropout_s.0 >= 1.0 && g.dropout_s.1.is_finite())
+    {
         return bad(format!("GNSS options {g:?} out of range (rate 0-20 Hz, noise >= 0, outages >= 1 s)"));
     }
     for (i, m) in spec.missions.iter().enumerate() {
@@ -89,7 +95,13 @@ fn encode(def_pgn: u32, c: &Ctx<'_>, r: &Rec, t_ns: u64, acc: &mut Acc) -> [u8; 
         enc::pgn::EEC3 => enc::eec3(r.friction_pct),
         enc::pgn::CCVS1 => enc::ccvs1(v_kmh, r.parking, r.brake_n > 0.0),
         enc::pgn::LFE1 => {
-            let econ = if v_kmh < 2.0 { f64::NAN } else if r.fuel_lph < 0.05 { 125.0 } else { v_kmh / r.fuel_lph };
+            let econ = if v_kmh < 2.0 {
+                f64::NAN
+            } else if r.fuel_lph < 0.05 {
+                125.0
+            } else {
+                v_kmh / r.fuel_lph
+            };
             enc::lfe1(r.fuel_lph, econ)
         }
         enc::pgn::ETC2 => {

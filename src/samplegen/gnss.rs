@@ -42,7 +42,8 @@ impl GnssNoise {
 
 /// Picks a time in the key-on intervals (uniform over key-on time), keeping `margin_ns` to the end.
 fn pick_time(on: &[(u64, u64)], margin_ns: u64, rng: &mut StdRng) -> Option<u64> {
-    let usable: Vec<(u64, u64)> = on.iter().filter(|(a, b)| b.saturating_sub(*a) > margin_ns + 60_000_000_000).map(|&(a, b)| (a + 30_000_000_000, b - margin_ns)).collect();
+    let usable: Vec<(u64, u64)> =
+        on.iter().filter(|(a, b)| b.saturating_sub(*a) > margin_ns + 60_000_000_000).map(|&(a, b)| (a + 30_000_000_000, b - margin_ns)).collect();
     let total: u64 = usable.iter().map(|(a, b)| b - a).sum();
     if total == 0 {
         return None;

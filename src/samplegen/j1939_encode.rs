@@ -89,7 +89,13 @@ fn raw(x: f64, res: f64, offset: f64, max_raw: u32, na: u32) -> u32 {
         return na;
     }
     let r = ((x - offset) / res).round();
-    if r <= 0.0 { 0 } else if r >= f64::from(max_raw) { max_raw } else { r as u32 }
+    if r <= 0.0 {
+        0
+    } else if r >= f64::from(max_raw) {
+        max_raw
+    } else {
+        r as u32
+    }
 }
 
 fn put8(d: &mut [u8; 8], byte: usize, v: u32) {

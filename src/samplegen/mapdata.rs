@@ -92,7 +92,13 @@ mod tests {
         assert_eq!(stop_kind(45.0), MapEventKind::TrafficLight);
         assert_eq!(stop_kind(10.0), MapEventKind::StopSign);
         assert_eq!(stop_kind(1.0), MapEventKind::GiveWay);
-        let c = DrivingCycle { s_m: vec![0.0, 1000.0, 1100.0, 1150.0], v_mps: vec![50.0 / 3.6, 80.0 / 3.6, 50.0 / 3.6, 25.0 / 3.6], grade_pct: vec![0.0; 4], length_m: 2000.0, stops: vec![] };
+        let c = DrivingCycle {
+            s_m: vec![0.0, 1000.0, 1100.0, 1150.0],
+            v_mps: vec![50.0 / 3.6, 80.0 / 3.6, 50.0 / 3.6, 25.0 / 3.6],
+            grade_pct: vec![0.0; 4],
+            length_m: 2000.0,
+            stops: vec![],
+        };
         // The 100 m at 80 and the 50 m at 50 are too short: merged into the previous limit.
         assert_eq!(speed_limits(&c), vec![(0.0, 50.0), (1150.0, 30.0)]);
     }

@@ -42,4 +42,3 @@ pub fn write_generated(
 pub fn sample_gnss_encoding(customer: &str) -> crate::mcapio::rawlog::GnssEncoding {
     if customer == "baltic-freight" { crate::mcapio::rawlog::GnssEncoding::LocationFix } else { crate::mcapio::rawlog::GnssEncoding::NavSatFix }
 }
-

@@ -112,12 +112,21 @@ pub(crate) fn build(spec: &LogSpec, lib: &CycleLibrary, rng_route: &mut StdRng, 
     let mut sims: Vec<SimMission> = Vec::new();
     for (i, m) in spec.missions.iter().enumerate() {
         let pts = lib.cycle(&m.cycle).ok_or_else(|| GenError::UnknownCycle { log_id: id(), mission: i, cycle: m.cycle.clone() })?;
-        let extra: Vec<CycleStop> = m.stops.iter().enumerate().map(|(k, s)| CycleStop { s_m: s.at_m, duration_s: s.duration_s, payload_change_kg: s.payload_change_kg, tag: Some(k) }).collect();
+        let extra: Vec<CycleStop> = m
+            .stops
+            .iter()
+            .enumerate()
+            .map(|(k, s)| CycleStop { s_m: s.at_m, duration_s: s.duration_s, payload_change_kg: s.payload_change_kg, tag: Some(k) })
+            .collect();
         let cycle = DrivingCycle::from_vecto(pts, m.from_m, m.to_m, &extra).map_err(|source| GenError::Sim { log_id: id(), mission: i, source })?;
         let stop_time: f64 = cycle.stops.iter().map(|s| s.duration_s).sum();
         let opts = DriveOptions { dt_s: DT_S, air_density_kgpm3: air, payload_kg: m.payload_kg, max_time_s: cycle.length_m + stop_time + 3600.0 };
         let mut samples = Vec::new();
-        let sum = simulate_cycle(truck, lib.accel_limits(), &cycle, &opts, &mut |s| samples.push(*s)).map_err(|source| GenError::Sim { log_id: id(), mission: i, source })?;
+        let sum = simulate_cycle(truck, lib.accel_limits(), &cycle, &opts, &mut |s| samples.push(*s)).map_err(|source| GenError::Sim {
+            log_id: id(),
+            mission: i,
+            source,
+        })?;
         sims.push(SimMission { cycle, samples, fuel_g: sum.fuel_g, stops: sum.stops, distance_m: sum.distance_m });
     }
     // 2. Lay out in time.

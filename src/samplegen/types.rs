@@ -139,7 +139,6 @@ pub struct LogSpec {
     pub sea_level_pressure_kpa: f64,
 }
 
-
 pub use crate::oc::rawlog::{LogItem, MapEventKind};
 
 /// Why a stop happened.

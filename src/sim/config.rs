@@ -21,13 +21,7 @@ pub struct SimConfig {
 
 impl Default for SimConfig {
     fn default() -> Self {
-        SimConfig {
-            dt_s: 0.5,
-            profile_step_m: 2.0,
-            histogram_bins: 20,
-            quantiles: vec![0.05, 0.25, 0.5, 0.75, 0.95],
-            write_run_mcap: true,
-        }
+        SimConfig { dt_s: 0.5, profile_step_m: 2.0, histogram_bins: 20, quantiles: vec![0.05, 0.25, 0.5, 0.75, 0.95], write_run_mcap: true }
     }
 }
 
@@ -36,22 +30,13 @@ impl SimConfig {
     pub fn validate(&self) -> Result<(), String> {
         let per = 1.0 / self.dt_s;
         if !(self.dt_s > 0.0 && self.dt_s <= 1.0 && (per - per.round()).abs() < 1e-9) {
-            return Err(format!(
-                "[sim] dt_s = {}: need 0 < dt_s <= 1 with 1/dt_s an integer",
-                self.dt_s
-            ));
+            return Err(format!("[sim] dt_s = {}: need 0 < dt_s <= 1 with 1/dt_s an integer", self.dt_s));
         }
         if !(self.profile_step_m.is_finite() && self.profile_step_m >= 0.1) {
-            return Err(format!(
-                "[sim] profile_step_m = {}: need >= 0.1",
-                self.profile_step_m
-            ));
+            return Err(format!("[sim] profile_step_m = {}: need >= 0.1", self.profile_step_m));
         }
         if self.histogram_bins == 0 || self.histogram_bins > 10_000 {
-            return Err(format!(
-                "[sim] histogram_bins = {}: need 1..=10000",
-                self.histogram_bins
-            ));
+            return Err(format!("[sim] histogram_bins = {}: need 1..=10000", self.histogram_bins));
         }
         if let Some(q) = self.quantiles.iter().find(|q| !(0.0..=1.0).contains(*q)) {
             return Err(format!("[sim] quantiles: {q} is not in 0..=1"));

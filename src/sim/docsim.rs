@@ -101,11 +101,7 @@ pub struct SimOptions {
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions {
-            dt_s: 0.5,
-            payload_kg: None,
-            profile_step_m: 2.0,
-        }
+        SimOptions { dt_s: 0.5, payload_kg: None, profile_step_m: 2.0 }
     }
 }
 
@@ -148,14 +144,8 @@ impl Truck {
             fl_rpm,
             limits,
             brake,
-            total_ratio: spec
-                .gearbox
-                .gears
-                .iter()
-                .map(|g| g.ratio * spec.axle.ratio)
-                .collect(),
-            j_wheels_over_r2: spec.axles.iter().map(|a| a.wheel_inertia_kgm2).sum::<f64>()
-                / (r * r),
+            total_ratio: spec.gearbox.gears.iter().map(|g| g.ratio * spec.axle.ratio).collect(),
+            j_wheels_over_r2: spec.axles.iter().map(|a| a.wheel_inertia_kgm2).sum::<f64>() / (r * r),
             crr_eff: spec.axles.iter().map(|a| a.crr * a.load_share).sum(),
             spec: spec.clone(),
         })
@@ -187,12 +177,7 @@ impl Truck {
     /// Effective mass `m*` in `gear` (0: neutral), kg (eq. 2.6 plus the reflected engine inertia).
     pub fn m_star(&self, mass_kg: f64, gear: u8) -> f64 {
         let r = self.spec.wheel_radius_m;
-        let eng = if gear == 0 {
-            0.0
-        } else {
-            self.spec.engine.inertia_kgm2 * self.total_ratio[usize::from(gear) - 1].powi(2)
-                / (r * r)
-        };
+        let eng = if gear == 0 { 0.0 } else { self.spec.engine.inertia_kgm2 * self.total_ratio[usize::from(gear) - 1].powi(2) / (r * r) };
         mass_kg + self.j_wheels_over_r2 + eng
     }
 
@@ -202,9 +187,7 @@ impl Truck {
 
     #[inline]
     fn rpm_kin(&self, v: f64, gear: u8) -> f64 {
-        v / self.spec.wheel_radius_m
-            * self.total_ratio[usize::from(gear) - 1]
-            * (60.0 / std::f64::consts::TAU)
+        v / self.spec.wheel_radius_m * self.total_ratio[usize::from(gear) - 1] * (60.0 / std::f64::consts::TAU)
     }
 
     /// Largest and smallest (engine-braking) wheel force in `gear` at `v` with `p_extra_w` of aux
@@ -228,11 +211,7 @@ impl Truck {
         };
         let l_ret = self.spec.retarder.drag_loss_nm(n_prop);
         let f_max = fwd(self.full_nm(rpm_e) * (1.0 - reserve) - t_extra, l_ret).max(0.0);
-        let f_min = if rpm_k < self.spec.engine.idle_rpm {
-            0.0
-        } else {
-            bwd(self.drag_nm(rpm_e) - t_extra, l_ret).min(0.0)
-        };
+        let f_min = if rpm_k < self.spec.engine.idle_rpm { 0.0 } else { bwd(self.drag_nm(rpm_e) - t_extra, l_ret).min(0.0) };
         (f_max, f_min)
     }
 
@@ -248,9 +227,7 @@ impl Truck {
         }
         let valid = |g: u8| {
             let rpm = self.rpm_kin(v, g);
-            rpm >= gb.shift_down_rpm
-                && rpm <= gb.shift_up_rpm
-                && (f_req <= 0.0 || self.force_range(v, g, p_extra, gb.torque_reserve).0 >= f_req)
+            rpm >= gb.shift_down_rpm && rpm <= gb.shift_up_rpm && (f_req <= 0.0 || self.force_range(v, g, p_extra, gb.torque_reserve).0 >= f_req)
         };
         if cur >= 1 && cur <= n && since < gb.min_shift_interval_s && valid(cur) {
             return cur;
@@ -423,15 +400,9 @@ pub fn desired_profile(truck: &Truck, route: &SimRoute, step_m: f64) -> Profile 
             continue;
         }
         let mut v = truck.brake.speed_from(env[j + 1], ds);
-        let mut w = if why[j + 1] == Limit::Stop {
-            Limit::Stop
-        } else {
-            Limit::Preview
-        };
+        let mut w = if why[j + 1] == Limit::Stop { Limit::Stop } else { Limit::Preview };
         while si > 0 && route.points[stops[si - 1]].s_m >= s {
-            let vs = truck
-                .brake
-                .speed_from(0.0, route.points[stops[si - 1]].s_m - s);
+            let vs = truck.brake.speed_from(0.0, route.points[stops[si - 1]].s_m - s);
             if vs < v {
                 v = vs;
                 w = Limit::Stop;
@@ -443,14 +414,7 @@ pub fn desired_profile(truck: &Truck, route: &SimRoute, step_m: f64) -> Profile 
             why[j] = w;
         }
     }
-    Profile {
-        ds,
-        raw,
-        env,
-        raw_why,
-        why,
-        stops,
-    }
+    Profile { ds, raw, env, raw_why, why, stops }
 }
 
 impl Profile {
@@ -462,16 +426,10 @@ impl Profile {
         let (mut v, mut w) = (self.raw[j], self.raw_why[j]);
         // Each braking curve is evaluated only where it can bind (same result, fewer searches).
         if j + 1 < self.env.len() && self.env[j + 1] < v {
-            let vb = truck
-                .brake
-                .speed_from(self.env[j + 1], (j + 1) as f64 * self.ds - s);
+            let vb = truck.brake.speed_from(self.env[j + 1], (j + 1) as f64 * self.ds - s);
             if vb < v {
                 v = vb;
-                w = if self.why[j + 1] == Limit::Stop {
-                    Limit::Stop
-                } else {
-                    Limit::Preview
-                };
+                w = if self.why[j + 1] == Limit::Stop { Limit::Stop } else { Limit::Preview };
             }
         }
         let to_rest = next_stop_m.min(length_m) - s;
@@ -670,48 +628,22 @@ pub struct StepEnv {
 /// One step's forces and engine state at speed `v` for the requested acceleration; `neutral` coasts
 /// with the clutch open (the service brake takes any request below the coasting deceleration).
 #[allow(clippy::too_many_arguments)]
-pub fn step_physics(
-    truck: &Truck,
-    mass_kg: f64,
-    v: f64,
-    a_req: f64,
-    neutral: bool,
-    cur_gear: u8,
-    since_shift_s: f64,
-    env: &StepEnv,
-) -> StepOut {
+pub fn step_physics(truck: &Truck, mass_kg: f64, v: f64, a_req: f64, neutral: bool, cur_gear: u8, since_shift_s: f64, env: &StepEnv) -> StepOut {
     let sp = &truck.spec;
     let alpha = (env.grade_pct / 100.0).atan();
     let f_grade = mass_kg * G_MPS2 * alpha.sin();
-    let f_roll = if v > 0.0 || a_req > 0.0 {
-        truck.crr_eff * env.roll_factor * mass_kg * G_MPS2 * alpha.cos()
-    } else {
-        0.0
-    };
+    let f_roll = if v > 0.0 || a_req > 0.0 { truck.crr_eff * env.roll_factor * mass_kg * G_MPS2 * alpha.cos() } else { 0.0 };
     let v_rel = v + env.head_wind_mps;
-    let f_air = if v > 0.0 {
-        0.5 * env.rho * sp.cd_a_m2 * v_rel.abs() * v_rel
-    } else {
-        0.0
-    };
+    let f_air = if v > 0.0 { 0.5 * env.rho * sp.cd_a_m2 * v_rel.abs() * v_rel } else { 0.0 };
     let resist = f_grade + f_roll + f_air;
     let p_extra = sp.aux_power_w + env.pto_w;
     let idle = sp.engine.idle_rpm;
     let w_idle = idle * std::f64::consts::TAU / 60.0;
     let holding = v <= 0.0 && a_req <= 0.0;
-    let mut out = StepOut {
-        f_grade,
-        f_roll,
-        f_air,
-        ..Default::default()
-    };
+    let mut out = StepOut { f_grade, f_roll, f_air, ..Default::default() };
     let neutral_out = |mut o: StepOut, m_star: f64| {
         let a_coast = -resist / m_star;
-        let a = if holding || (v <= 0.0 && a_coast < 0.0) {
-            0.0
-        } else {
-            a_coast.min(a_req)
-        };
+        let a = if holding || (v <= 0.0 && a_coast < 0.0) { 0.0 } else { a_coast.min(a_req) };
         o.a = a;
         o.gear = 0;
         o.rpm = idle;
@@ -720,11 +652,7 @@ pub fn step_physics(
         o.f_inertia = m_star * a;
         // Brake force closes the balance F = 0 = resist + m* a + F_brake (a standing truck: the brake
         // holds and no road-load term does work because v = 0).
-        o.f_service = if v > 0.0 {
-            (-resist - m_star * a).max(0.0)
-        } else {
-            0.0
-        };
+        o.f_service = if v > 0.0 { (-resist - m_star * a).max(0.0) } else { 0.0 };
         o.fuel_gph = truck.fuel_gph(idle, o.t_e);
         o
     };
@@ -732,13 +660,7 @@ pub fn step_physics(
         return neutral_out(out, truck.m_star(mass_kg, 0));
     }
     let m_star_cur = truck.m_star(mass_kg, cur_gear.max(1));
-    let gear = truck.choose_gear(
-        v,
-        resist + m_star_cur * a_req,
-        p_extra,
-        cur_gear,
-        since_shift_s,
-    );
+    let gear = truck.choose_gear(v, resist + m_star_cur * a_req, p_extra, cur_gear, since_shift_s);
     let m_star = truck.m_star(mass_kg, gear);
     let f_req = resist + m_star * a_req;
     let (f_max, f_min) = truck.force_range(v, gear, p_extra, 0.0);
@@ -786,11 +708,7 @@ pub fn step_physics(
     out.f_retarder = brake.min(f_ret_max);
     out.f_service = brake - out.f_retarder;
     let drag = truck.drag_nm(rpm_e);
-    out.fuel_gph = if t_e <= drag + 1e-9 {
-        0.0
-    } else {
-        truck.fuel_gph(rpm_e, t_e)
-    };
+    out.fuel_gph = if t_e <= drag + 1e-9 { 0.0 } else { truck.fuel_gph(rpm_e, t_e) };
     out
 }
 
@@ -800,36 +718,17 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
     let dt = opts.dt_s;
     let per_s = (1.0 / dt).round();
     if !(dt > 0.0 && dt <= 1.0 && ((1.0 / dt) - per_s).abs() < 1e-9) {
-        return Err(SimError::BadParam {
-            what: "sim options",
-            msg: format!("dt_s = {dt}: need 0 < dt <= 1 with 1/dt an integer"),
-        });
+        return Err(SimError::BadParam { what: "sim options", msg: format!("dt_s = {dt}: need 0 < dt <= 1 with 1/dt an integer") });
     }
     let per_s = per_s as u64;
-    if route.grade_pct.len() < 2
-        || route.speed_limit_mps.len() != route.grade_pct.len()
-        || route.length_m.is_nan()
-        || route.length_m <= 0.0
-    {
-        return Err(SimError::BadCycle {
-            msg: format!(
-                "route has {} grid points and length {} m",
-                route.grade_pct.len(),
-                route.length_m
-            ),
-        });
+    if route.grade_pct.len() < 2 || route.speed_limit_mps.len() != route.grade_pct.len() || route.length_m.is_nan() || route.length_m <= 0.0 {
+        return Err(SimError::BadCycle { msg: format!("route has {} grid points and length {} m", route.grade_pct.len(), route.length_m) });
     }
     let sp = &truck.spec;
     let empty = sp.mass.empty_kg();
-    let payload0 = opts
-        .payload_kg
-        .or(route.payload_kg)
-        .unwrap_or(sp.mass.reference_payload_kg);
+    let payload0 = opts.payload_kg.or(route.payload_kg).unwrap_or(sp.mass.reference_payload_kg);
     if !(payload0.is_finite() && payload0 >= 0.0) {
-        return Err(SimError::BadParam {
-            what: "payload",
-            msg: format!("{payload0} kg must be >= 0"),
-        });
+        return Err(SimError::BadParam { what: "payload", msg: format!("{payload0} kg must be >= 0") });
     }
     let fixed_payload = opts.payload_kg.is_some();
     let prof = desired_profile(truck, route, opts.profile_step_m);
@@ -844,11 +743,9 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
     let mut next_stop = 0usize;
     let mut standing: Option<(usize, f64)> = None;
     let mut e = Energy::default();
-    let (mut fuel_g, mut standing_s, mut d_lim, mut d_below, mut max_res) =
-        (0.0, 0.0, 0.0, 0.0, 0.0f64);
+    let (mut fuel_g, mut standing_s, mut d_lim, mut d_below, mut max_res) = (0.0, 0.0, 0.0, 0.0, 0.0f64);
     let mut n_stops = 0usize;
-    let mut trace =
-        Vec::with_capacity((route.length_m / 15.0) as usize + total_stop_s as usize + 16);
+    let mut trace = Vec::with_capacity((route.length_m / 15.0) as usize + total_stop_s as usize + 16);
     let env_at = |s: f64| -> StepEnv {
         let i = route.idx(s);
         let t = route.lin(&route.temp_c, s);
@@ -867,21 +764,13 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
             rho,
             head_wind_mps: head,
             roll_factor: if wet { WET_ROLLING_FACTOR } else { 1.0 },
-            pto_w: route
-                .pto_w
-                .as_ref()
-                .map_or(0.0, |p| route.lin(p, s).max(0.0)),
+            pto_w: route.pto_w.as_ref().map_or(0.0, |p| route.lin(p, s).max(0.0)),
         }
     };
     loop {
         let t = t_steps as f64 * dt;
         if t > max_time {
-            return Err(SimError::NotFinished {
-                dist_m: s,
-                length_m: route.length_m,
-                t_s: t,
-                limit_s: max_time,
-            });
+            return Err(SimError::NotFinished { dist_m: s, length_m: route.length_m, t_s: t, limit_s: max_time });
         }
         if standing.is_none() && v < 1.0 {
             if let Some(stp) = stops.get(next_stop)
@@ -904,8 +793,7 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
         if let Some((idx, remaining)) = standing {
             if remaining <= 1e-9 {
                 if !fixed_payload {
-                    payload = (payload + stops[idx].payload_change_kg)
-                        .clamp(0.0, sp.mass.max_payload_kg());
+                    payload = (payload + stops[idx].payload_change_kg).clamp(0.0, sp.mass.max_payload_kg());
                 }
                 standing = None;
                 continue;
@@ -924,8 +812,7 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
         let next_stop_m = stops.get(next_stop).map_or(f64::INFINITY, |p| p.s_m);
         let (mut v_des, lim) = prof.at(truck, s + v * dt, next_stop_m, route.length_m);
         if next_stop_m.min(route.length_m) - s > 0.3 {
-            v_des =
-                v_des.max(0.5f64.min(prof.raw[((s / prof.ds) as usize).min(prof.raw.len() - 1)]));
+            v_des = v_des.max(0.5f64.min(prof.raw[((s / prof.ds) as usize).min(prof.raw.len() - 1)]));
         }
         let a_req = ((v_des - v) / dt).clamp(-3.0, truck.limits.accel_max(v));
         let o = step_physics(truck, mass, v, a_req, false, gear, since, &env);
@@ -982,17 +869,7 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
 }
 
 #[allow(clippy::too_many_arguments)]
-fn row(
-    t: f64,
-    s: f64,
-    v: f64,
-    v_des: f64,
-    limit: u8,
-    o: &StepOut,
-    fuel_cum: f64,
-    payload: f64,
-    env: &StepEnv,
-) -> TraceRow {
+fn row(t: f64, s: f64, v: f64, v_des: f64, limit: u8, o: &StepOut, fuel_cum: f64, payload: f64, env: &StepEnv) -> TraceRow {
     TraceRow {
         t_s: t,
         s_m: s,
@@ -1015,15 +892,7 @@ fn row(
     }
 }
 
-fn book(
-    e: &mut Energy,
-    o: &StepOut,
-    v: f64,
-    dt: f64,
-    env: &StepEnv,
-    aux_w: f64,
-    max_res: &mut f64,
-) {
+fn book(e: &mut Energy, o: &StepOut, v: f64, dt: f64, env: &StepEnv, aux_w: f64, max_res: &mut f64) {
     let pe = o.p_engine * dt;
     e.engine_j += pe;
     e.engine_positive_j += pe.max(0.0);

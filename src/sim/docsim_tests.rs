@@ -13,42 +13,17 @@ pub(crate) fn spec() -> VehicleSpec {
             // Willans-like: friction part plus 1/eta of the indicated power (eta 0.45, LHV 42.7 MJ/kg).
             let p = (t.max(0.0_f64) * n * std::f64::consts::TAU / 60.0) / 0.45;
             let fric = 2000.0 + 2.0 * n;
-            fuel_map.push([
-                n,
-                t,
-                if t < 0.0 {
-                    0.0
-                } else {
-                    fric + 3.6e6 * p / 42.7e6
-                },
-            ]);
+            fuel_map.push([n, t, if t < 0.0 { 0.0 } else { fric + 3.6e6 * p / 42.7e6 }]);
         }
     }
     VehicleSpec {
         name: "test".into(),
         source: "hand-made".into(),
-        mass: MassSpec {
-            curb_kg: 7100.0,
-            body_kg: 7500.0,
-            max_gross_kg: 40_000.0,
-            reference_payload_kg: 19_300.0,
-        },
+        mass: MassSpec { curb_kg: 7100.0, body_kg: 7500.0, max_gross_kg: 40_000.0, reference_payload_kg: 19_300.0 },
         axles: vec![
-            AxleSpec {
-                load_share: 0.2,
-                crr: 0.0055,
-                wheel_inertia_kgm2: 29.8,
-            },
-            AxleSpec {
-                load_share: 0.25,
-                crr: 0.0063,
-                wheel_inertia_kgm2: 59.6,
-            },
-            AxleSpec {
-                load_share: 0.55,
-                crr: 0.0059,
-                wheel_inertia_kgm2: 89.4,
-            },
+            AxleSpec { load_share: 0.2, crr: 0.0055, wheel_inertia_kgm2: 29.8 },
+            AxleSpec { load_share: 0.25, crr: 0.0063, wheel_inertia_kgm2: 59.6 },
+            AxleSpec { load_share: 0.55, crr: 0.0059, wheel_inertia_kgm2: 89.4 },
         ],
         cd_a_m2: 6.3,
         wheel_radius_m: 0.49,
@@ -65,42 +40,20 @@ pub(crate) fn spec() -> VehicleSpec {
             fuel_map,
         },
         gearbox: GearboxSpec {
-            gears: [
-                14.93, 11.64, 9.02, 7.04, 5.64, 4.4, 3.39, 2.65, 2.05, 1.6, 1.28, 1.0,
-            ]
-            .iter()
-            .map(|&r| LossyRatio {
-                ratio: r,
-                loss_const_nm: 6.0,
-                loss_per_krpm_nm: 2.0,
-                loss_frac: 0.02,
-            })
-            .collect(),
+            gears: [14.93, 11.64, 9.02, 7.04, 5.64, 4.4, 3.39, 2.65, 2.05, 1.6, 1.28, 1.0]
+                .iter()
+                .map(|&r| LossyRatio { ratio: r, loss_const_nm: 6.0, loss_per_krpm_nm: 2.0, loss_frac: 0.02 })
+                .collect(),
             shift_down_rpm: 900.0,
             shift_up_rpm: 1900.0,
             torque_reserve: 0.2,
             min_shift_interval_s: 2.0,
         },
-        axle: LossyRatio {
-            ratio: 2.59,
-            loss_const_nm: 30.0,
-            loss_per_krpm_nm: 10.0,
-            loss_frac: 0.015,
-        },
-        retarder: RetarderSpec {
-            max_torque_nm: 3000.0,
-            full_from_rpm: 500.0,
-            drag_loss: vec![[0.0, 10.0], [1000.0, 12.0], [2000.0, 18.0]],
-        },
+        axle: LossyRatio { ratio: 2.59, loss_const_nm: 30.0, loss_per_krpm_nm: 10.0, loss_frac: 0.015 },
+        retarder: RetarderSpec { max_torque_nm: 3000.0, full_from_rpm: 500.0, drag_loss: vec![[0.0, 10.0], [1000.0, 12.0], [2000.0, 18.0]] },
         aux_power_w: 6000.0,
         driver: DriverSpec {
-            vacc: vec![
-                [0.0, 1.0, -1.0],
-                [25.0, 1.0, -1.0],
-                [50.0, 0.642857143, -1.0],
-                [60.0, 0.5, -0.5],
-                [120.0, 0.5, -0.5],
-            ],
+            vacc: vec![[0.0, 1.0, -1.0], [25.0, 1.0, -1.0], [50.0, 0.642857143, -1.0], [60.0, 0.5, -0.5], [120.0, 0.5, -0.5]],
             lateral_accel_mps2: 2.0,
             speed_bump_kmh: 15.0,
             give_way_kmh: 20.0,
@@ -128,39 +81,15 @@ fn hilly_route(amp_pct: f64) -> SimRoute {
         *l = 50.0 / 3.6;
     }
     r.points = vec![
-        RoutePoint {
-            s_m: 5000.0,
-            kind: PointKind::SpeedBump,
-            duration_s: 0.0,
-            payload_change_kg: 0.0,
-        },
-        RoutePoint {
-            s_m: 9000.0,
-            kind: PointKind::StopSign,
-            duration_s: 0.0,
-            payload_change_kg: 0.0,
-        },
-        RoutePoint {
-            s_m: 15_000.0,
-            kind: PointKind::MissionStop,
-            duration_s: 600.0,
-            payload_change_kg: -8000.0,
-        },
+        RoutePoint { s_m: 5000.0, kind: PointKind::SpeedBump, duration_s: 0.0, payload_change_kg: 0.0 },
+        RoutePoint { s_m: 9000.0, kind: PointKind::StopSign, duration_s: 0.0, payload_change_kg: 0.0 },
+        RoutePoint { s_m: 15_000.0, kind: PointKind::MissionStop, duration_s: 600.0, payload_change_kg: -8000.0 },
     ];
     r
 }
 
 fn run(t: &Truck, r: &SimRoute, dt: f64, payload: Option<f64>) -> SimResult {
-    simulate(
-        t,
-        r,
-        &SimOptions {
-            dt_s: dt,
-            payload_kg: payload,
-            profile_step_m: 2.0,
-        },
-    )
-    .unwrap()
+    simulate(t, r, &SimOptions { dt_s: dt, payload_kg: payload, profile_step_m: 2.0 }).unwrap()
 }
 
 #[test]
@@ -175,27 +104,11 @@ fn energy_balance_per_step_and_per_run() {
     assert!(e.residual_j().abs() < 1e-6 * e.engine_positive_j, "{e:?}");
     assert!(s.max_step_residual_j < 1e-6, "{}", s.max_step_residual_j);
     // Named terms are all present and of the right sign.
-    assert!(
-        e.roll_j > 0.0
-            && e.air_j > 0.0
-            && e.driveline_loss_j > 0.0
-            && e.service_brake_j + e.retarder_j > 0.0
-            && e.aux_j > 0.0
-    );
-    assert!(
-        (e.aux_j - 6000.0 * s.trip_time_s).abs() < 1e-6 * e.aux_j,
-        "aux {} over {} s",
-        e.aux_j,
-        s.trip_time_s
-    );
+    assert!(e.roll_j > 0.0 && e.air_j > 0.0 && e.driveline_loss_j > 0.0 && e.service_brake_j + e.retarder_j > 0.0 && e.aux_j > 0.0);
+    assert!((e.aux_j - 6000.0 * s.trip_time_s).abs() < 1e-6 * e.aux_j, "aux {} over {} s", e.aux_j, s.trip_time_s);
     // Rest to rest the inertial term is the kinetic energy lost in the snapped last 0.3 m of each stop
     // (< 1/2 m* (1 m/s)^2 each) plus the Euler error: small against the engine work.
-    assert!(
-        e.inertia_j.abs() < 0.005 * e.engine_positive_j,
-        "inertia {} vs engine {}",
-        e.inertia_j,
-        e.engine_positive_j
-    );
+    assert!(e.inertia_j.abs() < 0.005 * e.engine_positive_j, "inertia {} vs engine {}", e.inertia_j, e.engine_positive_j);
     // The grade term is m g dh: the sine hills give 0 net climb over whole periods; the route ends
     // at 20 km = 13.33 periods, with mass changing at 15 km. Compare against the same integral done
     // on the route grid with the payload the truck carried.
@@ -207,20 +120,12 @@ fn energy_balance_per_step_and_per_run() {
         let g = 0.5 * (r.grade_pct[i] + r.grade_pct[i + 1]) / 100.0;
         want += m * 9.80665 * g.atan().sin() * 10.0;
     }
-    assert!(
-        (e.grade_j - want).abs() < 0.01 * e.engine_positive_j,
-        "grade {} vs {want}",
-        e.grade_j
-    );
+    assert!((e.grade_j - want).abs() < 0.01 * e.engine_positive_j, "grade {} vs {want}", e.grade_j);
     assert_eq!(s.stops, 2);
     assert_eq!(s.payload_end_kg, 11_300.0);
     assert!((s.distance_m - 20_000.0).abs() < 0.31);
     // Standing: 600 s at the mission stop, plus the 0 s stop sign.
-    assert!(
-        s.standing_s >= 600.0 && s.standing_s < 602.0,
-        "{}",
-        s.standing_s
-    );
+    assert!(s.standing_s >= 600.0 && s.standing_s < 602.0, "{}", s.standing_s);
 }
 
 #[test]
@@ -238,33 +143,19 @@ fn constant_speed_on_constant_grade_matches_force_balance() {
     let rho = 101.325e3 / (287.05 * 288.15);
     let f = m * 9.80665 * a.sin() + crr * m * 9.80665 * a.cos() + 0.5 * rho * 6.3 * v * v;
     let p_road = row.p_grade_w + row.p_roll_w + row.p_air_w;
-    assert!(
-        (p_road - f * v).abs() < 1e-6 * f * v,
-        "{p_road} vs {}",
-        f * v
-    );
+    assert!((p_road - f * v).abs() < 1e-6 * f * v, "{p_road} vs {}", f * v);
     assert_eq!(row.p_inertia_w, 0.0);
     // Engine torque through the loss chain, by hand.
-    let ig = [
-        14.93, 11.64, 9.02, 7.04, 5.64, 4.4, 3.39, 2.65, 2.05, 1.6, 1.28, 1.0,
-    ][usize::from(row.gear) - 1];
+    let ig = [14.93, 11.64, 9.02, 7.04, 5.64, 4.4, 3.39, 2.65, 2.05, 1.6, 1.28, 1.0][usize::from(row.gear) - 1];
     let n_e = v / 0.49 * ig * 2.59 * 60.0 / std::f64::consts::TAU;
     let n_p = n_e / ig;
     let x_a = f * 0.49 / 2.59;
-    let l_ret = if n_p <= 1000.0 {
-        10.0 + 2.0 * n_p / 1000.0
-    } else {
-        12.0 + 6.0 * (n_p - 1000.0) / 1000.0
-    };
+    let l_ret = if n_p <= 1000.0 { 10.0 + 2.0 * n_p / 1000.0 } else { 12.0 + 6.0 * (n_p - 1000.0) / 1000.0 };
     let t_p = x_a + 30.0 + 10.0 * n_p / 1000.0 + 0.015 * x_a + l_ret;
     let x_g = t_p / ig;
     let t_in = x_g + 6.0 + 2.0 * n_e / 1000.0 + 0.02 * x_g;
     let t_e = t_in + 6000.0 / (n_e * std::f64::consts::TAU / 60.0);
-    assert!(
-        (row.engine_nm - t_e).abs() < 1e-9 * t_e,
-        "{} vs {t_e}",
-        row.engine_nm
-    );
+    assert!((row.engine_nm - t_e).abs() < 1e-9 * t_e, "{} vs {t_e}", row.engine_nm);
     assert!((row.engine_rpm - n_e).abs() < 1e-9 * n_e);
     // The fuel map here is bilinear-exact on its grid lines only; the fuel rate must equal the
     // grid map at the engine point.
@@ -277,20 +168,12 @@ fn coast_down_matches_the_integrated_equation_of_motion() {
     // is v(t) = sqrt(A/B) tan(atan(v0 sqrt(B/A)) - sqrt(A B) t / m*).
     let t = truck();
     let m = 30_000.0;
-    let env = StepEnv {
-        grade_pct: 0.0,
-        rho: 1.2,
-        head_wind_mps: 0.0,
-        roll_factor: 1.0,
-        pto_w: 0.0,
-    };
+    let env = StepEnv { grade_pct: 0.0, rho: 1.2, head_wind_mps: 0.0, roll_factor: 1.0, pto_w: 0.0 };
     let crr = t.crr_eff();
     let (a_, b_) = (crr * m * 9.80665, 0.5 * 1.2 * 6.3);
     let ms = t.m_star(m, 0);
     let v0: f64 = 25.0;
-    let exact = |tt: f64| {
-        (a_ / b_).sqrt() * ((v0 * (b_ / a_).sqrt()).atan() - (a_ * b_).sqrt() * tt / ms).tan()
-    };
+    let exact = |tt: f64| (a_ / b_).sqrt() * ((v0 * (b_ / a_).sqrt()).atan() - (a_ * b_).sqrt() * tt / ms).tan();
     let dt = 0.01;
     let mut v = v0;
     let mut tt = 0.0;
@@ -326,14 +209,7 @@ fn sensitivities_have_the_right_sign() {
     let base_r = hilly_route(2.0);
     let base = run(&t, &base_r, 0.5, Some(19_300.0)).summary.l_per_100km;
     // +10 % gross mass.
-    let heavy = run(
-        &t,
-        &base_r,
-        0.5,
-        Some(19_300.0 + 0.1 * (14_600.0 + 19_300.0)),
-    )
-    .summary
-    .l_per_100km;
+    let heavy = run(&t, &base_r, 0.5, Some(19_300.0 + 0.1 * (14_600.0 + 19_300.0))).summary.l_per_100km;
     assert!(heavy > base * 1.02, "mass: {heavy} vs {base}");
     // Head wind 5 m/s: route heads north (0 rad), wind blows south.
     let mut w = base_r.clone();
@@ -350,16 +226,12 @@ fn sensitivities_have_the_right_sign() {
     let cold = run(&t, &c, 0.5, Some(19_300.0)).summary.l_per_100km;
     assert!(cold > base * 1.01, "winter: {cold} vs {base}");
     // Hillier: grade amplitude 2 % -> 4 %.
-    let hilly = run(&t, &hilly_route(4.0), 0.5, Some(19_300.0))
-        .summary
-        .l_per_100km;
+    let hilly = run(&t, &hilly_route(4.0), 0.5, Some(19_300.0)).summary.l_per_100km;
     assert!(hilly > base * 1.05, "hills: {hilly} vs {base}");
     // Congested traffic: density alternating between free (5 veh/km) and dense (90 veh/km) every
     // 500 m on Greenshields v_f 90 km/h, k_j 120 veh/km: stop-and-go between 80 and 22.5 km/h.
     let mut tr = base_r.clone();
-    let dens: Vec<f64> = (0..tr.grade_pct.len())
-        .map(|i| if (i / 50) % 2 == 0 { 5.0 } else { 90.0 })
-        .collect();
+    let dens: Vec<f64> = (0..tr.grade_pct.len()).map(|i| if (i / 50) % 2 == 0 { 5.0 } else { 90.0 }).collect();
     tr.traffic = Some(RouteTraffic {
         density_veh_per_km: dens,
         diagram: Greenshields {
@@ -372,11 +244,7 @@ fn sensitivities_have_the_right_sign() {
         },
     });
     let jam = run(&t, &tr, 0.5, Some(19_300.0));
-    assert!(
-        jam.summary.l_per_100km > base * 1.2,
-        "traffic: {} vs {base}",
-        jam.summary.l_per_100km
-    );
+    assert!(jam.summary.l_per_100km > base * 1.2, "traffic: {} vs {base}", jam.summary.l_per_100km);
     assert!(jam.trace.iter().any(|x| x.limit == Limit::Traffic as u8));
     let pct = |x: f64| 100.0 * (x - base) / base;
     println!(
@@ -396,36 +264,19 @@ fn desired_speed_respects_curves_bumps_and_stops() {
     let res = run(&t, &r, 0.5, None);
     // In the 150 m radius curve (7.0-7.6 km): v <= sqrt(2 * 150) = 17.3 m/s.
     let vc = (2.0f64 * 150.0).sqrt();
-    for x in res
-        .trace
-        .iter()
-        .filter(|x| x.s_m > 7010.0 && x.s_m < 7590.0)
-    {
+    for x in res.trace.iter().filter(|x| x.s_m > 7010.0 && x.s_m < 7590.0) {
         assert!(x.v_mps <= vc + 0.05, "{} m: {}", x.s_m, x.v_mps);
     }
     assert!(res.trace.iter().any(|x| x.limit == Limit::Curve as u8));
     // At the bump (5 km) about 15 km/h.
-    let near = res
-        .trace
-        .iter()
-        .filter(|x| (x.s_m - 5000.0).abs() < 10.0)
-        .map(|x| x.v_mps)
-        .fold(f64::INFINITY, f64::min);
+    let near = res.trace.iter().filter(|x| (x.s_m - 5000.0).abs() < 10.0).map(|x| x.v_mps).fold(f64::INFINITY, f64::min);
     assert!(near < 15.0 / 3.6 + 0.6, "{near}");
     // At the 50 km/h zone (12-15 km) the truck has slowed before it.
-    for x in res
-        .trace
-        .iter()
-        .filter(|x| x.s_m > 12_000.0 && x.s_m < 14_990.0)
-    {
+    for x in res.trace.iter().filter(|x| x.s_m > 12_000.0 && x.s_m < 14_990.0) {
         assert!(x.v_mps <= 50.0 / 3.6 + 0.05, "{} m: {}", x.s_m, x.v_mps);
     }
     // Standstill at the stop sign (9 km) and at the mission stop (15 km).
-    assert!(
-        res.trace
-            .iter()
-            .any(|x| (x.s_m - 15_000.0).abs() < 0.31 && x.v_mps == 0.0 && x.limit == 6)
-    );
+    assert!(res.trace.iter().any(|x| (x.s_m - 15_000.0).abs() < 0.31 && x.v_mps == 0.0 && x.limit == 6));
 }
 
 #[test]
@@ -437,23 +288,10 @@ fn a_grade_the_truck_cannot_climb_is_an_error_naming_the_point() {
     for g in r.grade_pct[200..260].iter_mut() {
         *g = 60.0;
     }
-    let e = simulate(
-        &t,
-        &r,
-        &SimOptions {
-            payload_kg: Some(25_000.0),
-            ..Default::default()
-        },
-    )
-    .unwrap_err();
+    let e = simulate(&t, &r, &SimOptions { payload_kg: Some(25_000.0), ..Default::default() }).unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("cannot climb"), "{msg}");
-    let at: f64 = msg
-        .split(" at ")
-        .nth(1)
-        .and_then(|x| x.split(" m").next())
-        .and_then(|x| x.parse().ok())
-        .unwrap_or(f64::NAN);
+    let at: f64 = msg.split(" at ").nth(1).and_then(|x| x.split(" m").next()).and_then(|x| x.parse().ok()).unwrap_or(f64::NAN);
     assert!((1990.0..2600.0).contains(&at), "{msg}");
 }
 

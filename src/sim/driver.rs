@@ -58,7 +58,9 @@ impl DrivingCycle {
             _ => return Err(SimError::BadCycle { msg: "no points".into() }),
         };
         if !(from_m.is_finite() && to_m.is_finite()) || from_m < first || to_m > last + 1e-9 || to_m - from_m < 10.0 {
-            return Err(SimError::BadCycle { msg: format!("segment {from_m}..{to_m} m must lie in the cycle's {first}..{last} m and be >= 10 m long") });
+            return Err(SimError::BadCycle {
+                msg: format!("segment {from_m}..{to_m} m must lie in the cycle's {first}..{last} m and be >= 10 m long"),
+            });
         }
         let length = to_m - from_m;
         let mut stops: Vec<CycleStop> = Vec::new();
@@ -85,14 +87,23 @@ impl DrivingCycle {
         for k in 0..rows.len() {
             let mut vk = rows[k].1;
             if vk <= 0.0 {
-                vk = rows[k + 1..].iter().map(|r| r.1).find(|&x| x > 0.0).or_else(|| rows[..k].iter().rev().map(|r| r.1).find(|&x| x > 0.0)).unwrap_or(5.0);
+                vk = rows[k + 1..]
+                    .iter()
+                    .map(|r| r.1)
+                    .find(|&x| x > 0.0)
+                    .or_else(|| rows[..k].iter().rev().map(|r| r.1).find(|&x| x > 0.0))
+                    .unwrap_or(5.0);
             }
             s_bp.push(rows[k].0);
             v.push(vk / 3.6);
             g.push(rows[k].2);
         }
         for e in extra_stops {
-            if !(e.s_m.is_finite() && e.duration_s.is_finite() && e.payload_change_kg.is_finite()) || e.s_m < 0.0 || e.s_m > length || e.duration_s < 0.0 {
+            if !(e.s_m.is_finite() && e.duration_s.is_finite() && e.payload_change_kg.is_finite())
+                || e.s_m < 0.0
+                || e.s_m > length
+                || e.duration_s < 0.0
+            {
                 return Err(SimError::BadCycle { msg: format!("extra stop {e:?} must lie in 0..={length} m with duration >= 0") });
             }
             stops.push(*e);
@@ -278,7 +289,16 @@ pub fn simulate_cycle(
                 st.dist_m = st.dist_m.max(cycle.length_m);
                 st.speed_mps = 0.0;
                 let (_, out) = step(truck, TruckState { gear: 0, ..st }, &StepInput { grade_pct: cycle.grade_at(s), ..stand_input });
-                sink(&SimSample { t_s: t, dist_m: st.dist_m, speed_mps: 0.0, target_mps: 0.0, grade_pct: cycle.grade_at(s), payload_kg: st.payload_kg, at_stop: None, out });
+                sink(&SimSample {
+                    t_s: t,
+                    dist_m: st.dist_m,
+                    speed_mps: 0.0,
+                    target_mps: 0.0,
+                    grade_pct: cycle.grade_at(s),
+                    payload_kg: st.payload_kg,
+                    at_stop: None,
+                    out,
+                });
                 break;
             }
         }
@@ -293,7 +313,16 @@ pub fn simulate_cycle(
             } else {
                 let g = cycle.grade_at(s);
                 let (ns, out) = step(truck, st, &StepInput { grade_pct: g, ..stand_input });
-                sink(&SimSample { t_s: t, dist_m: s, speed_mps: 0.0, target_mps: cycle.target_at(s), grade_pct: g, payload_kg: st.payload_kg, at_stop: Some(idx), out });
+                sink(&SimSample {
+                    t_s: t,
+                    dist_m: s,
+                    speed_mps: 0.0,
+                    target_mps: cycle.target_at(s),
+                    grade_pct: g,
+                    payload_kg: st.payload_kg,
+                    at_stop: Some(idx),
+                    out,
+                });
                 fuel_g += out.fuel_rate_gph * dt / 3600.0;
                 st = TruckState { speed_mps: 0.0, dist_m: s, ..ns };
                 standing = Some((idx, remaining - dt));
@@ -314,7 +343,16 @@ pub fn simulate_cycle(
         let g = cycle.grade_at(s);
         let inp = StepInput { dt_s: dt, grade_pct: g, accel_request_mps2: a_req, neutral: false, air_density_kgpm3: opts.air_density_kgpm3 };
         let (ns, out) = step(truck, st, &inp);
-        sink(&SimSample { t_s: t, dist_m: s, speed_mps: v, target_mps: cycle.target_at(s), grade_pct: g, payload_kg: st.payload_kg, at_stop: None, out });
+        sink(&SimSample {
+            t_s: t,
+            dist_m: s,
+            speed_mps: v,
+            target_mps: cycle.target_at(s),
+            grade_pct: g,
+            payload_kg: st.payload_kg,
+            at_stop: None,
+            out,
+        });
         fuel_g += out.fuel_rate_gph * dt / 3600.0;
         st = ns;
         t += dt;
@@ -337,7 +375,14 @@ mod tests {
 
     #[test]
     fn reaches_target_and_stops_where_the_cycle_says() {
-        let p = pts(&[(0.0, 0.0, 0.0, 2.0), (1.0, 60.0, 0.0, 0.0), (1500.0, 0.0, 0.0, 30.0), (1501.0, 40.0, 0.5, 0.0), (2000.0, 20.0, 0.0, 0.0), (3000.0, 20.0, 0.0, 0.0)]);
+        let p = pts(&[
+            (0.0, 0.0, 0.0, 2.0),
+            (1.0, 60.0, 0.0, 0.0),
+            (1500.0, 0.0, 0.0, 30.0),
+            (1501.0, 40.0, 0.5, 0.0),
+            (2000.0, 20.0, 0.0, 0.0),
+            (3000.0, 20.0, 0.0, 0.0),
+        ]);
         let extra = [CycleStop { s_m: 2500.0, duration_s: 60.0, payload_change_kg: -5000.0, tag: Some(7) }];
         let c = DrivingCycle::from_vecto(&p, 0.0, 3000.0, &extra).unwrap();
         assert_eq!(c.stops.len(), 3);
@@ -370,7 +415,14 @@ mod tests {
 
     #[test]
     fn segment_cut_and_errors() {
-        let p = pts(&[(0.0, 0.0, 0.0, 1.0), (1.0, 80.0, 1.0, 0.0), (100.0, 80.0, -1.0, 0.0), (200.0, 80.0, 2.0, 0.0), (200.0, 80.0, 3.0, 0.0), (400.0, 0.0, 0.0, 1.0)]);
+        let p = pts(&[
+            (0.0, 0.0, 0.0, 1.0),
+            (1.0, 80.0, 1.0, 0.0),
+            (100.0, 80.0, -1.0, 0.0),
+            (200.0, 80.0, 2.0, 0.0),
+            (200.0, 80.0, 3.0, 0.0),
+            (400.0, 0.0, 0.0, 1.0),
+        ]);
         let c = DrivingCycle::from_vecto(&p, 50.0, 300.0, &[]).unwrap();
         assert_eq!(c.s_m, vec![0.0, 50.0, 150.0]);
         assert_eq!(c.grade_pct, vec![1.0, -1.0, 3.0]);

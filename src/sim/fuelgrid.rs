@@ -30,12 +30,7 @@ impl GridFuelMap {
     pub fn from_points(points: &[[f64; 3]], nr: usize, nt: usize) -> GridFuelMap {
         let nr = nr.max(2);
         let nt = nt.max(2);
-        let (mut rlo, mut rhi, mut tlo, mut thi) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
+        let (mut rlo, mut rhi, mut tlo, mut thi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
         for p in points {
             rlo = rlo.min(p[0]);
             rhi = rhi.max(p[0]);
@@ -50,10 +45,7 @@ impl GridFuelMap {
         }
         let sx = rhi - rlo;
         let sy = thi - tlo;
-        let scaled: Vec<(f64, f64, f64)> = points
-            .iter()
-            .map(|p| ((p[0] - rlo) / sx, (p[1] - tlo) / sy, p[2]))
-            .collect();
+        let scaled: Vec<(f64, f64, f64)> = points.iter().map(|p| ((p[0] - rlo) / sx, (p[1] - tlo) / sy, p[2])).collect();
         let drpm = sx / (nr - 1) as f64;
         let dt = sy / (nt - 1) as f64;
         let mut g = vec![0.0; nr * nt];
@@ -64,15 +56,7 @@ impl GridFuelMap {
                 g[i * nt + j] = mls_at(&scaled, x, y).max(0.0);
             }
         }
-        GridFuelMap {
-            rpm0: rlo,
-            drpm,
-            nr,
-            t0: tlo,
-            dt,
-            nt,
-            g,
-        }
+        GridFuelMap { rpm0: rlo, drpm, nr, t0: tlo, dt, nt, g }
     }
 
     /// Fuel mass flow, g/h, at `rpm` and `torque_nm` (bilinear; clamped to the grid).
@@ -84,12 +68,7 @@ impl GridFuelMap {
         let j = (fy as usize).min(self.nt - 2);
         let (u, w) = (fx - i as f64, fy - j as f64);
         let k = i * self.nt + j;
-        let (a, b, c, d) = (
-            self.g[k],
-            self.g[k + 1],
-            self.g[k + self.nt],
-            self.g[k + self.nt + 1],
-        );
+        let (a, b, c, d) = (self.g[k], self.g[k + 1], self.g[k + self.nt], self.g[k + self.nt + 1]);
         (a * (1.0 - w) + b * w) * (1.0 - u) + (c * (1.0 - w) + d * w) * u
     }
 }
@@ -145,8 +124,7 @@ fn mls_at(pts: &[(f64, f64, f64)], x: f64, y: f64) -> f64 {
 /// Solves a 3x3 system by Cramer's rule; `None` when it is (relatively) singular.
 fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
     let det = |a: [[f64; 3]; 3]| {
-        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
             + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
     };
     let d = det(m);
@@ -180,31 +158,17 @@ mod tests {
             }
         }
         let m = GridFuelMap::from_points(&pts, 57, 71);
-        for (n, t) in [
-            (600.0, -200.0),
-            (700.0, 123.0),
-            (1555.0, 1777.0),
-            (1999.0, 3.0),
-            (2000.0, 2000.0),
-        ] {
+        for (n, t) in [(600.0, -200.0), (700.0, 123.0), (1555.0, 1777.0), (1999.0, 3.0), (2000.0, 2000.0)] {
             let got = m.fuel_gph(n, t);
-            assert!(
-                (got - f(n, t)).abs() < 1e-6 * f(n, t),
-                "{n} {t}: {got} vs {}",
-                f(n, t)
-            );
+            assert!((got - f(n, t)).abs() < 1e-6 * f(n, t), "{n} {t}: {got} vs {}", f(n, t));
         }
         // Scattered (deterministic pseudo-random positions).
         let mut sc = Vec::new();
         let mut z = 12345u64;
         for _ in 0..80 {
-            z = z
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            z = z.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             let n = 600.0 + (z >> 11) as f64 / (1u64 << 53) as f64 * 1400.0;
-            z = z
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            z = z.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             let t = (z >> 11) as f64 / (1u64 << 53) as f64 * 2000.0;
             sc.push([n, t, f(n, t)]);
         }
@@ -218,13 +182,7 @@ mod tests {
     #[test]
     fn exact_on_nodes_that_are_measured_points() {
         // A curved map: a grid node on a measured point takes its value.
-        let pts = vec![
-            [1000.0, 0.0, 3000.0],
-            [1000.0, 1000.0, 21000.0],
-            [2000.0, 0.0, 9000.0],
-            [2000.0, 1000.0, 30000.0],
-            [1500.0, 500.0, 11111.0],
-        ];
+        let pts = vec![[1000.0, 0.0, 3000.0], [1000.0, 1000.0, 21000.0], [2000.0, 0.0, 9000.0], [2000.0, 1000.0, 30000.0], [1500.0, 500.0, 11111.0]];
         let m = GridFuelMap::from_points(&pts, 3, 3);
         assert_eq!(m.fuel_gph(1500.0, 500.0), 11111.0);
         assert_eq!(m.fuel_gph(2000.0, 1000.0), 30000.0);

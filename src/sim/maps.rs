@@ -31,9 +31,7 @@ pub(crate) fn parse_numeric_csv(text: &str, what: &'static str, min_cols: usize)
         }
         let mut row = Vec::with_capacity(min_cols);
         for f in &fields[..min_cols] {
-            let v: f64 = f
-                .parse()
-                .map_err(|_| SimError::Csv { what, line: i + 1, msg: format!("`{f}` is not a number") })?;
+            let v: f64 = f.parse().map_err(|_| SimError::Csv { what, line: i + 1, msg: format!("`{f}` is not a number") })?;
             if !v.is_finite() {
                 return Err(SimError::Csv { what, line: i + 1, msg: format!("`{f}` is not finite") });
             }
@@ -152,7 +150,10 @@ impl FullLoadCurve {
         let mut c = FullLoadCurve { rpm: vec![], full_nm: vec![], drag_nm: vec![] };
         for r in rows {
             if c.rpm.last().is_some_and(|&p| r[0] <= p) {
-                return Err(SimError::BadParam { what: "full-load curve", msg: format!("speeds must increase, {} follows {:?}", r[0], c.rpm.last()) });
+                return Err(SimError::BadParam {
+                    what: "full-load curve",
+                    msg: format!("speeds must increase, {} follows {:?}", r[0], c.rpm.last()),
+                });
             }
             c.rpm.push(r[0]);
             c.full_nm.push(r[1].max(0.0));

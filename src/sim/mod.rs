@@ -18,7 +18,7 @@ pub mod vehspec;
 
 pub use driver::{CycleStop, DriveSummary, DrivingCycle, SimSample, StopRecord, simulate_cycle};
 pub use maps::{AccelLimits, FuelMap, FullLoadCurve};
-pub use vecto_files::{parse_truck, VectoTruckTexts};
+pub use vecto_files::{VectoTruckTexts, parse_truck};
 pub use vehicle::{RoadLoad, StepInput, StepOutput, TruckParams, TruckState, step};
 
 /// Errors of the simulation layer.
@@ -57,7 +57,9 @@ pub enum SimError {
         msg: String,
     },
     /// The vehicle did not finish the cycle in the allowed time (stalled on a grade?).
-    #[error("simulation did not finish: at {dist_m:.1} m of {length_m:.1} m after {t_s:.0} s (limit {limit_s:.0} s); is the truck able to climb this grade?")]
+    #[error(
+        "simulation did not finish: at {dist_m:.1} m of {length_m:.1} m after {t_s:.0} s (limit {limit_s:.0} s); is the truck able to climb this grade?"
+    )]
     NotFinished {
         /// Distance reached, m.
         dist_m: f64,

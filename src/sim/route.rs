@@ -94,9 +94,7 @@ pub const DEFAULT_TEMP_C: f64 = 15.0;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum RouteError {
     /// The grid is too short or has no spacing.
-    #[error(
-        "dOC grid has {len} points at spacing {spacing_m} m: need at least 2 points and spacing > 0"
-    )]
+    #[error("dOC grid has {len} points at spacing {spacing_m} m: need at least 2 points and spacing > 0")]
     Grid {
         /// Points.
         len: usize,
@@ -145,11 +143,7 @@ fn fill_linear(v: &[f64], default: f64) -> (Vec<f64>, usize) {
 fn bearing(a: [f64; 2], b: [f64; 2]) -> f64 {
     let dn = (b[0] - a[0]).to_radians();
     let de = (b[1] - a[1]).to_radians() * a[0].to_radians().cos();
-    if dn == 0.0 && de == 0.0 {
-        f64::NAN
-    } else {
-        de.atan2(dn)
-    }
+    if dn == 0.0 && de == 0.0 { f64::NAN } else { de.atan2(dn) }
 }
 
 impl SimRoute {
@@ -180,29 +174,17 @@ impl SimRoute {
         let g = &oc.grid;
         let n = g.len();
         if n < 2 || g.spacing_m.is_nan() || g.spacing_m <= 0.0 {
-            return Err(RouteError::Grid {
-                len: n,
-                spacing_m: g.spacing_m,
-            });
+            return Err(RouteError::Grid { len: n, spacing_m: g.spacing_m });
         }
         let mut notes = Vec::new();
-        let get = |s: GridSignal| {
-            g.get(s)
-                .map(|v| v.to_vec())
-                .unwrap_or_else(|| vec![f64::NAN; n])
-        };
+        let get = |s: GridSignal| g.get(s).map(|v| v.to_vec()).unwrap_or_else(|| vec![f64::NAN; n]);
         let (grade, filled) = fill_linear(&get(GridSignal::GradePct), 0.0);
         if filled > 0 {
             notes.push(format!("grade unknown at {filled} of {n} grid points: interpolated (0 % where none is known)"));
         }
         for (i, x) in grade.iter().enumerate() {
             if x.abs() > 40.0 {
-                return Err(RouteError::Value {
-                    field: "grade_pct",
-                    index: i,
-                    s_m: g.dist_m(i),
-                    msg: format!("{x} % is not a road grade"),
-                });
+                return Err(RouteError::Value { field: "grade_pct", index: i, s_m: g.dist_m(i), msg: format!("{x} % is not a road grade") });
             }
         }
         let (curv, _) = fill_linear(&get(GridSignal::CurvatureInvM), 0.0);
@@ -233,13 +215,7 @@ impl SimRoute {
         }
         let lat = get(GridSignal::LatitudeDeg);
         let lon = get(GridSignal::LongitudeDeg);
-        let latlon: Vec<[f64; 2]> = if lat
-            .iter()
-            .zip(&lon)
-            .filter(|(a, b)| a.is_finite() && b.is_finite())
-            .count()
-            >= 2
-        {
+        let latlon: Vec<[f64; 2]> = if lat.iter().zip(&lon).filter(|(a, b)| a.is_finite() && b.is_finite()).count() >= 2 {
             let (la, _) = fill_linear(&lat, 0.0);
             let (lo, _) = fill_linear(&lon, 0.0);
             la.into_iter().zip(lo).map(|(a, b)| [a, b]).collect()
@@ -249,15 +225,7 @@ impl SimRoute {
         let heading: Vec<f64> = if latlon.is_empty() {
             vec![f64::NAN; n]
         } else {
-            (0..n)
-                .map(|i| {
-                    if i + 1 < n {
-                        bearing(latlon[i], latlon[i + 1])
-                    } else {
-                        bearing(latlon[i - 1], latlon[i])
-                    }
-                })
-                .collect()
+            (0..n).map(|i| if i + 1 < n { bearing(latlon[i], latlon[i + 1]) } else { bearing(latlon[i - 1], latlon[i]) }).collect()
         };
         let length_m = if oc.summary.distance_m.is_finite() && oc.summary.distance_m > 0.0 {
             oc.summary.distance_m.min((n - 1) as f64 * g.spacing_m)
@@ -269,29 +237,20 @@ impl SimRoute {
         let median_in = |a: f64, b: f64| -> Option<f64> {
             let i0 = ((a / g.spacing_m).max(0.0) as usize).min(n);
             let i1 = ((b / g.spacing_m).max(0.0) as usize).min(n);
-            let mut v: Vec<f64> = mass[i0..i1.max(i0)]
-                .iter()
-                .copied()
-                .filter(|x| x.is_finite() && *x > 0.0)
-                .collect();
+            let mut v: Vec<f64> = mass[i0..i1.max(i0)].iter().copied().filter(|x| x.is_finite() && *x > 0.0).collect();
             if v.is_empty() {
                 return None;
             }
             v.sort_by(f64::total_cmp);
             Some(v[v.len() / 2])
         };
-        let payload0 =
-            median_in(0.0, 2000.0_f64.min(length_m)).map(|m| (m - empty_mass_kg).max(0.0));
+        let payload0 = median_in(0.0, 2000.0_f64.min(length_m)).map(|m| (m - empty_mass_kg).max(0.0));
         let mut points = Vec::new();
         let mut last_payload = payload0;
         let mut evs: Vec<_> = oc.events.iter().filter(|e| e.dist_m.is_finite()).collect();
         evs.sort_by(|a, b| a.dist_m.total_cmp(&b.dist_m));
         for (k, e) in evs.iter().enumerate() {
-            let dur = if e.duration_s.is_finite() {
-                e.duration_s.max(0.0)
-            } else {
-                0.0
-            };
+            let dur = if e.duration_s.is_finite() { e.duration_s.max(0.0) } else { 0.0 };
             let kind = match e.kind {
                 EventKind::MissionStop => PointKind::MissionStop,
                 EventKind::RoadStop => PointKind::RoadStop,
@@ -304,24 +263,14 @@ impl SimRoute {
             let s = e.dist_m.clamp(0.0, length_m);
             let mut change = 0.0;
             if kind == PointKind::MissionStop {
-                let next = evs[k + 1..]
-                    .iter()
-                    .find(|x| x.kind == EventKind::MissionStop)
-                    .map_or(length_m, |x| x.dist_m);
-                if let (Some(before), Some(after)) =
-                    (last_payload, median_in(s + 50.0, (s + 2000.0).min(next)))
-                {
+                let next = evs[k + 1..].iter().find(|x| x.kind == EventKind::MissionStop).map_or(length_m, |x| x.dist_m);
+                if let (Some(before), Some(after)) = (last_payload, median_in(s + 50.0, (s + 2000.0).min(next))) {
                     let after = (after - empty_mass_kg).max(0.0);
                     change = after - before;
                     last_payload = Some(after);
                 }
             }
-            points.push(RoutePoint {
-                s_m: s,
-                kind,
-                duration_s: dur,
-                payload_change_kg: change,
-            });
+            points.push(RoutePoint { s_m: s, kind, duration_s: dur, payload_change_kg: change });
         }
         Ok(SimRoute {
             spacing_m: g.spacing_m,

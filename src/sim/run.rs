@@ -87,13 +87,9 @@ pub enum SimRunError {
 
 /// Reads, parses and validates one vehicle TOML; errors name the file and the field or point.
 pub fn load_vehicle(path: &Path) -> Result<Truck, SimRunError> {
-    let err = |detail: String| SimRunError::Vehicle {
-        path: path.to_path_buf(),
-        detail,
-    };
+    let err = |detail: String| SimRunError::Vehicle { path: path.to_path_buf(), detail };
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-    let spec: VehicleSpec =
-        toml::from_str(&text).map_err(|e| err(format!("invalid vehicle TOML: {e}")))?;
+    let spec: VehicleSpec = toml::from_str(&text).map_err(|e| err(format!("invalid vehicle TOML: {e}")))?;
     Truck::new(&spec).map_err(|e| err(e.to_string()))
 }
 
@@ -154,11 +150,7 @@ pub fn quantile_sorted(x: &[f64], q: f64) -> f64 {
 
 /// Distributions of every vehicle over shared bins `edges` (n_bins + 1 edges from the overall
 /// minimum to maximum; a value equal to the top edge goes into the last bin).
-pub fn distributions(
-    lines: &[RunLine],
-    vehicles: &[String],
-    cfg: &SimConfig,
-) -> (Vec<Distribution>, Vec<f64>) {
+pub fn distributions(lines: &[RunLine], vehicles: &[String], cfg: &SimConfig) -> (Vec<Distribution>, Vec<f64>) {
     let all: Vec<f64> = lines.iter().filter_map(|l| l.l_per_100km).collect();
     let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -170,33 +162,15 @@ pub fn distributions(
     } else {
         (lo - 0.5, hi + 0.5)
     };
-    let edges: Vec<f64> = (0..=nb)
-        .map(|k| lo + (hi - lo) * k as f64 / nb as f64)
-        .collect();
+    let edges: Vec<f64> = (0..=nb).map(|k| lo + (hi - lo) * k as f64 / nb as f64).collect();
     let mut out = Vec::new();
     for v in vehicles {
-        let mut x: Vec<f64> = lines
-            .iter()
-            .filter(|l| &l.vehicle == v)
-            .filter_map(|l| l.l_per_100km)
-            .collect();
-        let co2: Vec<f64> = lines
-            .iter()
-            .filter(|l| &l.vehicle == v)
-            .filter_map(|l| l.kg_co2)
-            .collect();
+        let mut x: Vec<f64> = lines.iter().filter(|l| &l.vehicle == v).filter_map(|l| l.l_per_100km).collect();
+        let co2: Vec<f64> = lines.iter().filter(|l| &l.vehicle == v).filter_map(|l| l.kg_co2).collect();
         x.sort_by(f64::total_cmp);
         let n = x.len();
-        let mean = if n > 0 {
-            x.iter().sum::<f64>() / n as f64
-        } else {
-            f64::NAN
-        };
-        let sd = if n > 1 {
-            (x.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-        } else {
-            f64::NAN
-        };
+        let mean = if n > 0 { x.iter().sum::<f64>() / n as f64 } else { f64::NAN };
+        let sd = if n > 1 { (x.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt() } else { f64::NAN };
         let mut hist = vec![0usize; nb];
         for a in &x {
             let k = (((a - lo) / (hi - lo)) * nb as f64).floor() as usize;
@@ -207,16 +181,8 @@ pub fn distributions(
             n,
             mean_l_per_100km: mean,
             sd_l_per_100km: sd,
-            quantiles_l_per_100km: cfg
-                .quantiles
-                .iter()
-                .map(|&q| (q, quantile_sorted(&x, q)))
-                .collect(),
-            mean_kg_co2: if co2.is_empty() {
-                f64::NAN
-            } else {
-                co2.iter().sum::<f64>() / co2.len() as f64
-            },
+            quantiles_l_per_100km: cfg.quantiles.iter().map(|&q| (q, quantile_sorted(&x, q))).collect(),
+            mean_kg_co2: if co2.is_empty() { f64::NAN } else { co2.iter().sum::<f64>() / co2.len() as f64 },
             histogram: hist,
         });
     }
@@ -226,56 +192,23 @@ pub fn distributions(
 /// The trace quantities written per run: one topic per group, its values in the order of the
 /// names (Rerun plots a multi-value `Float64MultiArray` as one panel with a line per value
 /// `[0]`, `[1]`, ...; it opens at most 8 time-series panels by default, so there are 8 groups).
-type Group = (
-    &'static str,
-    &'static [&'static str],
-    fn(&super::docsim::TraceRow) -> Vec<f64>,
-);
+type Group = (&'static str, &'static [&'static str], fn(&super::docsim::TraceRow) -> Vec<f64>);
 /// The groups, in topic order (`/sim/<name>`).
 pub const GROUPS: [Group; 8] = [
-    ("speed_mps", &["speed_mps", "desired_speed_mps"], |r| {
-        vec![r.v_mps, r.v_des_mps]
-    }),
-    (
-        "limit",
-        &["desired_speed_limit_code", "power_limited"],
-        |r| vec![f64::from(r.limit), f64::from(r.power_limited)],
-    ),
+    ("speed_mps", &["speed_mps", "desired_speed_mps"], |r| vec![r.v_mps, r.v_des_mps]),
+    ("limit", &["desired_speed_limit_code", "power_limited"], |r| vec![f64::from(r.limit), f64::from(r.power_limited)]),
     ("gear", &["gear"], |r| vec![f64::from(r.gear)]),
-    ("engine_speed_rpm", &["engine_speed_rpm"], |r| {
-        vec![r.engine_rpm]
-    }),
-    ("engine_torque_nm", &["engine_torque_nm"], |r| {
-        vec![r.engine_nm]
-    }),
-    (
-        "power_w",
-        &["grade_w", "roll_w", "air_w", "inertia_w", "brake_w"],
-        |r| {
-            vec![
-                r.p_grade_w,
-                r.p_roll_w,
-                r.p_air_w,
-                r.p_inertia_w,
-                r.p_brake_w,
-            ]
-        },
-    ),
+    ("engine_speed_rpm", &["engine_speed_rpm"], |r| vec![r.engine_rpm]),
+    ("engine_torque_nm", &["engine_torque_nm"], |r| vec![r.engine_nm]),
+    ("power_w", &["grade_w", "roll_w", "air_w", "inertia_w", "brake_w"], |r| vec![r.p_grade_w, r.p_roll_w, r.p_air_w, r.p_inertia_w, r.p_brake_w]),
     ("fuel_l", &["fuel_rate_lph", "fuel_cumulative_l"], |r| {
         let l = |g: f64| g / 1000.0 / super::vehicle::DIESEL_DENSITY_KG_PER_L;
         vec![l(r.fuel_gph), l(r.fuel_cum_g)]
     }),
-    ("route", &["distance_km", "payload_t", "grade_pct"], |r| {
-        vec![r.s_m / 1000.0, r.payload_kg / 1000.0, r.grade_pct]
-    }),
+    ("route", &["distance_km", "payload_t", "grade_pct"], |r| vec![r.s_m / 1000.0, r.payload_kg / 1000.0, r.grade_pct]),
 ];
 
-fn summary_metadata(
-    doc: &Path,
-    truck: &Truck,
-    res: &SimResult,
-    notes: &[String],
-) -> BTreeMap<String, String> {
+fn summary_metadata(doc: &Path, truck: &Truck, res: &SimResult, notes: &[String]) -> BTreeMap<String, String> {
     let s = &res.summary;
     let e = &s.energy;
     let mut m = BTreeMap::new();
@@ -286,10 +219,7 @@ fn summary_metadata(
     put("vehicle", truck.spec.name.clone());
     put("l_per_100km", format!("{}", s.l_per_100km));
     put("kg_co2", format!("{}", s.kg_co2));
-    put(
-        "co2_kg_per_kg_fuel",
-        format!("{}", super::docsim::CO2_KG_PER_KG_DIESEL),
-    );
+    put("co2_kg_per_kg_fuel", format!("{}", super::docsim::CO2_KG_PER_KG_DIESEL));
     put("fuel_l", format!("{}", s.fuel_l));
     put("trip_time_s", format!("{}", s.trip_time_s));
     put("standing_s", format!("{}", s.standing_s));
@@ -316,21 +246,11 @@ fn summary_metadata(
         put(&format!("energy_{k}_mj"), format!("{}", v / 1e6));
     }
     put("energy_balance_residual_j", format!("{}", e.residual_j()));
-    let legend: Vec<String> = [
-        Limit::Legal,
-        Limit::Curve,
-        Limit::Traffic,
-        Limit::Event,
-        Limit::Stop,
-        Limit::Preview,
-    ]
-    .iter()
-    .map(|l| format!("{}={}", *l as u8, l.name()))
-    .collect();
-    put(
-        "desired_speed_limit_codes",
-        format!("{}, 6=standing", legend.join(", ")),
-    );
+    let legend: Vec<String> = [Limit::Legal, Limit::Curve, Limit::Traffic, Limit::Event, Limit::Stop, Limit::Preview]
+        .iter()
+        .map(|l| format!("{}={}", *l as u8, l.name()))
+        .collect();
+    put("desired_speed_limit_codes", format!("{}, 6=standing", legend.join(", ")));
     for (name, fields, _) in GROUPS.iter() {
         put(&format!("topic./sim/{name}"), fields.join(","));
     }
@@ -352,11 +272,7 @@ fn write_run_mcap(
     for (name, _, _) in GROUPS.iter() {
         chans.push(out.ros2_channel(&format!("/sim/{name}"), "std_msgs/msg/Float64MultiArray")?);
     }
-    let pos = if route.latlon.is_empty() {
-        None
-    } else {
-        Some(out.ros2_channel("/sim/position", "sensor_msgs/msg/NavSatFix")?)
-    };
+    let pos = if route.latlon.is_empty() { None } else { Some(out.ros2_channel("/sim/position", "sensor_msgs/msg/NavSatFix")?) };
     let log = out.ros2_channel("/sim/log", "rcl_interfaces/msg/Log")?;
     let t0 = oc.summary.start_ns;
     for r in &res.trace {
@@ -373,14 +289,7 @@ fn write_run_mcap(
                 route.latlon[i][0] + (route.latlon[j][0] - route.latlon[i][0]) * w,
                 route.latlon[i][1] + (route.latlon[j][1] - route.latlon[i][1]) * w,
             );
-            let fix = GnssFix {
-                t_ns,
-                lat_deg: la,
-                lon_deg: lo,
-                alt_m: f64::NAN,
-                valid: true,
-                horiz_std_m: f64::NAN,
-            };
+            let fix = GnssFix { t_ns, lat_deg: la, lon_deg: lo, alt_m: f64::NAN, valid: true, horiz_std_m: f64::NAN };
             out.write(p, t_ns, &ros2::encode_nav_sat_fix(&fix, "sim"))?;
         }
     }
@@ -395,21 +304,14 @@ fn write_run_mcap(
         s.distance_m / 1000.0,
         s.trip_time_s
     );
-    out.write(
-        log,
-        end,
-        &ros2::encode_log(end, LogLevel::Info, "opcycle.sim", &line),
-    )?;
+    out.write(log, end, &ros2::encode_log(end, LogLevel::Info, "opcycle.sim", &line))?;
     out.metadata("opcycle.sim", summary_metadata(doc, truck, res, notes))?;
     out.finish()?;
     Ok(())
 }
 
 fn stem(p: &Path) -> String {
-    let n = p
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let n = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     n.strip_suffix(".oc.mcap").map(str::to_string).unwrap_or(n)
 }
 
@@ -419,60 +321,28 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
     if let Some(p) = args.payload_kg
         && !(p.is_finite() && p >= 0.0)
     {
-        return Err(SimRunError::Argument(format!(
-            "--payload-kg {p}: must be >= 0"
-        )));
+        return Err(SimRunError::Argument(format!("--payload-kg {p}: must be >= 0")));
     }
-    let trucks: Vec<Truck> = args
-        .vehicle
-        .iter()
-        .map(|p| load_vehicle(p))
-        .collect::<Result<_, _>>()?;
+    let trucks: Vec<Truck> = args.vehicle.iter().map(|p| load_vehicle(p)).collect::<Result<_, _>>()?;
     let mut names: Vec<String> = trucks.iter().map(|t| t.spec.name.clone()).collect();
     {
         let mut sorted = names.clone();
         sorted.sort();
         if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
-            return Err(SimRunError::Argument(format!(
-                "two vehicle files are named {:?}: names must differ",
-                w[0]
-            )));
+            return Err(SimRunError::Argument(format!("two vehicle files are named {:?}: names must differ", w[0])));
         }
     }
-    if let (Some(p), Some(t)) = (
-        args.payload_kg,
-        trucks.iter().find(|t| {
-            args.payload_kg
-                .is_some_and(|p| p > t.spec.mass.max_payload_kg() + 1e-6)
-        }),
-    ) {
-        return Err(SimRunError::Argument(format!(
-            "--payload-kg {p} exceeds {}'s largest payload {} kg",
-            t.spec.name,
-            t.spec.mass.max_payload_kg()
-        )));
+    if let (Some(p), Some(t)) = (args.payload_kg, trucks.iter().find(|t| args.payload_kg.is_some_and(|p| p > t.spec.mass.max_payload_kg() + 1e-6))) {
+        return Err(SimRunError::Argument(format!("--payload-kg {p} exceeds {}'s largest payload {} kg", t.spec.name, t.spec.mass.max_payload_kg())));
     }
-    let found =
-        crate::io::inputs::discover(&args.inputs, ".oc.mcap").map_err(|e| SimRunError::Input {
-            path: args.inputs.first().cloned().unwrap_or_default(),
-            detail: e.to_string(),
-        })?;
+    let found = crate::io::inputs::discover(&args.inputs, ".oc.mcap")
+        .map_err(|e| SimRunError::Input { path: args.inputs.first().cloned().unwrap_or_default(), detail: e.to_string() })?;
     let docs: Vec<PathBuf> = found.into_iter().map(|(p, _)| p).collect();
     if docs.is_empty() {
-        return Err(SimRunError::Input {
-            path: args.inputs.first().cloned().unwrap_or_default(),
-            detail: "no *.oc.mcap files".into(),
-        });
+        return Err(SimRunError::Input { path: args.inputs.first().cloned().unwrap_or_default(), detail: "no *.oc.mcap files".into() });
     }
-    let read: Vec<Result<MissionOc, String>> = docs
-        .par_iter()
-        .map(|p| contract::read_mission(p).map_err(|e| e.to_string()))
-        .collect();
-    let opts = SimOptions {
-        dt_s: cfg.dt_s,
-        payload_kg: args.payload_kg,
-        profile_step_m: cfg.profile_step_m,
-    };
+    let read: Vec<Result<MissionOc, String>> = docs.par_iter().map(|p| contract::read_mission(p).map_err(|e| e.to_string())).collect();
+    let opts = SimOptions { dt_s: cfg.dt_s, payload_kg: args.payload_kg, profile_step_m: cfg.profile_step_m };
     // Run MCAP names: <vehicle>/<stem>.sim.mcap; a repeated stem (two folders) gets its index.
     let mut seen: BTreeMap<String, usize> = BTreeMap::new();
     let stems: Vec<String> = docs
@@ -485,9 +355,7 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
             if *c > 1 { format!("{s}.{k}") } else { s }
         })
         .collect();
-    let jobs: Vec<(usize, usize)> = (0..docs.len())
-        .flat_map(|d| (0..trucks.len()).map(move |v| (d, v)))
-        .collect();
+    let jobs: Vec<(usize, usize)> = (0..docs.len()).flat_map(|d| (0..trucks.len()).map(move |v| (d, v))).collect();
     let lines: Vec<RunLine> = jobs
         .par_iter()
         .map(|&(d, v)| {
@@ -529,10 +397,7 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
                     line.distance_km = Some(s.distance_m / 1000.0);
                     line.summary = Some(s.clone());
                     if cfg.write_run_mcap {
-                        let dest = args
-                            .out
-                            .join(&truck.spec.name)
-                            .join(format!("{}.sim.mcap", stems[d]));
+                        let dest = args.out.join(&truck.spec.name).join(format!("{}.sim.mcap", stems[d]));
                         match write_run_mcap(&dest, doc, oc, &route, truck, &res, &route.notes) {
                             Ok(()) => line.mcap = Some(dest.display().to_string()),
                             Err(e) => line.error = Some(format!("{}: {e}", dest.display())),
@@ -563,10 +428,7 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
     let (dists, edges) = distributions(&lines, &names, cfg);
     write_tables(&args.out, &dists, &edges, cfg)?;
     let dm = args.out.join("fuel-distribution.mcap");
-    write_distribution_mcap(&dm, &lines, &dists, &edges).map_err(|e| SimRunError::Write {
-        path: dm.clone(),
-        detail: e.to_string(),
-    })?;
+    write_distribution_mcap(&dm, &lines, &dists, &edges).map_err(|e| SimRunError::Write { path: dm.clone(), detail: e.to_string() })?;
     let report = serde_json::json!({
         "co2_kg_per_kg_fuel": super::docsim::CO2_KG_PER_KG_DIESEL,
         "diesel_density_kg_per_l": super::vehicle::DIESEL_DENSITY_KG_PER_L,
@@ -577,125 +439,58 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
         "runs": lines,
     });
     let rp = args.out.join("sim-report.json");
-    crate::io::atomic::write_json(&rp, &report).map_err(|e| SimRunError::Write {
-        path: rp.clone(),
-        detail: e.to_string(),
-    })?;
+    crate::io::atomic::write_json(&rp, &report).map_err(|e| SimRunError::Write { path: rp.clone(), detail: e.to_string() })?;
     for d in &dists {
-        println!(
-            "{}: {} runs, mean {:.2} l/100km, sd {:.2}",
-            d.vehicle, d.n, d.mean_l_per_100km, d.sd_l_per_100km
-        );
+        println!("{}: {} runs, mean {:.2} l/100km, sd {:.2}", d.vehicle, d.n, d.mean_l_per_100km, d.sd_l_per_100km);
     }
     println!("wrote {}", rp.display());
-    Ok(Outcome::from_all_ok(
-        lines.iter().all(|l| l.error.is_none()),
-    ))
+    Ok(Outcome::from_all_ok(lines.iter().all(|l| l.error.is_none())))
 }
 
 /// `fuel-distribution.mcap`: per vehicle a topic `/sim/fuel_l_per_100km/<vehicle>` with one message
 /// per successful run (log time = the run's index in `sim-report.json`, in seconds, so Rerun plots
 /// the runs side by side) and a metadata record `opcycle.sim.distribution.<vehicle>` with the
 /// statistics, the shared bin edges and the counts.
-fn write_distribution_mcap(
-    dest: &Path,
-    lines: &[RunLine],
-    dists: &[Distribution],
-    edges: &[f64],
-) -> Result<(), McapIoError> {
+fn write_distribution_mcap(dest: &Path, lines: &[RunLine], dists: &[Distribution], edges: &[f64]) -> Result<(), McapIoError> {
     let mut out = OutMcap::create(dest, OutOptions::default())?;
     let join = |v: &mut dyn Iterator<Item = String>| v.collect::<Vec<_>>().join(",");
     for d in dists {
-        let c = out.ros2_channel(
-            &format!("/sim/fuel_l_per_100km/{}", d.vehicle),
-            "std_msgs/msg/Float64MultiArray",
-        )?;
-        for (k, l) in lines
-            .iter()
-            .enumerate()
-            .filter(|(_, l)| l.vehicle == d.vehicle)
-        {
+        let c = out.ros2_channel(&format!("/sim/fuel_l_per_100km/{}", d.vehicle), "std_msgs/msg/Float64MultiArray")?;
+        for (k, l) in lines.iter().enumerate().filter(|(_, l)| l.vehicle == d.vehicle) {
             if let Some(f) = l.l_per_100km {
                 out.write(c, k as u64 * 1_000_000_000, &ros2::encode_f64_array(&[f]))?;
             }
         }
         let mut m = BTreeMap::new();
         m.insert("n".to_string(), d.n.to_string());
-        m.insert(
-            "mean_l_per_100km".to_string(),
-            format!("{}", d.mean_l_per_100km),
-        );
-        m.insert(
-            "sd_l_per_100km".to_string(),
-            format!("{}", d.sd_l_per_100km),
-        );
+        m.insert("mean_l_per_100km".to_string(), format!("{}", d.mean_l_per_100km));
+        m.insert("sd_l_per_100km".to_string(), format!("{}", d.sd_l_per_100km));
         m.insert("mean_kg_co2".to_string(), format!("{}", d.mean_kg_co2));
         for (q, v) in &d.quantiles_l_per_100km {
-            m.insert(
-                format!("q{:02}_l_per_100km", (q * 100.0).round() as i64),
-                format!("{v}"),
-            );
+            m.insert(format!("q{:02}_l_per_100km", (q * 100.0).round() as i64), format!("{v}"));
         }
-        m.insert(
-            "histogram_edges_l_per_100km".to_string(),
-            join(&mut edges.iter().map(|e| format!("{e}"))),
-        );
-        m.insert(
-            "histogram_counts".to_string(),
-            join(&mut d.histogram.iter().map(|c| c.to_string())),
-        );
+        m.insert("histogram_edges_l_per_100km".to_string(), join(&mut edges.iter().map(|e| format!("{e}"))));
+        m.insert("histogram_counts".to_string(), join(&mut d.histogram.iter().map(|c| c.to_string())));
         out.metadata(&format!("opcycle.sim.distribution.{}", d.vehicle), m)?;
     }
     out.finish()?;
     Ok(())
 }
 
-fn write_tables(
-    out: &Path,
-    dists: &[Distribution],
-    edges: &[f64],
-    cfg: &SimConfig,
-) -> Result<(), SimRunError> {
-    let werr = |p: &Path, e: String| SimRunError::Write {
-        path: p.to_path_buf(),
-        detail: e,
-    };
+fn write_tables(out: &Path, dists: &[Distribution], edges: &[f64], cfg: &SimConfig) -> Result<(), SimRunError> {
+    let werr = |p: &Path, e: String| SimRunError::Write { path: p.to_path_buf(), detail: e };
     let opt = |x: f64| if x.is_finite() { Some(x) } else { None };
     let mut cols = vec![
-        Column::new(
-            "vehicle".into(),
-            dists.iter().map(|d| d.vehicle.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "n".into(),
-            dists.iter().map(|d| d.n as u64).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "mean_l_per_100km".into(),
-            dists
-                .iter()
-                .map(|d| opt(d.mean_l_per_100km))
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "sd_l_per_100km".into(),
-            dists
-                .iter()
-                .map(|d| opt(d.sd_l_per_100km))
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "mean_kg_co2".into(),
-            dists.iter().map(|d| opt(d.mean_kg_co2)).collect::<Vec<_>>(),
-        ),
+        Column::new("vehicle".into(), dists.iter().map(|d| d.vehicle.clone()).collect::<Vec<_>>()),
+        Column::new("n".into(), dists.iter().map(|d| d.n as u64).collect::<Vec<_>>()),
+        Column::new("mean_l_per_100km".into(), dists.iter().map(|d| opt(d.mean_l_per_100km)).collect::<Vec<_>>()),
+        Column::new("sd_l_per_100km".into(), dists.iter().map(|d| opt(d.sd_l_per_100km)).collect::<Vec<_>>()),
+        Column::new("mean_kg_co2".into(), dists.iter().map(|d| opt(d.mean_kg_co2)).collect::<Vec<_>>()),
     ];
     for (k, q) in cfg.quantiles.iter().enumerate() {
         cols.push(Column::new(
             format!("q{:02}_l_per_100km", (q * 100.0).round() as i64).into(),
-            dists
-                .iter()
-                .map(|d| opt(d.quantiles_l_per_100km[k].1))
-                .collect::<Vec<_>>(),
+            dists.iter().map(|d| opt(d.quantiles_l_per_100km[k].1)).collect::<Vec<_>>(),
         ));
     }
     let mut hv = Vec::new();
@@ -717,20 +512,12 @@ fn write_tables(
     for (base, cols) in [("fuel-summary", cols), ("fuel-histogram", hcols)] {
         let mut df = DataFrame::new_infer_height(cols).map_err(|e| werr(out, e.to_string()))?;
         let pq = out.join(format!("{base}.parquet"));
-        crate::io::atomic::write_atomic(&pq, |f| {
-            ParquetWriter::new(f)
-                .finish(&mut df)
-                .map(|_| ())
-                .map_err(std::io::Error::other)
-        })
-        .map_err(|e| werr(&pq, e.to_string()))?;
+        crate::io::atomic::write_atomic(&pq, |f| ParquetWriter::new(f).finish(&mut df).map(|_| ()).map_err(std::io::Error::other))
+            .map_err(|e| werr(&pq, e.to_string()))?;
         let csv = out.join(format!("{base}.csv"));
         crate::io::atomic::write_atomic(&csv, |f| {
             let mut w = std::io::BufWriter::new(f);
-            CsvWriter::new(&mut w)
-                .include_header(true)
-                .finish(&mut df)
-                .map_err(std::io::Error::other)
+            CsvWriter::new(&mut w).include_header(true).finish(&mut df).map_err(std::io::Error::other)
         })
         .map_err(|e| werr(&csv, e.to_string()))?;
     }

@@ -10,9 +10,7 @@
 
 use super::SimError;
 use super::maps::parse_numeric_csv;
-use super::vehspec::{
-    AxleSpec, DriverSpec, EngineSpec, GearboxSpec, LossyRatio, MassSpec, RetarderSpec, VehicleSpec,
-};
+use super::vehspec::{AxleSpec, DriverSpec, EngineSpec, GearboxSpec, LossyRatio, MassSpec, RetarderSpec, VehicleSpec};
 use serde_json::Value;
 
 /// Driver parameters shared by every shipped vehicle (sources in the field docs of [`DriverSpec`]):
@@ -20,21 +18,12 @@ use serde_json::Value;
 ///   rollover threshold of a loaded semi-trailer); no number is given in the thesis;
 /// - speed bump 15 km/h, give way 20 km/h, congested-stream floor 5 km/h: assumptions.
 pub fn default_driver(vacc: &[[f64; 3]]) -> DriverSpec {
-    DriverSpec {
-        vacc: vacc.to_vec(),
-        lateral_accel_mps2: 2.0,
-        speed_bump_kmh: 15.0,
-        give_way_kmh: 20.0,
-        min_traffic_kmh: 5.0,
-    }
+    DriverSpec { vacc: vacc.to_vec(), lateral_accel_mps2: 2.0, speed_bump_kmh: 15.0, give_way_kmh: 20.0, min_traffic_kmh: 5.0 }
 }
 
 /// Parses a `.vacc` text into rows `[km/h, acc, dec]`.
 pub fn parse_vacc(text: &str) -> Result<Vec<[f64; 3]>, SimError> {
-    Ok(parse_numeric_csv(text, "acceleration limits (.vacc)", 3)?
-        .into_iter()
-        .map(|r| [r[0], r[1], r[2]])
-        .collect())
+    Ok(parse_numeric_csv(text, "acceleration limits (.vacc)", 3)?.into_iter().map(|r| [r[0], r[1], r[2]]).collect())
 }
 
 /// Fits a `.vtlm` loss map (see the module doc). Returns the loss model and its RMS error, Nm.
@@ -57,32 +46,15 @@ pub fn fit_loss_map(vtlm: &str, ratio: f64, t_max_nm: f64) -> Result<(LossyRatio
         }
         pts.push((phi, l));
     }
-    let c = solve3(s, r).ok_or(SimError::BadParam {
-        what: ".vtlm",
-        msg: "too few distinct rows to fit a loss model".into(),
-    })?;
-    let rms = (pts
-        .iter()
-        .map(|(p, l)| (c[0] + c[1] * p[1] + c[2] * p[2] - l).powi(2))
-        .sum::<f64>()
-        / pts.len().max(1) as f64)
-        .sqrt();
+    let c = solve3(s, r).ok_or(SimError::BadParam { what: ".vtlm", msg: "too few distinct rows to fit a loss model".into() })?;
+    let rms = (pts.iter().map(|(p, l)| (c[0] + c[1] * p[1] + c[2] * p[2] - l).powi(2)).sum::<f64>() / pts.len().max(1) as f64).sqrt();
     let r6 = |x: f64| (x * 1e6).round() / 1e6;
-    Ok((
-        LossyRatio {
-            ratio,
-            loss_const_nm: r6(c[0]),
-            loss_per_krpm_nm: r6(c[1]),
-            loss_frac: r6(c[2]).max(0.0),
-        },
-        rms,
-    ))
+    Ok((LossyRatio { ratio, loss_const_nm: r6(c[0]), loss_per_krpm_nm: r6(c[1]), loss_frac: r6(c[2]).max(0.0) }, rms))
 }
 
 fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
     let det = |a: [[f64; 3]; 3]| {
-        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
             + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
     };
     let d = det(m);
@@ -102,28 +74,16 @@ fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
 
 fn json(text: &str, what: &'static str) -> Result<Value, SimError> {
     let t = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let v: Value = serde_json::from_str(t).map_err(|e| SimError::Json {
-        what,
-        msg: e.to_string(),
-    })?;
-    v.get("Body").cloned().ok_or(SimError::Json {
-        what,
-        msg: "no `Body` object".into(),
-    })
+    let v: Value = serde_json::from_str(t).map_err(|e| SimError::Json { what, msg: e.to_string() })?;
+    v.get("Body").cloned().ok_or(SimError::Json { what, msg: "no `Body` object".into() })
 }
 
 fn num(v: &Value, key: &str, what: &'static str) -> Result<f64, SimError> {
-    let x = v.get(key).ok_or_else(|| SimError::Json {
-        what,
-        msg: format!("missing `{key}`"),
-    })?;
+    let x = v.get(key).ok_or_else(|| SimError::Json { what, msg: format!("missing `{key}`") })?;
     x.as_f64()
         .or_else(|| x.as_str().and_then(|s| s.trim().parse().ok()))
         .filter(|x: &f64| x.is_finite())
-        .ok_or_else(|| SimError::Json {
-            what,
-            msg: format!("`{key}` is not a number"),
-        })
+        .ok_or_else(|| SimError::Json { what, msg: format!("`{key}` is not a number") })
 }
 
 /// Texts of a VECTO vehicle plus the choices the files leave open.
@@ -178,17 +138,11 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
     let veh = json(b.vveh, ".vveh")?;
     let gbx = json(b.vgbx, ".vgbx")?;
     let eng = json(b.veng, ".veng")?;
-    let fld: Vec<[f64; 3]> = parse_numeric_csv(b.vfld, "full-load curve (.vfld)", 3)?
-        .into_iter()
-        .map(|r| [r[0], r[1].max(0.0), -r[2].abs()])
-        .collect();
-    let map: Vec<[f64; 3]> = parse_numeric_csv(b.vmap, "fuel map (.vmap)", 3)?
-        .into_iter()
-        .map(|r| [r[0], r[1], r[2]])
-        .collect();
+    let fld: Vec<[f64; 3]> =
+        parse_numeric_csv(b.vfld, "full-load curve (.vfld)", 3)?.into_iter().map(|r| [r[0], r[1].max(0.0), -r[2].abs()]).collect();
+    let map: Vec<[f64; 3]> = parse_numeric_csv(b.vmap, "fuel map (.vmap)", 3)?.into_iter().map(|r| [r[0], r[1], r[2]]).collect();
     let vacc = parse_vacc(b.vacc)?;
-    let curb =
-        num(&veh, "CurbWeight", ".vveh")? + num(&veh, "CurbWeightExtra", ".vveh").unwrap_or(0.0);
+    let curb = num(&veh, "CurbWeight", ".vveh")? + num(&veh, "CurbWeightExtra", ".vveh").unwrap_or(0.0);
     let max_gross = match b.max_gross_override_kg {
         Some(m) => m,
         None => num(&veh, "MassMax", ".vveh")? * 1000.0,
@@ -203,42 +157,25 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
         .get("AxleConfig")
         .and_then(|a| a.get("Axles"))
         .and_then(Value::as_array)
-        .ok_or(SimError::Json {
-            what: ".vveh",
-            msg: "no `AxleConfig.Axles`".into(),
-        })?;
+        .ok_or(SimError::Json { what: ".vveh", msg: "no `AxleConfig.Axles`".into() })?;
     let mut specs = Vec::new();
     let mut crr_sum = 0.0;
     for (i, a) in axles.iter().enumerate() {
         let crr = num(a, "RRCISO", ".vveh axle")?;
         crr_sum += crr;
         let twin = a.get("TwinTyres").and_then(Value::as_bool).unwrap_or(false);
-        let share = *b.load_shares.get(i).ok_or(SimError::BadParam {
-            what: "load_shares",
-            msg: format!("no share for axle {i}"),
-        })?;
-        specs.push(AxleSpec {
-            load_share: share,
-            crr,
-            wheel_inertia_kgm2: num(a, "Inertia", ".vveh axle")? * if twin { 4.0 } else { 2.0 },
-        });
+        let share = *b.load_shares.get(i).ok_or(SimError::BadParam { what: "load_shares", msg: format!("no share for axle {i}") })?;
+        specs.push(AxleSpec { load_share: share, crr, wheel_inertia_kgm2: num(a, "Inertia", ".vveh axle")? * if twin { 4.0 } else { 2.0 } });
     }
     if b.load_shares.len() > axles.len() {
         let crr = crr_sum / axles.len() as f64;
-        specs.push(AxleSpec {
-            load_share: b.load_shares[axles.len()..].iter().sum(),
-            crr,
-            wheel_inertia_kgm2: b.trailer_inertia_kgm2,
-        });
+        specs.push(AxleSpec { load_share: b.load_shares[axles.len()..].iter().sum(), crr, wheel_inertia_kgm2: b.trailer_inertia_kgm2 });
     }
     let gears = gbx
         .get("Gears")
         .and_then(Value::as_array)
         .filter(|g| g.len() >= 2)
-        .ok_or(SimError::Json {
-            what: ".vgbx",
-            msg: "`Gears` must list the axle and gears".into(),
-        })?;
+        .ok_or(SimError::Json { what: ".vgbx", msg: "`Gears` must list the axle and gears".into() })?;
     let t_max = fld.iter().map(|r| r[1]).fold(0.0, f64::max);
     let axle_ratio = num(&gears[0], "Ratio", ".vgbx")?;
     let (axle, axle_rms) = fit_loss_map(b.axle_vtlm, axle_ratio, t_max * 16.0)?;
@@ -246,11 +183,7 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
     let mut rms_txt = format!("axle fit RMS {axle_rms:.2} Nm");
     for g in &gears[1..] {
         let ratio = num(g, "Ratio", ".vgbx gear")?;
-        let text = if (ratio - 1.0).abs() < 1e-9 {
-            b.direct_vtlm
-        } else {
-            b.indirect_vtlm
-        };
+        let text = if (ratio - 1.0).abs() < 1e-9 { b.direct_vtlm } else { b.indirect_vtlm };
         let (l, rms) = fit_loss_map(text, ratio, t_max)?;
         if gear_specs.is_empty() || (ratio - 1.0).abs() < 1e-9 {
             rms_txt.push_str(&format!(", gear ratio {ratio} fit RMS {rms:.2} Nm"));
@@ -274,21 +207,11 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
     Ok(VehicleSpec {
         name: b.name.into(),
         source,
-        mass: MassSpec {
-            curb_kg: curb,
-            body_kg: b.body_kg,
-            max_gross_kg: max_gross,
-            reference_payload_kg: b.reference_payload_kg,
-        },
+        mass: MassSpec { curb_kg: curb, body_kg: b.body_kg, max_gross_kg: max_gross, reference_payload_kg: b.reference_payload_kg },
         axles: specs,
         cd_a_m2: cda,
         wheel_radius_m: rdyn,
-        engine: EngineSpec {
-            idle_rpm: idle,
-            inertia_kgm2: num(&eng, "Inertia", ".veng")?,
-            full_load: fld,
-            fuel_map: map,
-        },
+        engine: EngineSpec { idle_rpm: idle, inertia_kgm2: num(&eng, "Inertia", ".veng")?, full_load: fld, fuel_map: map },
         gearbox: GearboxSpec {
             gears: gear_specs,
             shift_down_rpm: idle + 0.22 * (max_rpm - idle),
@@ -301,10 +224,7 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
             max_torque_nm: b.retarder_nm,
             full_from_rpm: 500.0,
             drag_loss: match b.retarder_vrlm {
-                Some(t) => parse_numeric_csv(t, "retarder loss map (.vrlm)", 2)?
-                    .into_iter()
-                    .map(|r| [r[0], r[1]])
-                    .collect(),
+                Some(t) => parse_numeric_csv(t, "retarder loss map (.vrlm)", 2)?.into_iter().map(|r| [r[0], r[1]]).collect(),
                 None => Vec::new(),
             },
         },
@@ -317,13 +237,7 @@ pub fn from_vecto(b: &VectoBuild<'_>) -> Result<VehicleSpec, SimError> {
 /// inertia): the displacement-scaling rule that keeps the map's efficiency at the same speed and the
 /// same mean effective pressure (an engine family of `k` times the displacement). `extra_mass_kg`
 /// is added to the curb mass. Used for the larger/smaller engine pair.
-pub fn scale_engine(
-    base: &VehicleSpec,
-    name: &str,
-    k: f64,
-    extra_mass_kg: f64,
-    note: &str,
-) -> VehicleSpec {
+pub fn scale_engine(base: &VehicleSpec, name: &str, k: f64, extra_mass_kg: f64, note: &str) -> VehicleSpec {
     let mut v = base.clone();
     v.name = name.into();
     v.mass.curb_kg += extra_mass_kg;
@@ -388,55 +302,27 @@ pub fn fastsim_value(yaml: &str, key: &str) -> Option<Vec<f64>> {
 /// mass 36,287 kg (80,000 lb, the US federal limit).
 pub fn from_fastsim(yaml: &str, template: &VehicleSpec) -> Result<VehicleSpec, SimError> {
     let get = |k: &str| -> Result<f64, SimError> {
-        fastsim_value(yaml, k)
-            .and_then(|v| v.first().copied())
-            .ok_or(SimError::BadParam {
-                what: "FASTSim yaml",
-                msg: format!("missing `{k}`"),
-            })
+        fastsim_value(yaml, k).and_then(|v| v.first().copied()).ok_or(SimError::BadParam { what: "FASTSim yaml", msg: format!("missing `{k}`") })
     };
     let list = |k: &str| -> Result<Vec<f64>, SimError> {
-        fastsim_value(yaml, k)
-            .filter(|v| v.len() >= 2)
-            .ok_or(SimError::BadParam {
-                what: "FASTSim yaml",
-                msg: format!("missing list `{k}`"),
-            })
+        fastsim_value(yaml, k).filter(|v| v.len() >= 2).ok_or(SimError::BadParam { what: "FASTSim yaml", msg: format!("missing list `{k}`") })
     };
     let mult = get("comp_mass_multiplier")?;
     // FASTSim's vehicle mass: glider + trans_kg x comp_mass_multiplier + fc_mass_kg + fs_mass_kg (the
     // last two already include the multiplier in the file).
-    let curb = get("glider_kg")?
-        + mult * get("trans_kg")?
-        + get("fc_mass_kg").unwrap_or(0.0)
-        + get("fs_mass_kg").unwrap_or(0.0);
+    let curb = get("glider_kg")? + mult * get("trans_kg")? + get("fc_mass_kg").unwrap_or(0.0) + get("fs_mass_kg").unwrap_or(0.0);
     let p_max = get("fc_max_kw")? * 1000.0;
     let perc = list("fc_pwr_out_perc")?;
     let eff = list("fc_eff_map")?;
     let idle = template.engine.idle_rpm;
     let w = |rpm: f64| rpm * std::f64::consts::TAU / 60.0;
     // Template full-load shape scaled so that its peak power equals p_max.
-    let p_tpl = template
-        .engine
-        .full_load
-        .iter()
-        .map(|r| r[1] * w(r[0]))
-        .fold(0.0, f64::max);
+    let p_tpl = template.engine.full_load.iter().map(|r| r[1] * w(r[0])).fold(0.0, f64::max);
     let k = p_max / p_tpl;
-    let fld: Vec<[f64; 3]> = template
-        .engine
-        .full_load
-        .iter()
-        .map(|r| [r[0], r[1] * k, r[2] * k])
-        .collect();
+    let fld: Vec<[f64; 3]> = template.engine.full_load.iter().map(|r| [r[0], r[1] * k, r[2] * k]).collect();
     let lhv = 42.7e6;
     let mut map = Vec::new();
-    let mut speeds: Vec<f64> = template
-        .engine
-        .fuel_map
-        .iter()
-        .map(|p| p[0].round())
-        .collect();
+    let mut speeds: Vec<f64> = template.engine.fuel_map.iter().map(|p| p[0].round()).collect();
     speeds.sort_by(f64::total_cmp);
     speeds.dedup();
     let t_full_max = fld.iter().map(|r| r[1]).fold(0.0, f64::max);
@@ -459,12 +345,7 @@ pub fn from_fastsim(yaml: &str, template: &VehicleSpec) -> Result<VehicleSpec, S
     let trans_eff = get("trans_eff")?;
     let mut gb = template.gearbox.clone();
     for g in &mut gb.gears {
-        *g = LossyRatio {
-            ratio: g.ratio,
-            loss_const_nm: 0.0,
-            loss_per_krpm_nm: 0.0,
-            loss_frac: 1.0 - trans_eff,
-        };
+        *g = LossyRatio { ratio: g.ratio, loss_const_nm: 0.0, loss_per_krpm_nm: 0.0, loss_frac: 1.0 - trans_eff };
     }
     Ok(VehicleSpec {
         name: "fastsim_class8_line_haul".into(),
@@ -473,43 +354,17 @@ pub fn from_fastsim(yaml: &str, template: &VehicleSpec) -> Result<VehicleSpec, S
             template.name,
             p_max / 1000.0
         ),
-        mass: MassSpec {
-            curb_kg: curb,
-            body_kg: 0.0,
-            max_gross_kg: 36_287.0,
-            reference_payload_kg: get("cargo_kg")?.min(36_287.0 - curb),
-        },
+        mass: MassSpec { curb_kg: curb, body_kg: 0.0, max_gross_kg: 36_287.0, reference_payload_kg: get("cargo_kg")?.min(36_287.0 - curb) },
         axles: vec![
-            AxleSpec {
-                load_share: 1.0 - drive,
-                crr: rr,
-                wheel_inertia_kgm2: j * (1.0 - drive),
-            },
-            AxleSpec {
-                load_share: drive,
-                crr: rr,
-                wheel_inertia_kgm2: j * drive,
-            },
+            AxleSpec { load_share: 1.0 - drive, crr: rr, wheel_inertia_kgm2: j * (1.0 - drive) },
+            AxleSpec { load_share: drive, crr: rr, wheel_inertia_kgm2: j * drive },
         ],
         cd_a_m2: get("drag_coef")? * get("frontal_area_m2")?,
         wheel_radius_m: get("wheel_radius_m")?,
-        engine: EngineSpec {
-            idle_rpm: idle,
-            inertia_kgm2: template.engine.inertia_kgm2 * k,
-            full_load: fld,
-            fuel_map: map,
-        },
+        engine: EngineSpec { idle_rpm: idle, inertia_kgm2: template.engine.inertia_kgm2 * k, full_load: fld, fuel_map: map },
         gearbox: gb,
-        axle: LossyRatio {
-            ratio: template.axle.ratio,
-            loss_const_nm: 0.0,
-            loss_per_krpm_nm: 0.0,
-            loss_frac: 0.0,
-        },
-        retarder: RetarderSpec {
-            drag_loss: Vec::new(),
-            ..template.retarder.clone()
-        },
+        axle: LossyRatio { ratio: template.axle.ratio, loss_const_nm: 0.0, loss_per_krpm_nm: 0.0, loss_frac: 0.0 },
+        retarder: RetarderSpec { drag_loss: Vec::new(), ..template.retarder.clone() },
         aux_power_w: get("aux_kw")? * 1000.0,
         driver: template.driver.clone(),
     })

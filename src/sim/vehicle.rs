@@ -77,9 +77,7 @@ impl TruckParams {
 
     /// Kinematic engine speed at `speed_mps` in `gear`, rpm (0 in neutral).
     pub fn engine_rpm_kinematic(&self, speed_mps: f64, gear: u8) -> f64 {
-        self.total_ratio(gear)
-            .map(|i| speed_mps / self.wheel_radius_m * i * 60.0 / std::f64::consts::TAU)
-            .unwrap_or(0.0)
+        self.total_ratio(gear).map(|i| speed_mps / self.wheel_radius_m * i * 60.0 / std::f64::consts::TAU).unwrap_or(0.0)
     }
 
     /// Rotating-mass factor chi_m of eq. 2.6 (zero slip) for total mass `mass_kg`, including the
@@ -244,7 +242,9 @@ pub fn step(p: &TruckParams, s: TruckState, input: &StepInput) -> (TruckState, S
     let resist = f_grade + f_air + f_roll;
     let holding = v <= 0.0 && input.accel_request_mps2 <= 0.0;
 
-    let mut gear = if input.neutral || holding { 0 } else {
+    let mut gear = if input.neutral || holding {
+        0
+    } else {
         let m_star0 = m * (1.0 + p.rot_inertia_factor(m, s.gear.max(1)));
         choose_gear(p, v, resist + m_star0 * input.accel_request_mps2, s.gear, s.since_shift_s)
     };

@@ -110,10 +110,7 @@ impl LossyRatio {
     /// Torque loss at the input, Nm, for input speed `n_in_rpm` and transmitted input torque magnitude.
     #[inline]
     pub fn loss_nm(&self, n_in_rpm: f64, t_in_abs_nm: f64) -> f64 {
-        (self.loss_const_nm
-            + self.loss_per_krpm_nm * n_in_rpm * 1e-3
-            + self.loss_frac * t_in_abs_nm)
-            .max(0.0)
+        (self.loss_const_nm + self.loss_per_krpm_nm * n_in_rpm * 1e-3 + self.loss_frac * t_in_abs_nm).max(0.0)
     }
 }
 
@@ -195,10 +192,7 @@ pub struct SpecError {
 }
 
 fn err(field: impl Into<String>, msg: impl Into<String>) -> SpecError {
-    SpecError {
-        field: field.into(),
-        msg: msg.into(),
-    }
+    SpecError { field: field.into(), msg: msg.into() }
 }
 
 fn finite_all(rows: &[[f64; 3]], name: &str) -> Result<(), SpecError> {
@@ -214,11 +208,7 @@ impl VehicleSpec {
     /// Checks ranges and that the fuel map covers the full-load curve. No I/O.
     pub fn validate(&self) -> Result<(), SpecError> {
         let m = &self.mass;
-        for (f, v) in [
-            ("mass.curb_kg", m.curb_kg),
-            ("mass.body_kg", m.body_kg),
-            ("mass.reference_payload_kg", m.reference_payload_kg),
-        ] {
+        for (f, v) in [("mass.curb_kg", m.curb_kg), ("mass.body_kg", m.body_kg), ("mass.reference_payload_kg", m.reference_payload_kg)] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(err(f, format!("{v} must be >= 0")));
             }
@@ -227,24 +217,10 @@ impl VehicleSpec {
             return Err(err("mass.curb_kg", "must be > 0"));
         }
         if m.max_gross_kg.is_nan() || m.max_gross_kg <= m.empty_kg() {
-            return Err(err(
-                "mass.max_gross_kg",
-                format!(
-                    "{} must exceed curb + body = {}",
-                    m.max_gross_kg,
-                    m.empty_kg()
-                ),
-            ));
+            return Err(err("mass.max_gross_kg", format!("{} must exceed curb + body = {}", m.max_gross_kg, m.empty_kg())));
         }
         if m.reference_payload_kg > m.max_payload_kg() + 1e-6 {
-            return Err(err(
-                "mass.reference_payload_kg",
-                format!(
-                    "{} exceeds the largest payload {}",
-                    m.reference_payload_kg,
-                    m.max_payload_kg()
-                ),
-            ));
+            return Err(err("mass.reference_payload_kg", format!("{} exceeds the largest payload {}", m.reference_payload_kg, m.max_payload_kg())));
         }
         if self.axles.is_empty() {
             return Err(err("axles", "at least one axle"));
@@ -259,29 +235,20 @@ impl VehicleSpec {
                 && a.wheel_inertia_kgm2.is_finite()
                 && a.wheel_inertia_kgm2 >= 0.0)
             {
-                return Err(err(
-                    format!("axles[{i}]"),
-                    format!("{a:?}: need load_share >= 0, 0 < crr < 0.1, wheel_inertia_kgm2 >= 0"),
-                ));
+                return Err(err(format!("axles[{i}]"), format!("{a:?}: need load_share >= 0, 0 < crr < 0.1, wheel_inertia_kgm2 >= 0")));
             }
             share += a.load_share;
         }
         if (share - 1.0).abs() > 1e-6 {
             return Err(err("axles", format!("load shares sum to {share}, not 1")));
         }
-        for (f, v) in [
-            ("cd_a_m2", self.cd_a_m2),
-            ("wheel_radius_m", self.wheel_radius_m),
-        ] {
+        for (f, v) in [("cd_a_m2", self.cd_a_m2), ("wheel_radius_m", self.wheel_radius_m)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(err(f, format!("{v} must be > 0")));
             }
         }
         if !(self.aux_power_w.is_finite() && self.aux_power_w >= 0.0) {
-            return Err(err(
-                "aux_power_w",
-                format!("{} must be >= 0", self.aux_power_w),
-            ));
+            return Err(err("aux_power_w", format!("{} must be >= 0", self.aux_power_w)));
         }
         self.validate_engine()?;
         let g = &self.gearbox;
@@ -294,10 +261,7 @@ impl VehicleSpec {
         check_ratio(&self.axle, "axle")?;
         let e = &self.engine;
         let max_rpm = e.full_load.last().map_or(0.0, |r| r[0]);
-        if !(g.shift_down_rpm >= e.idle_rpm
-            && g.shift_up_rpm > g.shift_down_rpm
-            && g.shift_up_rpm <= max_rpm)
-        {
+        if !(g.shift_down_rpm >= e.idle_rpm && g.shift_up_rpm > g.shift_down_rpm && g.shift_up_rpm <= max_rpm) {
             return Err(err(
                 "gearbox",
                 format!(
@@ -306,37 +270,19 @@ impl VehicleSpec {
                 ),
             ));
         }
-        if !(0.0..0.9).contains(&g.torque_reserve)
-            || g.min_shift_interval_s.is_nan()
-            || g.min_shift_interval_s < 0.0
-        {
-            return Err(err(
-                "gearbox",
-                "need 0 <= torque_reserve < 0.9 and min_shift_interval_s >= 0",
-            ));
+        if !(0.0..0.9).contains(&g.torque_reserve) || g.min_shift_interval_s.is_nan() || g.min_shift_interval_s < 0.0 {
+            return Err(err("gearbox", "need 0 <= torque_reserve < 0.9 and min_shift_interval_s >= 0"));
         }
         let r = &self.retarder;
-        if !(r.max_torque_nm.is_finite()
-            && r.max_torque_nm >= 0.0
-            && r.full_from_rpm.is_finite()
-            && r.full_from_rpm > 0.0)
-        {
+        if !(r.max_torque_nm.is_finite() && r.max_torque_nm >= 0.0 && r.full_from_rpm.is_finite() && r.full_from_rpm > 0.0) {
             return Err(err(
                 "retarder",
-                format!(
-                    "max_torque_nm {}, full_from_rpm {}: need max_torque_nm >= 0, full_from_rpm > 0",
-                    r.max_torque_nm, r.full_from_rpm
-                ),
+                format!("max_torque_nm {}, full_from_rpm {}: need max_torque_nm >= 0, full_from_rpm > 0", r.max_torque_nm, r.full_from_rpm),
             ));
         }
         for (i, w) in r.drag_loss.iter().enumerate() {
-            if !(w[0].is_finite() && w[1].is_finite() && w[1] >= 0.0)
-                || (i > 0 && w[0] <= r.drag_loss[i - 1][0])
-            {
-                return Err(err(
-                    format!("retarder.drag_loss[{i}]"),
-                    format!("{w:?}: speeds must increase, loss >= 0"),
-                ));
+            if !(w[0].is_finite() && w[1].is_finite() && w[1] >= 0.0) || (i > 0 && w[0] <= r.drag_loss[i - 1][0]) {
+                return Err(err(format!("retarder.drag_loss[{i}]"), format!("{w:?}: speeds must increase, loss >= 0")));
             }
         }
         let d = &self.driver;
@@ -346,10 +292,7 @@ impl VehicleSpec {
         finite_all(&d.vacc, "driver.vacc")?;
         for (i, w) in d.vacc.iter().enumerate() {
             if w[1] <= 0.0 || w[2] >= 0.0 || (i > 0 && w[0] <= d.vacc[i - 1][0]) {
-                return Err(err(
-                    format!("driver.vacc[{i}]"),
-                    format!("{w:?}: speeds must increase, acc > 0, dec < 0"),
-                ));
+                return Err(err(format!("driver.vacc[{i}]"), format!("{w:?}: speeds must increase, acc > 0, dec < 0")));
             }
         }
         for (f, v) in [
@@ -367,84 +310,46 @@ impl VehicleSpec {
 
     fn validate_engine(&self) -> Result<(), SpecError> {
         let e = &self.engine;
-        if !(e.idle_rpm.is_finite()
-            && e.idle_rpm > 0.0
-            && e.inertia_kgm2.is_finite()
-            && e.inertia_kgm2 >= 0.0)
-        {
+        if !(e.idle_rpm.is_finite() && e.idle_rpm > 0.0 && e.inertia_kgm2.is_finite() && e.inertia_kgm2 >= 0.0) {
             return Err(err("engine", "need idle_rpm > 0 and inertia_kgm2 >= 0"));
         }
         if e.full_load.len() < 2 {
-            return Err(err(
-                "engine.full_load",
-                "missing: at least two rows [rpm, full-load Nm, drag Nm]",
-            ));
+            return Err(err("engine.full_load", "missing: at least two rows [rpm, full-load Nm, drag Nm]"));
         }
         finite_all(&e.full_load, "engine.full_load")?;
         for (i, r) in e.full_load.iter().enumerate() {
             if r[1] < 0.0 || r[2] > 0.0 || (i > 0 && r[0] <= e.full_load[i - 1][0]) {
-                return Err(err(
-                    format!("engine.full_load[{i}]"),
-                    format!("{r:?}: speeds must increase, full load >= 0, drag <= 0"),
-                ));
+                return Err(err(format!("engine.full_load[{i}]"), format!("{r:?}: speeds must increase, full load >= 0, drag <= 0")));
             }
         }
         if e.full_load[0][0] > e.idle_rpm + 1e-9 {
-            return Err(err(
-                "engine.full_load[0]",
-                format!(
-                    "starts at {} rpm, above idle {} rpm",
-                    e.full_load[0][0], e.idle_rpm
-                ),
-            ));
+            return Err(err("engine.full_load[0]", format!("starts at {} rpm, above idle {} rpm", e.full_load[0][0], e.idle_rpm)));
         }
         if e.fuel_map.len() < 3 {
-            return Err(err(
-                "engine.fuel_map",
-                "missing: at least three points [rpm, Nm, g/h]",
-            ));
+            return Err(err("engine.fuel_map", "missing: at least three points [rpm, Nm, g/h]"));
         }
         finite_all(&e.fuel_map, "engine.fuel_map")?;
         for (i, p) in e.fuel_map.iter().enumerate() {
             if p[0] <= 0.0 || p[2] < 0.0 {
-                return Err(err(
-                    format!("engine.fuel_map[{i}]"),
-                    format!("{p:?}: speed must be > 0, fuel >= 0"),
-                ));
+                return Err(err(format!("engine.fuel_map[{i}]"), format!("{p:?}: speed must be > 0, fuel >= 0")));
             }
         }
         // Coverage: at every full-load point in the driving range the map must reach the full-load
         // torque (1 % or 5 Nm slack) and span its speed.
         let env = upper_envelope(&e.fuel_map);
-        let (lo, hi) = (
-            env.first().map_or(0.0, |p| p.0),
-            env.last().map_or(0.0, |p| p.0),
-        );
+        let (lo, hi) = (env.first().map_or(0.0, |p| p.0), env.last().map_or(0.0, |p| p.0));
         for (i, r) in e.full_load.iter().enumerate() {
             if r[0] < e.idle_rpm - 1e-9 {
                 continue;
             }
             if r[0] < lo - 1.0 || r[0] > hi + 1.0 {
-                return Err(err(
-                    format!("engine.full_load[{i}]"),
-                    format!(
-                        "{} rpm lies outside the fuel map's speed range {lo}..{hi} rpm",
-                        r[0]
-                    ),
-                ));
+                return Err(err(format!("engine.full_load[{i}]"), format!("{} rpm lies outside the fuel map's speed range {lo}..{hi} rpm", r[0])));
             }
-            let t_map = super::maps::interp_clamped(
-                &env.iter().map(|p| p.0).collect::<Vec<_>>(),
-                &env.iter().map(|p| p.1).collect::<Vec<_>>(),
-                r[0],
-            );
+            let t_map = super::maps::interp_clamped(&env.iter().map(|p| p.0).collect::<Vec<_>>(), &env.iter().map(|p| p.1).collect::<Vec<_>>(), r[0]);
             if t_map < r[1] - (0.01 * r[1]).max(5.0) {
                 return Err(err(
                     format!("engine.full_load[{i}]"),
-                    format!(
-                        "full-load torque {} Nm at {} rpm lies above the fuel map, which reaches {t_map:.1} Nm there",
-                        r[1], r[0]
-                    ),
+                    format!("full-load torque {} Nm at {} rpm lies above the fuel map, which reaches {t_map:.1} Nm there", r[1], r[0]),
                 ));
             }
         }
@@ -459,14 +364,7 @@ fn check_ratio(r: &LossyRatio, f: &str) -> Result<(), SpecError> {
         && r.loss_per_krpm_nm.is_finite()
         && r.loss_frac.is_finite()
         && (0.0..0.5).contains(&r.loss_frac);
-    if ok {
-        Ok(())
-    } else {
-        Err(err(
-            f,
-            format!("{r:?}: need ratio > 0, finite losses, 0 <= loss_frac < 0.5"),
-        ))
-    }
+    if ok { Ok(()) } else { Err(err(f, format!("{r:?}: need ratio > 0, finite losses, 0 <= loss_frac < 0.5"))) }
 }
 
 /// Highest torque of the fuel map per speed (speeds rounded to 1 rpm), sorted by speed.

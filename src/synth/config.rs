@@ -96,16 +96,10 @@ impl SynthConfig {
             return e("days", format!("{d} must be > 0 and at most 3660"));
         }
         if !(self.origin_lat_deg.is_finite() && self.origin_lat_deg.abs() <= 85.0) {
-            return e(
-                "origin_lat_deg",
-                format!("{} must be within +-85 deg", self.origin_lat_deg),
-            );
+            return e("origin_lat_deg", format!("{} must be within +-85 deg", self.origin_lat_deg));
         }
         if !(self.origin_lon_deg.is_finite() && self.origin_lon_deg.abs() <= 180.0) {
-            return e(
-                "origin_lon_deg",
-                format!("{} must be within +-180 deg", self.origin_lon_deg),
-            );
+            return e("origin_lon_deg", format!("{} must be within +-180 deg", self.origin_lon_deg));
         }
         if !self.origin_heading_deg.is_finite() {
             return e("origin_heading_deg", "must be finite".into());
@@ -113,43 +107,17 @@ impl SynthConfig {
         if !self.start_altitude_m.is_finite() {
             return e("start_altitude_m", "must be finite".into());
         }
-        if !(self.default_speed_kmh.is_finite()
-            && self.default_speed_kmh > 0.0
-            && self.default_speed_kmh <= 200.0)
-        {
-            return e(
-                "default_speed_kmh",
-                format!("{} must be in (0, 200]", self.default_speed_kmh),
-            );
+        if !(self.default_speed_kmh.is_finite() && self.default_speed_kmh > 0.0 && self.default_speed_kmh <= 200.0) {
+            return e("default_speed_kmh", format!("{} must be in (0, 200]", self.default_speed_kmh));
         }
-        if !(self.pressure_start_hpa.is_finite()
-            && (500.0..=1100.0).contains(&self.pressure_start_hpa))
-        {
-            return e(
-                "pressure_start_hpa",
-                format!("{} must be in [500, 1100]", self.pressure_start_hpa),
-            );
+        if !(self.pressure_start_hpa.is_finite() && (500.0..=1100.0).contains(&self.pressure_start_hpa)) {
+            return e("pressure_start_hpa", format!("{} must be in [500, 1100]", self.pressure_start_hpa));
         }
-        if !(self.roughness_length_m.is_finite()
-            && self.roughness_length_m > 0.0
-            && self.roughness_length_m < 2.0)
-        {
-            return e(
-                "roughness_length_m",
-                format!("{} must be in (0, 2) m", self.roughness_length_m),
-            );
+        if !(self.roughness_length_m.is_finite() && self.roughness_length_m > 0.0 && self.roughness_length_m < 2.0) {
+            return e("roughness_length_m", format!("{} must be in (0, 2) m", self.roughness_length_m));
         }
-        if !(self.vehicle_height_m.is_finite()
-            && self.vehicle_height_m > self.roughness_length_m
-            && self.vehicle_height_m <= 10.0)
-        {
-            return e(
-                "vehicle_height_m",
-                format!(
-                    "{} must be above roughness_length_m and at most 10 m",
-                    self.vehicle_height_m
-                ),
-            );
+        if !(self.vehicle_height_m.is_finite() && self.vehicle_height_m > self.roughness_length_m && self.vehicle_height_m <= 10.0) {
+            return e("vehicle_height_m", format!("{} must be above roughness_length_m and at most 10 m", self.vehicle_height_m));
         }
         if self.track_every == 0 {
             return e("track_every", "must be at least 1".into());
@@ -164,11 +132,7 @@ impl SynthConfig {
             distance_m: self.distance_km.map(|d| d * 1000.0),
             days: self.days,
             start_s: self.start_unix_s,
-            origin: RouteOrigin {
-                lat_deg: self.origin_lat_deg,
-                lon_deg: self.origin_lon_deg,
-                heading_deg: self.origin_heading_deg,
-            },
+            origin: RouteOrigin { lat_deg: self.origin_lat_deg, lon_deg: self.origin_lon_deg, heading_deg: self.origin_heading_deg },
             start_altitude_m: self.start_altitude_m,
             default_speed_kmh: self.default_speed_kmh,
             weather: WeatherSettings {
@@ -193,21 +157,10 @@ mod tests {
         assert!(SynthConfig::default().validate().is_ok());
         let c: SynthConfig = toml::from_str("n = 3\nseed = 7\nmirror = true\n").unwrap();
         assert_eq!((c.n, c.seed, c.mirror), (3, 7, true));
-        assert!(
-            toml::from_str::<SynthConfig>("count = 3\n")
-                .unwrap_err()
-                .to_string()
-                .contains("count")
-        );
-        let bad = SynthConfig {
-            vehicle_height_m: 0.01,
-            ..Default::default()
-        };
+        assert!(toml::from_str::<SynthConfig>("count = 3\n").unwrap_err().to_string().contains("count"));
+        let bad = SynthConfig { vehicle_height_m: 0.01, ..Default::default() };
         assert_eq!(bad.validate().unwrap_err().field, "vehicle_height_m");
-        let bad = SynthConfig {
-            distance_km: Some(f64::NAN),
-            ..Default::default()
-        };
+        let bad = SynthConfig { distance_km: Some(f64::NAN), ..Default::default() };
         assert_eq!(bad.validate().unwrap_err().field, "distance_km");
     }
 }

@@ -10,23 +10,16 @@
 //! limit across stop cells) plus the standstill times. `moving_s` is the moving part of that time.
 
 use super::SynthError;
-use super::mission::{
-    SampledMission, mirror_mission, reference_mission, sample_mission, sample_pto,
-};
+use super::mission::{SampledMission, mirror_mission, reference_mission, sample_mission, sample_pto};
 use super::road::{SampledRoad, mirror_road, sample_road};
 use super::route::{Route, RouteOrigin, integrate_route};
-use super::weather::{
-    SampledWeather, WeatherSettings, sample_traffic, sample_weather, season_and_start,
-};
+use super::weather::{SampledWeather, WeatherSettings, sample_traffic, sample_weather, season_and_start};
 use crate::models::mission::MissionSoc;
 use crate::models::road::{PointEventKind, RoadSoc};
 use crate::models::season::Season;
 use crate::models::traffic::TrafficSoc;
 use crate::models::weather::WeatherSoc;
-use crate::oc::{
-    DistanceGrid, Event, EventKind, GnssFix, GridSignal, MissionId, MissionOc, MissionSummary,
-    TimeSeries,
-};
+use crate::oc::{DistanceGrid, Event, EventKind, GnssFix, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
 
 /// A sign's standstill mark below this is a pass, not a stop, s (below any logged standstill).
 pub const MIN_STOP_S: f64 = 1.0;
@@ -150,25 +143,15 @@ fn interp(t_s: &[i64], v: &[f64], t: f64) -> f64 {
 /// The number of grid cells of a dOC and the distance it stands for.
 pub fn n_cells(inp: &SynthInputs<'_>, set: &SynthSettings) -> Result<usize, SynthError> {
     let ls = inp.road.spacing_m;
-    let d = set
-        .distance_m
-        .or_else(|| inp.reference.map(|r| r.summary.distance_m))
-        .unwrap_or(inp.road.length_m);
+    let d = set.distance_m.or_else(|| inp.reference.map(|r| r.summary.distance_m)).unwrap_or(inp.road.length_m);
     if !(d.is_finite() && d >= ls && ls > 0.0) {
-        return Err(SynthError::Usage(format!(
-            "mission distance {d} m is not at least one grid cell of {ls} m"
-        )));
+        return Err(SynthError::Usage(format!("mission distance {d} m is not at least one grid cell of {ls} m")));
     }
     Ok((d / ls).floor() as usize)
 }
 
 /// Sample dOC `index` (and its mirror when `mirror`).
-pub fn synthesize(
-    inp: &SynthInputs<'_>,
-    set: &SynthSettings,
-    index: u64,
-    mirror: bool,
-) -> Result<Vec<SynthDoc>, SynthError> {
+pub fn synthesize(inp: &SynthInputs<'_>, set: &SynthSettings, index: u64, mirror: bool) -> Result<Vec<SynthDoc>, SynthError> {
     let n = n_cells(inp, set)?;
     let ls = inp.road.spacing_m;
     let road = sample_road(inp.road, n, set.seed, index)?;
@@ -187,35 +170,17 @@ pub fn synthesize(
         None => (set.start_s, false),
     };
     let offset = inp.weather.map_or(0, |w| w.1);
-    let (season, start_s) = season_and_start(
-        inp.weather.map(|w| w.0),
-        offset,
-        base_start,
-        fixed,
-        set.seed,
-        index,
-    );
+    let (season, start_s) = season_and_start(inp.weather.map(|w| w.0), offset, base_start, fixed, set.seed, index);
     let start_alt = inp
         .reference
-        .and_then(|r| {
-            r.grid
-                .get(GridSignal::AltitudeM)
-                .and_then(|a| a.iter().copied().find(|x| x.is_finite()))
-        })
+        .and_then(|r| r.grid.get(GridSignal::AltitudeM).and_then(|a| a.iter().copied().find(|x| x.is_finite())))
         .unwrap_or(set.start_altitude_m);
-    let mut out = vec![assemble(
-        inp, set, index, false, &road, &mission, season, start_s, start_alt,
-    )?];
+    let mut out = vec![assemble(inp, set, index, false, &road, &mission, season, start_s, start_alt)?];
     if mirror {
         let r2 = mirror_road(&road);
         let m2 = mirror_mission(&mission, n as f64 * ls);
-        let end_alt = altitude(&road, start_alt)
-            .last()
-            .copied()
-            .unwrap_or(start_alt);
-        out.push(assemble(
-            inp, set, index, true, &r2, &m2, season, start_s, end_alt,
-        )?);
+        let end_alt = altitude(&road, start_alt).last().copied().unwrap_or(start_alt);
+        out.push(assemble(inp, set, index, true, &r2, &m2, season, start_s, end_alt)?);
     }
     Ok(out)
 }
@@ -260,10 +225,7 @@ fn assemble(
     let ls = road.spacing_m;
     let vdef = set.default_speed_kmh / 3.6;
     let vlim: Vec<f64> = match &road.speed_limit_mps {
-        Some(v) => v
-            .iter()
-            .map(|x| if x.is_finite() && *x > 0.0 { *x } else { vdef })
-            .collect(),
+        Some(v) => v.iter().map(|x| if x.is_finite() && *x > 0.0 { *x } else { vdef }).collect(),
         None => vec![vdef; n],
     };
     let mut target = vlim.clone();
@@ -272,11 +234,7 @@ fn assemble(
     let mut stops: Vec<Stop> = Vec::new();
     for e in &road.events {
         match (e.kind.can_stop(), e.standstill_s) {
-            (true, Some(t)) if t >= MIN_STOP_S => stops.push(Stop {
-                dist_m: e.dist_m,
-                duration_s: t,
-                kind: EventKind::RoadStop,
-            }),
+            (true, Some(t)) if t >= MIN_STOP_S => stops.push(Stop { dist_m: e.dist_m, duration_s: t, kind: EventKind::RoadStop }),
             _ => {
                 if let Some(v) = e.recommended_speed_mps.filter(|v| *v > 0.0) {
                     let k = cell(e.dist_m);
@@ -285,16 +243,8 @@ fn assemble(
             }
         }
     }
-    stops.extend(road.road_stops.iter().map(|s| Stop {
-        dist_m: s.dist_m,
-        duration_s: s.duration_s,
-        kind: EventKind::RoadStop,
-    }));
-    stops.extend(mission.stops.iter().map(|s| Stop {
-        dist_m: s.dist_m,
-        duration_s: s.duration_s,
-        kind: EventKind::MissionStop,
-    }));
+    stops.extend(road.road_stops.iter().map(|s| Stop { dist_m: s.dist_m, duration_s: s.duration_s, kind: EventKind::RoadStop }));
+    stops.extend(mission.stops.iter().map(|s| Stop { dist_m: s.dist_m, duration_s: s.duration_s, kind: EventKind::MissionStop }));
     stops.sort_by(|a, b| a.dist_m.total_cmp(&b.dist_m));
     let mut stop_time = vec![0.0; n];
     for s in &stops {
@@ -303,9 +253,7 @@ fn assemble(
         target[k] = 0.0;
     }
     // Time base.
-    let v_move: Vec<f64> = (0..n)
-        .map(|k| if target[k] > 0.0 { target[k] } else { vlim[k] })
-        .collect();
+    let v_move: Vec<f64> = (0..n).map(|k| if target[k] > 0.0 { target[k] } else { vlim[k] }).collect();
     let mut t = Vec::with_capacity(n + 1);
     let mut tt = start_s as f64;
     let mut moving = 0.0;
@@ -331,16 +279,7 @@ fn assemble(
     let mut absent = road.absent.clone();
     absent.extend(mission.absent.iter().cloned());
     let weather: Option<SampledWeather> = match (inp.weather, season) {
-        (Some((w, off)), Some(s)) => Some(sample_weather(
-            w,
-            s,
-            off,
-            start_s,
-            hours,
-            &set.weather,
-            set.seed,
-            index,
-        )?),
+        (Some((w, off)), Some(s)) => Some(sample_weather(w, s, off, start_s, hours, &set.weather, set.seed, index)?),
         (Some((w, _)), None) => {
             absent.push(format!(
                 "weather.seasons: {}",
@@ -373,11 +312,7 @@ fn assemble(
         ];
         for (name, v) in list {
             if let Some(v) = v {
-                series.push(TimeTopic {
-                    topic: format!("/weather/{name}"),
-                    t_ns: t_ns.clone(),
-                    values: v.clone(),
-                });
+                series.push(TimeTopic { topic: format!("/weather/{name}"), t_ns: t_ns.clone(), values: v.clone() });
             }
         }
     }
@@ -401,9 +336,7 @@ fn assemble(
     if !pto.is_empty() {
         series.push(TimeTopic {
             topic: "/mission/pto_power_kw".into(),
-            t_ns: (0..pto.len())
-                .map(|k| ns(start_s as f64 + k as f64))
-                .collect(),
+            t_ns: (0..pto.len()).map(|k| ns(start_s as f64 + k as f64)).collect(),
             values: pto,
         });
     }
@@ -430,16 +363,10 @@ fn assemble(
     let mut grid_extra: Vec<(String, Vec<f64>)> = Vec::new();
     if let Some(w) = &weather {
         if let Some(v) = &w.temp_c {
-            signals.push((
-                GridSignal::AmbientTempC,
-                t.iter().map(|&x| interp(&w.t_s, v, x)).collect(),
-            ));
+            signals.push((GridSignal::AmbientTempC, t.iter().map(|&x| interp(&w.t_s, v, x)).collect()));
         }
         if let Some(v) = &w.pressure_hpa {
-            signals.push((
-                GridSignal::PressureKpa,
-                t.iter().map(|&x| interp(&w.t_s, v, x) / 10.0).collect(),
-            ));
+            signals.push((GridSignal::PressureKpa, t.iter().map(|&x| interp(&w.t_s, v, x) / 10.0).collect()));
         }
         if let (Some(e), Some(nn)) = (&w.wind_east_mps, &w.wind_north_mps) {
             // Head wind: the air's velocity against the direction of travel; cross wind: from the left > 0.
@@ -493,20 +420,9 @@ fn assemble(
             PointEventKind::SpeedBump => EventKind::SpeedBump,
         };
         let (lat, lon) = at(e.dist_m);
-        events.push(Event {
-            kind,
-            start_ns: ns(time_at(e.dist_m, 0.0)),
-            duration_s: 0.0,
-            dist_m: e.dist_m,
-            lat_deg: lat,
-            lon_deg: lon,
-        });
+        events.push(Event { kind, start_ns: ns(time_at(e.dist_m, 0.0)), duration_s: 0.0, dist_m: e.dist_m, lat_deg: lat, lon_deg: lon });
     }
-    events.sort_by(|a, b| {
-        a.start_ns
-            .cmp(&b.start_ns)
-            .then(a.dist_m.total_cmp(&b.dist_m))
-    });
+    events.sort_by(|a, b| a.start_ns.cmp(&b.start_ns).then(a.dist_m.total_cmp(&b.dist_m)));
     let every = set.track_every.max(1);
     let track: Vec<GnssFix> = (0..n)
         .step_by(every)
@@ -519,24 +435,12 @@ fn assemble(
             horiz_std_m: f64::NAN,
         })
         .collect();
-    let road_stops = stops
-        .iter()
-        .filter(|s| s.kind == EventKind::RoadStop)
-        .count();
+    let road_stops = stops.iter().filter(|s| s.kind == EventKind::RoadStop).count();
     let mission_stops = stops.len() - road_stops;
     let length_m = n as f64 * ls;
-    let log = if mirror {
-        format!("{}-mirror", set.log)
-    } else {
-        set.log.clone()
-    };
+    let log = if mirror { format!("{}-mirror", set.log) } else { set.log.clone() };
     let summary = MissionSummary {
-        id: MissionId {
-            customer: set.customer.clone(),
-            vehicle: set.vehicle.clone(),
-            log,
-            index: index as usize,
-        },
+        id: MissionId { customer: set.customer.clone(), vehicle: set.vehicle.clone(), log, index: index as usize },
         start_ns: ns(start_s as f64),
         end_ns: ns(end_s),
         distance_m: length_m,
@@ -568,25 +472,10 @@ fn assemble(
     };
     let oc = MissionOc {
         summary,
-        grid: DistanceGrid {
-            spacing_m: ls,
-            t_ns: t.iter().map(|&x| ns(x)).collect(),
-            signals,
-        },
-        time: TimeSeries {
-            step_s: 1.0,
-            ..Default::default()
-        },
+        grid: DistanceGrid { spacing_m: ls, t_ns: t.iter().map(|&x| ns(x)).collect(), signals },
+        time: TimeSeries { step_s: 1.0, ..Default::default() },
         events,
         track,
     };
-    Ok(SynthDoc {
-        index,
-        mirror,
-        oc,
-        grid_extra,
-        series,
-        absent,
-        stats,
-    })
+    Ok(SynthDoc { index, mirror, oc, grid_extra, series, absent, stats })
 }

@@ -78,17 +78,8 @@ mod tests {
         // 0xe220a8397b1dcdaf, 0x6e789e6aa1b965f4 (reference implementation by S. Vigna).
         assert_eq!(splitmix64(0), 0xe220_a839_7b1d_cdaf);
         assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6e78_9e6a_a1b9_65f4);
-        assert_ne!(
-            stream_seed(1, 0, Stream::RoadType),
-            stream_seed(1, 1, Stream::RoadType)
-        );
-        assert_ne!(
-            stream_seed(1, 0, Stream::RoadType),
-            stream_seed(1, 0, Stream::SpeedSigns)
-        );
-        assert_ne!(
-            stream_seed(1, 0, Stream::RoadType),
-            stream_seed(2, 0, Stream::RoadType)
-        );
+        assert_ne!(stream_seed(1, 0, Stream::RoadType), stream_seed(1, 1, Stream::RoadType));
+        assert_ne!(stream_seed(1, 0, Stream::RoadType), stream_seed(1, 0, Stream::SpeedSigns));
+        assert_ne!(stream_seed(1, 0, Stream::RoadType), stream_seed(2, 0, Stream::RoadType));
     }
 }

@@ -31,9 +31,7 @@ use crate::models::road::markov::{StateRun, runs_to_grid, simulate_chain};
 use crate::models::road::road_type::RoadTypeSource;
 use crate::models::road::roughness::simulate_roughness;
 use crate::models::road::topography::{Topography, phi_at_spacing};
-use crate::models::road::{
-    Fit, PointEvent, PointEventKind, RoadSoc, RoadTypeSecondary, Standstill,
-};
+use crate::models::road::{Fit, PointEvent, PointEventKind, RoadSoc, RoadTypeSecondary, Standstill};
 
 /// The sampled road of one dOC, on the sOC's grid spacing.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -87,9 +85,7 @@ fn draw_weighted(w: &[f64], rng: &mut StdRng) -> usize {
             }
         }
     }
-    w.iter()
-        .rposition(|x| x.is_finite() && *x > 0.0)
-        .unwrap_or(0)
+    w.iter().rposition(|x| x.is_finite() && *x > 0.0).unwrap_or(0)
 }
 
 fn cell_range(r: &StateRun<impl Copy>, ls: f64, n: usize) -> (usize, usize) {
@@ -116,37 +112,16 @@ fn reason<T>(f: &Fit<T>) -> String {
 
 /// The topography model at spacing `ls` (phi^(L'/L_s), variance and mean kept; notes sect. 6).
 fn topography_at(t: &Topography, ls: f64) -> Ar1 {
-    let phi = if (t.spacing_m - ls).abs() <= 1e-9 * ls {
-        t.phi
-    } else {
-        phi_at_spacing(t.phi, t.spacing_m, ls)
-    };
-    Ar1 {
-        c: t.mean_pct * (1.0 - phi),
-        phi,
-        sigma2_e: t.variance_pct2 * (1.0 - phi * phi),
-        n: 0,
-    }
+    let phi = if (t.spacing_m - ls).abs() <= 1e-9 * ls { t.phi } else { phi_at_spacing(t.phi, t.spacing_m, ls) };
+    Ar1 { c: t.mean_pct * (1.0 - phi), phi, sigma2_e: t.variance_pct2 * (1.0 - phi * phi), n: 0 }
 }
 
 /// Sample the road of a dOC of `n_cells` cells from `soc` with the streams of (`seed`, `index`).
-pub fn sample_road(
-    soc: &RoadSoc,
-    n_cells: usize,
-    seed: u64,
-    index: u64,
-) -> Result<SampledRoad, SynthError> {
+pub fn sample_road(soc: &RoadSoc, n_cells: usize, seed: u64, index: u64) -> Result<SampledRoad, SynthError> {
     let ls = soc.spacing_m;
     let length_m = n_cells as f64 * ls;
-    let mut out = SampledRoad {
-        spacing_m: ls,
-        n_cells,
-        ..Default::default()
-    };
-    let bad = |model: &str, e: String| SynthError::Model {
-        model: model.to_string(),
-        detail: e,
-    };
+    let mut out = SampledRoad { spacing_m: ls, n_cells, ..Default::default() };
+    let bad = |model: &str, e: String| SynthError::Model { model: model.to_string(), detail: e };
 
     // Primary: road type runs (and the speed limits within them).
     let mut rng_rt = stream(seed, index, Stream::RoadType);
@@ -156,24 +131,15 @@ pub fn sample_road(
     match soc.road_type.params() {
         Some(rt) => {
             let chain = &rt.chain;
-            let w: Vec<f64> = chain
-                .states
-                .iter()
-                .map(|&c| rt.length_m.get(c).copied().unwrap_or(0.0))
-                .collect();
+            let w: Vec<f64> = chain.states.iter().map(|&c| rt.length_m.get(c).copied().unwrap_or(0.0)).collect();
             let start = draw_weighted(&w, &mut rng_rt);
-            let sim = simulate_chain(chain, length_m, start, &mut rng_rt)
-                .map_err(|e| bad("road.road_type", e.to_string()))?;
+            let sim = simulate_chain(chain, length_m, start, &mut rng_rt).map_err(|e| bad("road.road_type", e.to_string()))?;
             let mut codes = vec![f64::NAN; n_cells];
             for r in &sim {
                 let (a, b) = cell_range(r, ls, n_cells);
                 if b > a {
                     codes[a..b].iter_mut().for_each(|c| *c = r.state as f64);
-                    runs.push(Run {
-                        class: Some(r.state),
-                        a,
-                        b,
-                    });
+                    runs.push(Run { class: Some(r.state), a, b });
                 }
             }
             out.road_type = Some(codes);
@@ -189,36 +155,20 @@ pub fn sample_road(
                     let sim: Vec<StateRun<f64>> = match per {
                         Some(ch) => {
                             let start = draw_weighted(&ch.exposure_m, &mut rng_sp);
-                            simulate_chain(ch, len, start, &mut rng_sp)
-                                .map_err(|e| bad("road.per_road_type.speed_signs", e.to_string()))?
+                            simulate_chain(ch, len, start, &mut rng_sp).map_err(|e| bad("road.per_road_type.speed_signs", e.to_string()))?
                         }
                         None => {
                             let w: Vec<f64> = global
                                 .states
                                 .iter()
                                 .zip(&global.exposure_m)
-                                .map(|(&s, &e)| {
-                                    if rt.classes.classify(s) == class {
-                                        e
-                                    } else {
-                                        0.0
-                                    }
-                                })
+                                .map(|(&s, &e)| if rt.classes.classify(s) == class { e } else { 0.0 })
                                 .collect();
                             if !w.iter().any(|x| *x > 0.0) {
-                                return Err(bad(
-                                    "road.speed_signs",
-                                    format!(
-                                        "no speed limit of road type {class} in the chain's states"
-                                    ),
-                                ));
+                                return Err(bad("road.speed_signs", format!("no speed limit of road type {class} in the chain's states")));
                             }
                             let k = draw_weighted(&w, &mut rng_sp);
-                            vec![StateRun {
-                                start_m: 0.0,
-                                end_m: len,
-                                state: global.states[k],
-                            }]
+                            vec![StateRun { start_m: 0.0, end_m: len, state: global.states[k] }]
                         }
                     };
                     let g = runs_to_grid(&sim, ls, run.b - run.a, |s| s);
@@ -226,45 +176,32 @@ pub fn sample_road(
                 }
                 speed = Some(v);
             } else {
-                out.absent
-                    .push(format!("road.speed_signs: {}", reason(&soc.speed_signs)));
+                out.absent.push(format!("road.speed_signs: {}", reason(&soc.speed_signs)));
             }
         }
         None => {
-            out.absent
-                .push(format!("road.road_type: {}", reason(&soc.road_type)));
-            runs.push(Run {
-                class: None,
-                a: 0,
-                b: n_cells,
-            });
+            out.absent.push(format!("road.road_type: {}", reason(&soc.road_type)));
+            runs.push(Run { class: None, a: 0, b: n_cells });
             match soc.speed_signs.params() {
                 Some(ch) => {
                     let start = draw_weighted(&ch.exposure_m, &mut rng_sp);
-                    let sim = simulate_chain(ch, length_m, start, &mut rng_sp)
-                        .map_err(|e| bad("road.speed_signs", e.to_string()))?;
+                    let sim = simulate_chain(ch, length_m, start, &mut rng_sp).map_err(|e| bad("road.speed_signs", e.to_string()))?;
                     speed = Some(runs_to_grid(&sim, ls, n_cells, |s| s));
                 }
-                None => out
-                    .absent
-                    .push(format!("road.speed_signs: {}", reason(&soc.speed_signs))),
+                None => out.absent.push(format!("road.speed_signs: {}", reason(&soc.speed_signs))),
             }
         }
     }
     out.speed_limit_mps = speed;
 
     // Topography: AR(1) per run, continued across runs.
-    let any_topo =
-        soc.topography.is_fitted() || soc.per_road_type.iter().any(|p| p.topography.is_fitted());
+    let any_topo = soc.topography.is_fitted() || soc.per_road_type.iter().any(|p| p.topography.is_fitted());
     if any_topo {
         let mut rng = stream(seed, index, Stream::Topography);
         let mut g = vec![f64::NAN; n_cells];
         let mut prev: Option<f64> = None;
         for run in &runs {
-            let Some(t) = pick(
-                secondary(soc, run.class).map(|p| &p.topography),
-                &soc.topography,
-            ) else {
+            let Some(t) = pick(secondary(soc, run.class).map(|p| &p.topography), &soc.topography) else {
                 continue;
             };
             let ar = topography_at(t, ls);
@@ -280,27 +217,20 @@ pub fn sample_road(
         }
         out.grade_pct = Some(g);
     } else {
-        out.absent
-            .push(format!("road.topography: {}", reason(&soc.topography)));
+        out.absent.push(format!("road.topography: {}", reason(&soc.topography)));
     }
 
     // Curviness: curves per run, cut at the run's end.
-    let any_curv =
-        soc.curviness.is_fitted() || soc.per_road_type.iter().any(|p| p.curviness.is_fitted());
+    let any_curv = soc.curviness.is_fitted() || soc.per_road_type.iter().any(|p| p.curviness.is_fitted());
     if any_curv {
         let mut rng = stream(seed, index, Stream::Curviness);
         let mut curves = Vec::new();
         for run in &runs {
-            let Some(m): Option<&Curviness> = pick(
-                secondary(soc, run.class).map(|p| &p.curviness),
-                &soc.curviness,
-            ) else {
+            let Some(m): Option<&Curviness> = pick(secondary(soc, run.class).map(|p| &p.curviness), &soc.curviness) else {
                 continue;
             };
             let (x0, x1) = (run.a as f64 * ls, run.b as f64 * ls);
-            for mut c in simulate_curves(m, x1 - x0, &mut rng)
-                .map_err(|e| bad("road.curviness", e.to_string()))?
-            {
+            for mut c in simulate_curves(m, x1 - x0, &mut rng).map_err(|e| bad("road.curviness", e.to_string()))? {
                 c.start_m += x0;
                 c.length_m = c.length_m.min(x1 - c.start_m);
                 curves.push(c);
@@ -309,34 +239,22 @@ pub fn sample_road(
         out.curvature_1pm = Some(curves_to_grid(&curves, ls, n_cells));
         out.curves = curves;
     } else {
-        out.absent
-            .push(format!("road.curviness: {}", reason(&soc.curviness)));
+        out.absent.push(format!("road.curviness: {}", reason(&soc.curviness)));
     }
 
     // Roughness and ground type over the whole distance.
     match soc.roughness.params() {
-        Some(r) => {
-            out.roughness = Some(simulate_roughness(
-                r,
-                n_cells,
-                &mut stream(seed, index, Stream::Roughness),
-            ))
-        }
-        None => out
-            .absent
-            .push(format!("road.roughness: {}", reason(&soc.roughness))),
+        Some(r) => out.roughness = Some(simulate_roughness(r, n_cells, &mut stream(seed, index, Stream::Roughness))),
+        None => out.absent.push(format!("road.roughness: {}", reason(&soc.roughness))),
     }
     match soc.ground_type.params() {
         Some(ch) => {
             let mut rng = stream(seed, index, Stream::GroundType);
             let start = draw_weighted(&ch.exposure_m, &mut rng);
-            let sim = simulate_chain(ch, length_m, start, &mut rng)
-                .map_err(|e| bad("road.ground_type", e.to_string()))?;
+            let sim = simulate_chain(ch, length_m, start, &mut rng).map_err(|e| bad("road.ground_type", e.to_string()))?;
             out.ground_type = Some(runs_to_grid(&sim, ls, n_cells, f64::from));
         }
-        None => out
-            .absent
-            .push(format!("road.ground_type: {}", reason(&soc.ground_type))),
+        None => out.absent.push(format!("road.ground_type: {}", reason(&soc.ground_type))),
     }
 
     // Point events per run and kind.
@@ -344,11 +262,7 @@ pub fn sample_road(
     let kinds: [(PointEventKind, &Fit<PointEventModel>, &str); 4] = [
         (PointEventKind::StopSign, &soc.stop_signs, "stop_signs"),
         (PointEventKind::GiveWay, &soc.give_way, "give_way"),
-        (
-            PointEventKind::TrafficLight,
-            &soc.traffic_lights,
-            "traffic_lights",
-        ),
+        (PointEventKind::TrafficLight, &soc.traffic_lights, "traffic_lights"),
         (PointEventKind::SpeedBump, &soc.speed_bumps, "speed_bumps"),
     ];
     for (kind, global, name) in kinds {
@@ -384,17 +298,10 @@ pub fn sample_road(
         Some(m) => {
             for e in simulate_point_events(m, PointEventKind::StopSign, length_m, &mut rng) {
                 let Some(t) = e.standstill_s else { continue };
-                out.road_stops.push(Standstill {
-                    dist_m: e.dist_m,
-                    duration_s: t,
-                    is_mission_stop: false,
-                });
+                out.road_stops.push(Standstill { dist_m: e.dist_m, duration_s: t, is_mission_stop: false });
             }
         }
-        None => out.absent.push(format!(
-            "road.unclassified_stops: {}",
-            reason(&soc.unclassified_stops)
-        )),
+        None => out.absent.push(format!("road.unclassified_stops: {}", reason(&soc.unclassified_stops))),
     }
     Ok(out)
 }
@@ -404,37 +311,13 @@ pub fn sample_road(
 /// `L - x`. The total potential energy of the pair is zero.
 pub fn mirror_road(r: &SampledRoad) -> SampledRoad {
     let len = r.n_cells as f64 * r.spacing_m;
-    let rev = |v: &Option<Vec<f64>>, sign: f64| {
-        v.as_ref()
-            .map(|v| v.iter().rev().map(|x| sign * x).collect::<Vec<f64>>())
-    };
-    let mut events: Vec<PointEvent> = r
-        .events
-        .iter()
-        .map(|e| PointEvent {
-            dist_m: (len - e.dist_m).max(0.0),
-            ..*e
-        })
-        .collect();
+    let rev = |v: &Option<Vec<f64>>, sign: f64| v.as_ref().map(|v| v.iter().rev().map(|x| sign * x).collect::<Vec<f64>>());
+    let mut events: Vec<PointEvent> = r.events.iter().map(|e| PointEvent { dist_m: (len - e.dist_m).max(0.0), ..*e }).collect();
     events.reverse();
-    let mut road_stops: Vec<Standstill> = r
-        .road_stops
-        .iter()
-        .map(|s| Standstill {
-            dist_m: (len - s.dist_m).max(0.0),
-            ..*s
-        })
-        .collect();
+    let mut road_stops: Vec<Standstill> = r.road_stops.iter().map(|s| Standstill { dist_m: (len - s.dist_m).max(0.0), ..*s }).collect();
     road_stops.reverse();
-    let mut curves: Vec<Curve> = r
-        .curves
-        .iter()
-        .map(|c| Curve {
-            start_m: (len - c.start_m - c.length_m).max(0.0),
-            direction: -c.direction,
-            ..*c
-        })
-        .collect();
+    let mut curves: Vec<Curve> =
+        r.curves.iter().map(|c| Curve { start_m: (len - c.start_m - c.length_m).max(0.0), direction: -c.direction, ..*c }).collect();
     curves.reverse();
     SampledRoad {
         spacing_m: r.spacing_m,

@@ -40,12 +40,7 @@ pub struct Route {
 
 /// Integrate the route over `curvature_1pm` (NaN counts as straight) on spacing `ls`; `n` cells give
 /// `n` points (the start of each cell).
-pub fn integrate_route(
-    curvature_1pm: Option<&[f64]>,
-    n_cells: usize,
-    ls: f64,
-    o: &RouteOrigin,
-) -> Route {
+pub fn integrate_route(curvature_1pm: Option<&[f64]>, n_cells: usize, ls: f64, o: &RouteOrigin) -> Route {
     let mut r = Route {
         x_m: Vec::with_capacity(n_cells),
         y_m: Vec::with_capacity(n_cells),
@@ -62,17 +57,9 @@ pub fn integrate_route(
         r.heading_deg.push(psi.to_degrees().rem_euclid(360.0));
         r.lat_deg.push(lat);
         r.lon_deg.push(lon);
-        let kap = curvature_1pm
-            .and_then(|c| c.get(k))
-            .copied()
-            .filter(|v| v.is_finite())
-            .unwrap_or(0.0);
+        let kap = curvature_1pm.and_then(|c| c.get(k)).copied().filter(|v| v.is_finite()).unwrap_or(0.0);
         let dpsi = -kap * ls;
-        let chord = if kap.abs() * ls > 1e-12 {
-            2.0 * (0.5 * kap * ls).sin() / kap
-        } else {
-            ls
-        };
+        let chord = if kap.abs() * ls > 1e-12 { 2.0 * (0.5 * kap * ls).sin() / kap } else { ls };
         let mid = psi + 0.5 * dpsi;
         let (dx, dy) = (chord * mid.sin(), chord * mid.cos());
         x += dx;
@@ -95,36 +82,13 @@ mod tests {
         let ls = 1.0;
         let n = (2.0 * std::f64::consts::PI * 100.0 / ls).round() as usize;
         let c = vec![2.0 * std::f64::consts::PI / (n as f64 * ls); n + 1];
-        let o = RouteOrigin {
-            lat_deg: 57.7,
-            lon_deg: 12.0,
-            heading_deg: 0.0,
-        };
+        let o = RouteOrigin { lat_deg: 57.7, lon_deg: 12.0, heading_deg: 0.0 };
         let r = integrate_route(Some(&c), n + 1, ls, &o);
-        assert!(
-            r.x_m[n].abs() < 1e-6 && r.y_m[n].abs() < 1e-6,
-            "{} {}",
-            r.x_m[n],
-            r.y_m[n]
-        );
+        assert!(r.x_m[n].abs() < 1e-6 && r.y_m[n].abs() < 1e-6, "{} {}", r.x_m[n], r.y_m[n]);
         assert!(r.x_m[n / 4] < -99.0 && (r.y_m[n / 4] - 100.0).abs() < 1.0);
         assert!((r.lat_deg[n] - 57.7).abs() < 1e-9 && (r.lon_deg[n] - 12.0).abs() < 1e-6);
-        let s = integrate_route(
-            None,
-            1001,
-            1.0,
-            &RouteOrigin {
-                heading_deg: 90.0,
-                ..o
-            },
-        );
+        let s = integrate_route(None, 1001, 1.0, &RouteOrigin { heading_deg: 90.0, ..o });
         assert!((s.x_m[1000] - 1000.0).abs() < 1e-9 && s.y_m[1000].abs() < 1e-9);
-        assert!(
-            (s.lon_deg[1000]
-                - 12.0
-                - (1000.0 / (EARTH_RADIUS_M * 57.7f64.to_radians().cos())).to_degrees())
-            .abs()
-                < 1e-9
-        );
+        assert!((s.lon_deg[1000] - 12.0 - (1000.0 / (EARTH_RADIUS_M * 57.7f64.to_radians().cos())).to_degrees()).abs() < 1e-9);
     }
 }

@@ -16,15 +16,13 @@ use serde::Serialize;
 
 use super::config::{SynthConfig, SynthConfigError};
 use super::core::{DocStats, SynthDoc, SynthInputs, synthesize};
-use super::validate::{
-    json_error_field, validate_mission, validate_road, validate_traffic, validate_weather,
-};
-use crate::mcapio::contract::read_mission;
-use crate::mcapio::synth::{Series, write_doc};
-use crate::oc::{GridSignal, MissionOc};
+use super::validate::{json_error_field, validate_mission, validate_road, validate_traffic, validate_weather};
 use crate::estimate::road::RoadSocDocument;
 use crate::estimate::traffic::run::TrafficSocFile;
 use crate::estimate::weather::run::WeatherSocFile;
+use crate::mcapio::contract::read_mission;
+use crate::mcapio::synth::{Series, write_doc};
+use crate::oc::{GridSignal, MissionOc};
 
 /// Arguments of `opcycle synth`.
 #[derive(clap::Args, Debug, Clone)]
@@ -167,32 +165,17 @@ impl SynthReport {
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, SynthStageError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SynthStageError::Read {
-        path: path.to_path_buf(),
-        detail: format!("cannot read: {e}"),
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|e| SynthStageError::Read { path: path.to_path_buf(), detail: format!("cannot read: {e}") })?;
     serde_json::from_str(&text).map_err(|e| {
-        let field = json_error_field(&text, &e)
-            .map(|f| format!(" (field `{f}`)"))
-            .unwrap_or_default();
-        SynthStageError::Read {
-            path: path.to_path_buf(),
-            detail: format!("not a valid sOC document{field}: {e}"),
-        }
+        let field = json_error_field(&text, &e).map(|f| format!(" (field `{f}`)")).unwrap_or_default();
+        SynthStageError::Read { path: path.to_path_buf(), detail: format!("not a valid sOC document{field}: {e}") }
     })
 }
 
 fn invalid(path: &Path, e: super::SynthError) -> SynthStageError {
     match e {
-        super::SynthError::Invalid { field, detail } => SynthStageError::Invalid {
-            path: path.to_path_buf(),
-            field,
-            detail,
-        },
-        other => SynthStageError::Read {
-            path: path.to_path_buf(),
-            detail: other.to_string(),
-        },
+        super::SynthError::Invalid { field, detail } => SynthStageError::Invalid { path: path.to_path_buf(), field, detail },
+        other => SynthStageError::Read { path: path.to_path_buf(), detail: other.to_string() },
     }
 }
 
@@ -218,11 +201,7 @@ pub fn load(args: &SynthArgs) -> Result<Loaded, SynthStageError> {
             let w: WeatherSocFile = read_json(p)?;
             validate_weather(&w.soc).map_err(|e| invalid(p, e))?;
             if !w.local_utc_offset_h.is_finite() {
-                return Err(SynthStageError::Invalid {
-                    path: p.clone(),
-                    field: "local_utc_offset_h".into(),
-                    detail: "not finite".into(),
-                });
+                return Err(SynthStageError::Invalid { path: p.clone(), field: "local_utc_offset_h".into(), detail: "not finite".into() });
             }
             Some(w)
         }
@@ -237,36 +216,15 @@ pub fn load(args: &SynthArgs) -> Result<Loaded, SynthStageError> {
         None => None,
     };
     let reference = match &args.reference {
-        Some(p) => Some(read_mission(p).map_err(|e| SynthStageError::Read {
-            path: p.clone(),
-            detail: e.to_string(),
-        })?),
+        Some(p) => Some(read_mission(p).map_err(|e| SynthStageError::Read { path: p.clone(), detail: e.to_string() })?),
         None => None,
     };
-    Ok(Loaded {
-        road,
-        weather,
-        traffic,
-        reference,
-    })
+    Ok(Loaded { road, weather, traffic, reference })
 }
 
 fn component(s: &str) -> String {
-    let c: String = s
-        .chars()
-        .map(|ch| {
-            if ch.is_ascii_alphanumeric() || "._-".contains(ch) {
-                ch
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if c.is_empty() || c.starts_with('.') {
-        format!("_{c}")
-    } else {
-        c
-    }
+    let c: String = s.chars().map(|ch| if ch.is_ascii_alphanumeric() || "._-".contains(ch) { ch } else { '_' }).collect();
+    if c.is_empty() || c.starts_with('.') { format!("_{c}") } else { c }
 }
 
 /// The dOC as a VECTO distance-based cycle: one row per grid cell (`<s>` its start, `<v>` the target
@@ -279,11 +237,7 @@ pub fn vdri_text(oc: &MissionOc) -> String {
     let grade = g.get(GridSignal::GradePct);
     let mut stop = vec![0.0; n];
     for e in &oc.events {
-        if matches!(
-            e.kind,
-            crate::oc::EventKind::RoadStop | crate::oc::EventKind::MissionStop
-        ) && n > 0
-        {
+        if matches!(e.kind, crate::oc::EventKind::RoadStop | crate::oc::EventKind::MissionStop) && n > 0 {
             let k = ((e.dist_m / g.spacing_m).floor().max(0.0) as usize).min(n - 1);
             stop[k] += e.duration_s;
         }
@@ -303,23 +257,10 @@ pub fn vdri_text(oc: &MissionOc) -> String {
     s
 }
 
-fn write_one(
-    doc: &SynthDoc,
-    out: &Path,
-    vdri: bool,
-    prov: &BTreeMap<String, String>,
-) -> Result<Vec<PathBuf>, String> {
+fn write_one(doc: &SynthDoc, out: &Path, vdri: bool, prov: &BTreeMap<String, String>) -> Result<Vec<PathBuf>, String> {
     let stem = doc.oc.summary.id.stem();
     let dest = out.join(format!("{}.oc.mcap", component(&stem)));
-    let series: Vec<Series<'_>> = doc
-        .series
-        .iter()
-        .map(|s| Series {
-            topic: &s.topic,
-            t_ns: &s.t_ns,
-            values: &s.values,
-        })
-        .collect();
+    let series: Vec<Series<'_>> = doc.series.iter().map(|s| Series { topic: &s.topic, t_ns: &s.t_ns, values: &s.values }).collect();
     let mut p = prov.clone();
     p.insert("index".into(), doc.index.to_string());
     p.insert("mirror".into(), doc.mirror.to_string());
@@ -340,65 +281,27 @@ fn write_one(
 }
 
 /// Generates and writes the dOCs (in parallel; the result is in index order).
-pub fn run(
-    args: &SynthArgs,
-    cfg: &SynthConfig,
-    loaded: &Loaded,
-) -> Result<SynthReport, SynthStageError> {
+pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<SynthReport, SynthStageError> {
     cfg.validate()?;
     let doc = &loaded.road;
-    let customer = doc
-        .sources
-        .first()
-        .map_or("synth".to_string(), |s| s.customer.clone());
+    let customer = doc.sources.first().map_or("synth".to_string(), |s| s.customer.clone());
     let log = format!("{}-synth", component(&doc.name));
     let set = cfg.settings(&customer, "synth", &log);
     let inp = SynthInputs {
         road: &doc.road,
         mission: &doc.mission,
-        weather: loaded
-            .weather
-            .as_ref()
-            .map(|w| (&w.soc, (w.local_utc_offset_h * 3600.0).round() as i64)),
-        traffic: loaded
-            .traffic
-            .as_ref()
-            .map(|t| (&t.soc, (t.local_utc_offset_h * 3600.0).round() as i64)),
+        weather: loaded.weather.as_ref().map(|w| (&w.soc, (w.local_utc_offset_h * 3600.0).round() as i64)),
+        traffic: loaded.traffic.as_ref().map(|t| (&t.soc, (t.local_utc_offset_h * 3600.0).round() as i64)),
         reference: loaded.reference.as_ref(),
     };
     let mut prov = BTreeMap::new();
     prov.insert("road_soc".to_string(), args.road.display().to_string());
-    prov.insert(
-        "weather_soc".to_string(),
-        args.weather
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default(),
-    );
-    prov.insert(
-        "traffic_soc".to_string(),
-        args.traffic
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default(),
-    );
-    prov.insert(
-        "reference".to_string(),
-        args.reference
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default(),
-    );
+    prov.insert("weather_soc".to_string(), args.weather.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
+    prov.insert("traffic_soc".to_string(), args.traffic.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
+    prov.insert("reference".to_string(), args.reference.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
     prov.insert("seed".to_string(), cfg.seed.to_string());
-    prov.insert(
-        "streams".to_string(),
-        "StdRng::seed_from_u64(splitmix64(splitmix64(splitmix64(seed) ^ index) ^ model tag))"
-            .into(),
-    );
-    std::fs::create_dir_all(&args.out).map_err(|e| SynthStageError::Write {
-        path: args.out.clone(),
-        detail: e.to_string(),
-    })?;
+    prov.insert("streams".to_string(), "StdRng::seed_from_u64(splitmix64(splitmix64(splitmix64(seed) ^ index) ^ model tag))".into());
+    std::fs::create_dir_all(&args.out).map_err(|e| SynthStageError::Write { path: args.out.clone(), detail: e.to_string() })?;
     let docs: Vec<Vec<DocOutcome>> = (0..cfg.n as u64)
         .into_par_iter()
         .map(|i| {
@@ -412,15 +315,7 @@ pub fn run(
                             Ok(o) => (o, None),
                             Err(e) => (Vec::new(), Some(e)),
                         };
-                        DocOutcome {
-                            index: i,
-                            mirror: d.mirror,
-                            seed,
-                            outputs,
-                            stats: Some(d.stats),
-                            absent: d.absent,
-                            error,
-                        }
+                        DocOutcome { index: i, mirror: d.mirror, seed, outputs, stats: Some(d.stats), absent: d.absent, error }
                     })
                     .collect(),
                 Err(e) => vec![DocOutcome {
@@ -463,28 +358,16 @@ pub fn run_cli(args: &SynthArgs, base: &SynthConfig) -> Result<bool, SynthStageE
                 s.road_stops,
                 s.mission_stops,
                 s.curves,
-                s.grade_variance_pct2
-                    .map_or("absent".to_string(), |v| format!("{v:.3} %^2")),
-                d.outputs
-                    .first()
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_default()
+                s.grade_variance_pct2.map_or("absent".to_string(), |v| format!("{v:.3} %^2")),
+                d.outputs.first().map(|p| p.display().to_string()).unwrap_or_default()
             ),
             (Some(e), _) => eprintln!("FAIL dOC {}: {e}", d.index),
             _ => {}
         }
     }
     let ok = rep.docs.iter().filter(|d| d.error.is_none()).count();
-    println!(
-        "synthesised {ok} of {} dOC file(s) under {}; {} failed",
-        rep.docs.len(),
-        args.out.display(),
-        rep.docs.len() - ok
-    );
+    println!("synthesised {ok} of {} dOC file(s) under {}; {} failed", rep.docs.len(), args.out.display(), rep.docs.len() - ok);
     let path = args.out.join("synth-report.json");
-    crate::io::atomic::write_json(&path, &rep).map_err(|e| SynthStageError::Write {
-        path: path.clone(),
-        detail: e.to_string(),
-    })?;
+    crate::io::atomic::write_json(&path, &rep).map_err(|e| SynthStageError::Write { path: path.clone(), detail: e.to_string() })?;
     Ok(rep.all_ok())
 }

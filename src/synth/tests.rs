@@ -6,12 +6,12 @@ use super::core::{SynthInputs, SynthSettings, synthesize};
 use super::route::RouteOrigin;
 use super::truth::{curviness_truth, truth};
 use super::weather::WeatherSettings;
+use crate::estimate::road::{EstimateRoadConfig, RoadSocDocument, fit_document, inputs};
 use crate::models::mission::MissionSoc;
 use crate::models::road::curviness::{CurveRules, detect_curves};
 use crate::models::road::markov::MarkovChain;
 use crate::models::road::{Fit, RoadSoc};
 use crate::oc::{EventKind, GridSignal};
-use crate::estimate::road::{EstimateRoadConfig, RoadSocDocument, fit_document, inputs};
 
 pub(crate) fn settings(seed: u64, distance_m: f64) -> SynthSettings {
     SynthSettings {
@@ -19,11 +19,7 @@ pub(crate) fn settings(seed: u64, distance_m: f64) -> SynthSettings {
         distance_m: Some(distance_m),
         days: None,
         start_s: 1_704_096_000,
-        origin: RouteOrigin {
-            lat_deg: 57.7,
-            lon_deg: 12.0,
-            heading_deg: 0.0,
-        },
+        origin: RouteOrigin { lat_deg: 57.7, lon_deg: 12.0, heading_deg: 0.0 },
         start_altitude_m: 100.0,
         default_speed_kmh: 80.0,
         weather: WeatherSettings::default(),
@@ -35,13 +31,7 @@ pub(crate) fn settings(seed: u64, distance_m: f64) -> SynthSettings {
 }
 
 fn inputs_of<'a>(road: &'a RoadSoc, mission: &'a MissionSoc) -> SynthInputs<'a> {
-    SynthInputs {
-        road,
-        mission,
-        weather: None,
-        traffic: None,
-        reference: None,
-    }
+    SynthInputs { road, mission, weather: None, traffic: None, reference: None }
 }
 
 #[test]
@@ -49,13 +39,8 @@ fn same_seed_same_doc_whatever_the_order() {
     let (road, mission) = truth();
     let inp = inputs_of(&road, &mission);
     let set = settings(7, 30_000.0);
-    let a: Vec<_> = (0..4u64)
-        .map(|i| synthesize(&inp, &set, i, true).unwrap())
-        .collect();
-    let b: Vec<_> = (0..4u64)
-        .rev()
-        .map(|i| synthesize(&inp, &set, i, true).unwrap())
-        .collect();
+    let a: Vec<_> = (0..4u64).map(|i| synthesize(&inp, &set, i, true).unwrap()).collect();
+    let b: Vec<_> = (0..4u64).rev().map(|i| synthesize(&inp, &set, i, true).unwrap()).collect();
     for i in 0..4 {
         let (x, y) = (&a[i], &b[3 - i]);
         assert_eq!(x.len(), 2);
@@ -84,18 +69,8 @@ fn mirror_reverses_the_road() {
     // Potential energy: the pair's total climb cancels (sum of grade x L_s).
     let climb: f64 = gf.iter().chain(gm).sum::<f64>();
     assert!(climb.abs() < 1e-9 * gf.iter().map(|x| x.abs()).sum::<f64>().max(1.0));
-    let ev_f: Vec<f64> = f
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::SpeedBump)
-        .map(|e| e.dist_m)
-        .collect();
-    let mut ev_m: Vec<f64> = m
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::SpeedBump)
-        .map(|e| 20_000.0 - e.dist_m)
-        .collect();
+    let ev_f: Vec<f64> = f.events.iter().filter(|e| e.kind == EventKind::SpeedBump).map(|e| e.dist_m).collect();
+    let mut ev_m: Vec<f64> = m.events.iter().filter(|e| e.kind == EventKind::SpeedBump).map(|e| 20_000.0 - e.dist_m).collect();
     ev_m.sort_by(f64::total_cmp);
     assert_eq!(ev_f.len(), ev_m.len());
     for (a, b) in ev_f.iter().zip(&ev_m) {
@@ -106,20 +81,12 @@ fn mirror_reverses_the_road() {
 /// Fit the `estimate road` document on synthetic dOCs (pooled, through the stage's own conversion).
 fn refit(docs: &[crate::oc::MissionOc]) -> RoadSocDocument {
     let cfg = EstimateRoadConfig::default();
-    let parts: Vec<_> = docs
-        .iter()
-        .enumerate()
-        .map(|(i, oc)| inputs::from_mission(oc, &format!("doc{i}"), &cfg))
-        .collect();
+    let parts: Vec<_> = docs.iter().enumerate().map(|(i, oc)| inputs::from_mission(oc, &format!("doc{i}"), &cfg)).collect();
     let pooled = inputs::pool("pool", parts);
     fit_document(&pooled, true, &cfg).unwrap()
 }
 
-fn chain_ok<S: Copy + PartialEq + std::fmt::Debug>(
-    what: &str,
-    fit: &MarkovChain<S>,
-    truth: &MarkovChain<S>,
-) {
+fn chain_ok<S: Copy + PartialEq + std::fmt::Debug>(what: &str, fit: &MarkovChain<S>, truth: &MarkovChain<S>) {
     assert_eq!(fit.states, truth.states, "{what}: states");
     for i in 0..truth.states.len() {
         let exits: u64 = fit.counts[i].iter().sum();
@@ -128,22 +95,11 @@ fn chain_ok<S: Copy + PartialEq + std::fmt::Debug>(
         let se = l / (exits as f64).sqrt();
         let got = fit.mean_length_m[i].unwrap();
         // 4 s.e. of an exponential mean; cells shorter than L_s = 10 m vanish (bias < 10/L < 2 %, inside).
-        assert!(
-            (got - l).abs() < 4.0 * se,
-            "{what}: L_m[{i}] {got} vs {l} (se {se})"
-        );
-        let (pt, pf) = (
-            truth.probabilities[i].as_ref().unwrap(),
-            fit.probabilities[i].as_ref().unwrap(),
-        );
+        assert!((got - l).abs() < 4.0 * se, "{what}: L_m[{i}] {got} vs {l} (se {se})");
+        let (pt, pf) = (truth.probabilities[i].as_ref().unwrap(), fit.probabilities[i].as_ref().unwrap());
         for j in 0..pt.len() {
             let se = (pt[j] * (1.0 - pt[j]) / exits as f64).sqrt();
-            assert!(
-                (pf[j] - pt[j]).abs() <= 4.0 * se + 1e-12,
-                "{what}: p[{i}][{j}] {} vs {}",
-                pf[j],
-                pt[j]
-            );
+            assert!((pf[j] - pt[j]).abs() <= 4.0 * se + 1e-12, "{what}: p[{i}][{j}] {} vs {}", pf[j], pt[j]);
         }
     }
 }
@@ -157,52 +113,27 @@ fn round_trip_recovers_the_truth() {
     let inp = inputs_of(&road, &mission);
     for seed in [11u64, 12, 13] {
         let set = settings(seed, 200_000.0);
-        let docs: Vec<crate::oc::MissionOc> = (0..5u64)
-            .map(|i| synthesize(&inp, &set, i, false).unwrap().remove(0).oc)
-            .collect();
+        let docs: Vec<crate::oc::MissionOc> = (0..5u64).map(|i| synthesize(&inp, &set, i, false).unwrap().remove(0).oc).collect();
         let fit = refit(&docs);
         let r = &fit.road;
         // Road type chain (eq. 2.18-2.21).
         let rt = r.road_type.params().expect("road type fitted");
-        chain_ok(
-            "road_type",
-            &rt.chain,
-            &road.road_type.params().unwrap().chain,
-        );
+        chain_ok("road_type", &rt.chain, &road.road_type.params().unwrap().chain);
         // Speed signs per road type (urban, rural): censored at road-type changes.
         for c in 0..2 {
-            let got = r
-                .per_road_type
-                .iter()
-                .find(|p| p.class == c)
-                .and_then(|p| p.speed_signs.params())
-                .expect("speed signs");
-            chain_ok(
-                &format!("speed_signs[{c}]"),
-                got,
-                road.per_road_type[c].speed_signs.params().unwrap(),
-            );
+            let got = r.per_road_type.iter().find(|p| p.class == c).and_then(|p| p.speed_signs.params()).expect("speed signs");
+            chain_ok(&format!("speed_signs[{c}]"), got, road.per_road_type[c].speed_signs.params().unwrap());
         }
         // Topography per road type: phi within 4 sqrt((1-phi^2)/n), sigma_Y^2 within 4 s.e.
         for c in 0..3 {
             let t = road.per_road_type[c].topography.params().unwrap();
-            let (got, n) = match &r
-                .per_road_type
-                .iter()
-                .find(|p| p.class == c)
-                .unwrap()
-                .topography
-            {
+            let (got, n) = match &r.per_road_type.iter().find(|p| p.class == c).unwrap().topography {
                 Fit::Fitted { params, n_used, .. } => (*params, *n_used as f64),
                 _ => panic!("topography {c} not fitted"),
             };
             let p = t.phi;
             let se_phi = ((1.0 - p * p) / n).sqrt();
-            assert!(
-                (got.phi - p).abs() < 4.0 * se_phi,
-                "seed {seed} class {c}: phi {} vs {p} (se {se_phi})",
-                got.phi
-            );
+            assert!((got.phi - p).abs() < 4.0 * se_phi, "seed {seed} class {c}: phi {} vs {p} (se {se_phi})", got.phi);
             let se_v = (2.0 * (1.0 + p * p) / (n * (1.0 - p * p))).sqrt() * t.variance_pct2;
             assert!(
                 (got.variance_pct2 - t.variance_pct2).abs() < 4.0 * se_v,
@@ -216,122 +147,53 @@ fn round_trip_recovers_the_truth() {
         let cv = r.curviness.params().expect("curviness");
         let ct = curviness_truth();
         let n = cv.n_curves as f64;
-        assert!(
-            (cv.intensity_1pm - ct.intensity_1pm).abs()
-                < 4.0 * cv.intensity_se_1pm + 0.02 * ct.intensity_1pm,
-            "seed {seed}: {cv:?}"
-        );
-        assert!(
-            (cv.mu_l - ct.mu_l).abs() < 4.0 * ct.sigma_l / n.sqrt() + 0.01,
-            "seed {seed}: mu_l {}",
-            cv.mu_l
-        );
-        assert!(
-            (cv.sigma_l - ct.sigma_l).abs() < 4.0 * ct.sigma_l / (2.0 * n).sqrt() + 0.01,
-            "seed {seed}: sigma_l {}",
-            cv.sigma_l
-        );
+        assert!((cv.intensity_1pm - ct.intensity_1pm).abs() < 4.0 * cv.intensity_se_1pm + 0.02 * ct.intensity_1pm, "seed {seed}: {cv:?}");
+        assert!((cv.mu_l - ct.mu_l).abs() < 4.0 * ct.sigma_l / n.sqrt() + 0.01, "seed {seed}: mu_l {}", cv.mu_l);
+        assert!((cv.sigma_l - ct.sigma_l).abs() < 4.0 * ct.sigma_l / (2.0 * n).sqrt() + 0.01, "seed {seed}: sigma_l {}", cv.sigma_l);
         let pl = ct.left_fraction;
-        assert!(
-            (cv.left_fraction - pl).abs() < 4.0 * (pl * (1.0 - pl) / n).sqrt(),
-            "seed {seed}: left {}",
-            cv.left_fraction
-        );
+        assert!((cv.left_fraction - pl).abs() < 4.0 * (pl * (1.0 - pl) / n).sqrt(), "seed {seed}: left {}", cv.left_fraction);
         // Radii placed as drawn: log(R - r_turn) of the detected curves has mean mu_C within 4 s.e.
         let mut lr = Vec::new();
         for d in &docs {
             let c = d.grid.get(GridSignal::CurvatureInvM).unwrap();
-            lr.extend(
-                detect_curves(c, 10.0, &CurveRules::default())
-                    .unwrap()
-                    .iter()
-                    .map(|c| (c.radius_m - ct.r_turn_m).ln()),
-            );
+            lr.extend(detect_curves(c, 10.0, &CurveRules::default()).unwrap().iter().map(|c| (c.radius_m - ct.r_turn_m).ln()));
         }
         let m = lr.iter().sum::<f64>() / lr.len() as f64;
-        assert!(
-            (m - ct.mu_c).abs() < 4.0 * ct.sigma_c / (lr.len() as f64).sqrt() + 0.01,
-            "seed {seed}: mean log R' {m}"
-        );
+        assert!((m - ct.mu_c).abs() < 4.0 * ct.sigma_c / (lr.len() as f64).sqrt() + 0.01, "seed {seed}: mean log R' {m}");
         // Point events: intensities within 4 sqrt(n)/L; standstill bounds from the attached road stops and the
         // speed-bump passing speeds inside the truth's bounds and within 7 (b-a)/(n+1) of them.
-        let tl = r
-            .per_road_type
-            .iter()
-            .find(|p| p.class == 0)
-            .unwrap()
-            .traffic_lights
-            .params()
-            .expect("urban traffic lights");
+        let tl = r.per_road_type.iter().find(|p| p.class == 0).unwrap().traffic_lights.params().expect("urban traffic lights");
         let i = tl.intensity;
-        assert!(
-            (i.intensity_1pm - 1e-3).abs() < 4.0 * i.intensity_se_1pm,
-            "seed {seed}: traffic lights {i:?}"
-        );
+        assert!((i.intensity_1pm - 1e-3).abs() < 4.0 * i.intensity_se_1pm, "seed {seed}: traffic lights {i:?}");
         let t = tl.standstill_s.params().unwrap();
         let n1 = (i.n_events + 1) as f64;
-        assert!(
-            t.min >= 5.0 - 1e-9
-                && t.min - 5.0 < 7.0 * 35.0 / n1
-                && t.max <= 40.0 + 1e-9
-                && 40.0 - t.max < 7.0 * 35.0 / n1,
-            "seed {seed}: {t:?}"
-        );
+        assert!(t.min >= 5.0 - 1e-9 && t.min - 5.0 < 7.0 * 35.0 / n1 && t.max <= 40.0 + 1e-9 && 40.0 - t.max < 7.0 * 35.0 / n1, "seed {seed}: {t:?}");
         let ss = r.stop_signs.params().expect("stop signs");
-        assert!(
-            (ss.intensity.intensity_1pm - 0.2e-3).abs() < 4.0 * ss.intensity.intensity_se_1pm,
-            "seed {seed}: stop signs"
-        );
+        assert!((ss.intensity.intensity_1pm - 0.2e-3).abs() < 4.0 * ss.intensity.intensity_se_1pm, "seed {seed}: stop signs");
         let sb = r.speed_bumps.params().expect("speed bumps");
-        assert!(
-            (sb.intensity.intensity_1pm - 0.2e-3).abs() < 4.0 * sb.intensity.intensity_se_1pm,
-            "seed {seed}: bumps"
-        );
+        assert!((sb.intensity.intensity_1pm - 0.2e-3).abs() < 4.0 * sb.intensity.intensity_se_1pm, "seed {seed}: bumps");
         let v = sb.recommended_speed_mps.params().expect("bump speeds");
         let nb = match &sb.recommended_speed_mps {
             Fit::Fitted { n_used, .. } => (*n_used + 1) as f64,
             Fit::NotFitted { .. } => 1.0,
         };
-        assert!(
-            v.min >= 3.0 - 1e-9
-                && v.min - 3.0 < 7.0 * 5.0 / nb
-                && v.max <= 8.0 + 1e-9
-                && 8.0 - v.max < 7.0 * 5.0 / nb,
-            "seed {seed}: {v:?}"
-        );
+        assert!(v.min >= 3.0 - 1e-9 && v.min - 3.0 < 7.0 * 5.0 / nb && v.max <= 8.0 + 1e-9 && 8.0 - v.max < 7.0 * 5.0 / nb, "seed {seed}: {v:?}");
         // Mission stops: intensity 4 sqrt(n)/L; log-normal mu 4 sigma/sqrt(n), sigma 4 sigma/sqrt(2n).
         let ms = &fit.mission.stops;
         let mi = ms.intensity.params().expect("mission stops");
-        assert!(
-            (mi.intensity_1pm - 0.05e-3).abs() < 4.0 * mi.intensity_se_1pm,
-            "seed {seed}: {mi:?}"
-        );
+        assert!((mi.intensity_1pm - 0.05e-3).abs() < 4.0 * mi.intensity_se_1pm, "seed {seed}: {mi:?}");
         let ln = ms.duration_lognormal.params().unwrap();
         let ns = ms.durations_s.len() as f64;
-        assert!(
-            (ln.mu - 1200f64.ln()).abs() < 4.0 * 0.5 / ns.sqrt(),
-            "seed {seed}: {ln:?}"
-        );
-        assert!(
-            (ln.sigma - 0.5).abs() < 4.0 * 0.5 / (2.0 * ns).sqrt(),
-            "seed {seed}: {ln:?}"
-        );
+        assert!((ln.mu - 1200f64.ln()).abs() < 4.0 * 0.5 / ns.sqrt(), "seed {seed}: {ln:?}");
+        assert!((ln.sigma - 0.5).abs() < 4.0 * 0.5 / (2.0 * ns).sqrt(), "seed {seed}: {ln:?}");
         // Cargo: leg masses from the truth's set; changes at a share p = 2/3 of the stops (4 s.e. binomial).
         let (mut changes, mut stops) = (0usize, 0usize);
         for d in &docs {
             let mass = d.grid.get(GridSignal::MassKg).unwrap();
-            assert!(
-                mass.iter()
-                    .all(|m| [20_000.0, 30_000.0, 40_000.0].contains(m)),
-                "seed {seed}: masses"
-            );
+            assert!(mass.iter().all(|m| [20_000.0, 30_000.0, 40_000.0].contains(m)), "seed {seed}: masses");
             assert_eq!(mass[0], 20_000.0);
-            let cells: Vec<usize> = d
-                .events
-                .iter()
-                .filter(|e| e.kind == EventKind::MissionStop)
-                .map(|e| (e.dist_m / 10.0).floor() as usize)
-                .collect();
+            let cells: Vec<usize> =
+                d.events.iter().filter(|e| e.kind == EventKind::MissionStop).map(|e| (e.dist_m / 10.0).floor() as usize).collect();
             for &k in &cells {
                 if k > 0 && k + 1 < mass.len() {
                     stops += 1;
@@ -344,10 +206,7 @@ fn round_trip_recovers_the_truth() {
         eprintln!(
             "seed {seed}: road-type L_m {:?}; urban topo phi {:.4}; curves {} (lambda {:.3}/km, mu_L {:.3}); urban traffic lights {} ({:.3}/km, T [{:.2}, {:.2}] s); bumps {} V [{:.2}, {:.2}]; mission stops {} (mu {:.3}, sigma {:.3}); cargo changes {changes}/{stops}",
             rt.chain.mean_length_m,
-            r.per_road_type[0]
-                .topography
-                .params()
-                .map_or(f64::NAN, |t| t.phi),
+            r.per_road_type[0].topography.params().map_or(f64::NAN, |t| t.phi),
             cv.n_curves,
             cv.intensity_per_km,
             cv.mu_l,
@@ -362,10 +221,7 @@ fn round_trip_recovers_the_truth() {
             ln.mu,
             ln.sigma
         );
-        assert!(
-            stops >= 20 && (share - p).abs() < 4.0 * (p * (1.0 - p) / stops as f64).sqrt(),
-            "seed {seed}: {changes} of {stops}"
-        );
+        assert!(stops >= 20 && (share - p).abs() < 4.0 * (p * (1.0 - p) / stops as f64).sqrt(), "seed {seed}: {changes} of {stops}");
     }
 }
 
@@ -374,9 +230,7 @@ fn document() -> RoadSocDocument {
     let (road, mission) = truth();
     let inp = inputs_of(&road, &mission);
     let set = settings(5, 60_000.0);
-    let docs: Vec<_> = (0..3u64)
-        .map(|i| synthesize(&inp, &set, i, false).unwrap().remove(0).oc)
-        .collect();
+    let docs: Vec<_> = (0..3u64).map(|i| synthesize(&inp, &set, i, false).unwrap().remove(0).oc).collect();
     refit(&docs)
 }
 
@@ -390,14 +244,8 @@ fn tmp(name: &str) -> std::path::PathBuf {
 fn args(road: &std::path::Path, out: &std::path::Path) -> super::run::SynthArgs {
     super::run::SynthArgs {
         road: road.to_path_buf(),
-        weather: Some(std::path::PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/examples/soc/weather_nyc_ewr.json"
-        ))),
-        traffic: Some(std::path::PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/examples/soc/traffic_adot_mainline.json"
-        ))),
+        weather: Some(std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/soc/weather_nyc_ewr.json"))),
+        traffic: Some(std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/soc/traffic_adot_mainline.json"))),
         reference: None,
         n: Some(4),
         distance_km: Some(20.0),
@@ -415,12 +263,7 @@ fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "mcap" || x == "vdri"))
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
         .collect();
     v.sort();
     v
@@ -441,31 +284,15 @@ fn runner_byte_identical_across_threads_and_readable() {
         let a = args(&road, &out);
         let c = a.apply(&cfg);
         let loaded = super::run::load(&a).unwrap();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let rep = pool.install(|| super::run::run(&a, &c, &loaded)).unwrap();
-        assert!(
-            rep.all_ok(),
-            "{:?}",
-            rep.docs
-                .iter()
-                .filter_map(|d| d.error.clone())
-                .collect::<Vec<_>>()
-        );
+        assert!(rep.all_ok(), "{:?}", rep.docs.iter().filter_map(|d| d.error.clone()).collect::<Vec<_>>());
         assert_eq!(rep.docs.len(), 8);
         outs.push(files(&out));
     }
     assert_eq!(outs[0].len(), 16, "4 dOCs + 4 mirrors, mcap and vdri each");
     assert_eq!(outs[0], outs[1], "files differ between 1 and 2 threads");
-    let first = dir.join("out1").join(
-        &outs[0]
-            .iter()
-            .find(|(n, _)| n.ends_with(".m0.oc.mcap") && !n.contains("mirror"))
-            .unwrap()
-            .0,
-    );
+    let first = dir.join("out1").join(&outs[0].iter().find(|(n, _)| n.ends_with(".m0.oc.mcap") && !n.contains("mirror")).unwrap().0);
     let oc = crate::mcapio::contract::read_mission(&first).unwrap();
     assert_eq!(oc.grid.len(), 2000);
     assert_eq!(oc.summary.distance_source, "synthetic");
@@ -490,16 +317,7 @@ fn runner_byte_identical_across_threads_and_readable() {
         assert!(topics.contains(t), "missing {t}: {topics:?}");
     }
     // The VECTO cycle imports back to the same grid.
-    let vdri = std::fs::read_to_string(
-        first.with_file_name(
-            first
-                .file_name()
-                .unwrap()
-                .to_string_lossy()
-                .replace(".oc.mcap", ".vdri"),
-        ),
-    )
-    .unwrap();
+    let vdri = std::fs::read_to_string(first.with_file_name(first.file_name().unwrap().to_string_lossy().replace(".oc.mcap", ".vdri"))).unwrap();
     let pts = crate::formats::vecto::parse_vdri(&vdri).unwrap();
     let imp = crate::import_vecto::VectoImport {
         id: oc.summary.id.clone(),
@@ -509,18 +327,10 @@ fn runner_byte_identical_across_threads_and_readable() {
         mission_stop_min_s: 180.0,
     };
     let back = crate::import_vecto::vecto_mission(&pts, &imp).unwrap();
-    let (g0, g1) = (
-        oc.grid.get(GridSignal::GradePct).unwrap(),
-        back.grid.get(GridSignal::GradePct).unwrap(),
-    );
+    let (g0, g1) = (oc.grid.get(GridSignal::GradePct).unwrap(), back.grid.get(GridSignal::GradePct).unwrap());
     assert_eq!(g0.len(), g1.len());
     for k in 0..g0.len() {
-        assert!(
-            (g0[k] - g1[k]).abs() < 1e-9,
-            "cell {k}: {} vs {}",
-            g0[k],
-            g1[k]
-        );
+        assert!((g0[k] - g1[k]).abs() < 1e-9, "cell {k}: {} vs {}", g0[k], g1[k]);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -532,29 +342,13 @@ fn bad_soc_refused_naming_the_field() {
     let doc = serde_json::to_value(document()).unwrap();
     type Edit = Box<dyn Fn(&mut serde_json::Value)>;
     let cases: Vec<(&str, Edit)> = vec![
-        (
-            "road.topography.phi",
-            Box::new(|v| v["road"]["topography"]["params"]["phi"] = 1.2.into()),
-        ),
+        ("road.topography.phi", Box::new(|v| v["road"]["topography"]["params"]["phi"] = 1.2.into())),
         (
             "road.per_road_type[1].topography.sigma2_e_pct2",
-            Box::new(|v| {
-                v["road"]["per_road_type"][1]["topography"]["params"]["sigma2_e_pct2"] =
-                    (-1.0).into()
-            }),
+            Box::new(|v| v["road"]["per_road_type"][1]["topography"]["params"]["sigma2_e_pct2"] = (-1.0).into()),
         ),
-        (
-            "road.road_type.chain.probabilities[0]",
-            Box::new(|v| {
-                v["road"]["road_type"]["params"]["chain"]["probabilities"][0][1] = 0.9.into()
-            }),
-        ),
-        (
-            "mission.stops.duration_lognormal.sigma",
-            Box::new(|v| {
-                v["mission"]["stops"]["duration_lognormal"]["params"]["sigma"] = (-0.5).into()
-            }),
-        ),
+        ("road.road_type.chain.probabilities[0]", Box::new(|v| v["road"]["road_type"]["params"]["chain"]["probabilities"][0][1] = 0.9.into())),
+        ("mission.stops.duration_lognormal.sigma", Box::new(|v| v["mission"]["stops"]["duration_lognormal"]["params"]["sigma"] = (-0.5).into())),
         (
             "spacing_m",
             Box::new(|v| {
@@ -568,13 +362,8 @@ fn bad_soc_refused_naming_the_field() {
         let p = dir.join("edited.road.soc.json");
         std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap()).unwrap();
         let out = dir.join("out");
-        let e = super::run::run_cli(&args(&p, &out), &super::config::SynthConfig::default())
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains(field) && e.contains("edited.road.soc.json"),
-            "{field}: {e}"
-        );
+        let e = super::run::run_cli(&args(&p, &out), &super::config::SynthConfig::default()).unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains("edited.road.soc.json"), "{field}: {e}");
         assert!(!out.exists(), "{field}: output written");
     }
     // NaN is not JSON: the parser's position names the key.
@@ -583,22 +372,13 @@ fn bad_soc_refused_naming_the_field() {
     let j = i + text[i..].find([',', '\n']).unwrap();
     let p = dir.join("nan.road.soc.json");
     std::fs::write(&p, format!("{}NaN{}", &text[..i], &text[j..])).unwrap();
-    let e = super::run::run_cli(
-        &args(&p, &dir.join("out")),
-        &super::config::SynthConfig::default(),
-    )
-    .unwrap_err()
-    .to_string();
+    let e = super::run::run_cli(&args(&p, &dir.join("out")), &super::config::SynthConfig::default()).unwrap_err().to_string();
     assert!(e.contains("field `phi`"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn nyc_weather() -> crate::estimate::weather::run::WeatherSocFile {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/soc/weather_nyc_ewr.json"
-    ))
-    .unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/soc/weather_nyc_ewr.json")).unwrap();
     serde_json::from_str(&text).unwrap()
 }
 
@@ -636,8 +416,7 @@ fn weather_round_trip() {
     let off = (file.local_utc_offset_h * 3600.0) as i64;
     let set = WeatherSettings::default();
     let n = 20_000usize;
-    let w = super::weather::sample_weather(soc, Season::Jja, off, 1_372_680_000, n, &set, 3, 0)
-        .unwrap();
+    let w = super::weather::sample_weather(soc, Season::Jja, off, 1_372_680_000, n, &set, 3, 0).unwrap();
     assert!(w.absent.is_empty(), "{:?}", w.absent);
     assert_eq!(w.t_s.len(), n);
     let nf = n as f64;
@@ -648,18 +427,8 @@ fn weather_round_trip() {
     let t_h: Vec<f64> = w.t_s.iter().map(|&t| (t + off) as f64 / 3600.0).collect();
     let resid = tm.deterministic.residuals(&t_h, w.temp_c.as_ref().unwrap());
     let f = crate::models::ar1::fit_ols(&resid).unwrap();
-    assert!(
-        (f.phi - a.phi).abs() < 4.0 * ((1.0 - a.phi * a.phi) / nf).sqrt(),
-        "temperature phi {} vs {}",
-        f.phi,
-        a.phi
-    );
-    assert!(
-        (f.sigma2_e - a.sigma2_e).abs() < 4.0 * a.sigma2_e * (2.0 / nf).sqrt(),
-        "temperature sigma2 {} vs {}",
-        f.sigma2_e,
-        a.sigma2_e
-    );
+    assert!((f.phi - a.phi).abs() < 4.0 * ((1.0 - a.phi * a.phi) / nf).sqrt(), "temperature phi {} vs {}", f.phi, a.phi);
+    assert!((f.sigma2_e - a.sigma2_e).abs() < 4.0 * a.sigma2_e * (2.0 / nf).sqrt(), "temperature sigma2 {} vs {}", f.sigma2_e, a.sigma2_e);
     // Pressure ARIMA(2,1,2): likelihood-ratio test of the truth against the refit, 2 (ll_fit - ll_truth) ~
     // chi^2(5) (ar, ma, sigma2): below 20.5 (p = 0.001).
     let b = &soc.pressure.params().unwrap().best;
@@ -676,40 +445,19 @@ fn weather_round_trip() {
     let ch = crate::models::markov2::fit_dry_wet_segments(&[p], f64::MIN_POSITIVE).unwrap();
     let (p11, p22) = (pr.occurrence.p_h11, pr.occurrence.p_h22);
     let (n1, n2) = ((ch.f_h11 + ch.f_h12) as f64, (ch.f_h21 + ch.f_h22) as f64);
-    assert!(
-        (ch.p_h11 - p11).abs() < 4.0 * (p11 * (1.0 - p11) / n1).sqrt(),
-        "p11 {} vs {p11}",
-        ch.p_h11
-    );
-    assert!(
-        (ch.p_h22 - p22).abs() < 4.0 * (p22 * (1.0 - p22) / n2).sqrt(),
-        "p22 {} vs {p22}",
-        ch.p_h22
-    );
+    assert!((ch.p_h11 - p11).abs() < 4.0 * (p11 * (1.0 - p11) / n1).sqrt(), "p11 {} vs {p11}", ch.p_h11);
+    assert!((ch.p_h22 - p22).abs() < 4.0 * (p22 * (1.0 - p22) / n2).sqrt(), "p22 {} vs {p22}", ch.p_h22);
     let g = pr.amount.params().unwrap();
     let wet: Vec<f64> = p.iter().copied().filter(|x| *x > 0.0).collect();
     let gf = crate::models::gamma::fit_gamma(&wet).unwrap();
     let tg = crate::models::special::trigamma(g.shape);
     let den = wet.len() as f64 * (g.shape * tg - 1.0);
     let (se, se_rate) = ((g.shape / den).sqrt(), g.rate * (tg / den).sqrt());
-    assert!(
-        (gf.shape - g.shape).abs() < 4.0 * se,
-        "gamma shape {} vs {} (se {se})",
-        gf.shape,
-        g.shape
-    );
-    assert!(
-        (gf.rate - g.rate).abs() < 4.0 * se_rate,
-        "gamma rate {} vs {} (se {se_rate})",
-        gf.rate,
-        g.rate
-    );
+    assert!((gf.shape - g.shape).abs() < 4.0 * se, "gamma shape {} vs {} (se {se})", gf.shape, g.shape);
+    assert!((gf.rate - g.rate).abs() < 4.0 * se_rate, "gamma rate {} vs {} (se {se_rate})", gf.rate, g.rate);
     // Wind: the station's 10 m series refits to the truth (mean direction within 1 deg, VAR diagonal
     // within 4 s.e. sqrt((1 - phi^2) / n)); the vehicle-height speed is the log-profile factor times it.
-    let (v10, dir) = (
-        w.wind_speed_10m_mps.as_ref().unwrap(),
-        w.wind_dir_deg.as_ref().unwrap(),
-    );
+    let (v10, dir) = (w.wind_speed_10m_mps.as_ref().unwrap(), w.wind_dir_deg.as_ref().unwrap());
     let wf = crate::models::wind::fit_wind(
         v10,
         Some(dir),
@@ -718,28 +466,12 @@ fn weather_round_trip() {
         2,
     )
     .unwrap();
-    assert!(
-        crate::models::wind::wrap_deg(wf.mean_direction_deg - 350.0).abs() < 1.0,
-        "{wf:?}"
-    );
-    assert!(
-        (wf.var.phi[0][0][0] - 0.8).abs() < 4.0 * (0.36 / nf).sqrt(),
-        "{wf:?}"
-    );
-    assert!(
-        (wf.var.phi[0][1][1] - 0.6).abs() < 4.0 * (0.64 / nf).sqrt(),
-        "{wf:?}"
-    );
+    assert!(crate::models::wind::wrap_deg(wf.mean_direction_deg - 350.0).abs() < 1.0, "{wf:?}");
+    assert!((wf.var.phi[0][0][0] - 0.8).abs() < 4.0 * (0.36 / nf).sqrt(), "{wf:?}");
+    assert!((wf.var.phi[0][1][1] - 0.6).abs() < 4.0 * (0.64 / nf).sqrt(), "{wf:?}");
     let k = super::weather::log_profile_factor(2.0, 0.03);
-    assert!(
-        (k - (2.0f64 / 0.03).ln() / (10.0f64 / 0.03).ln()).abs() < 1e-15
-            && (k - 0.72295).abs() < 1e-4
-    );
-    let (v, e, nn) = (
-        w.wind_speed_mps.as_ref().unwrap(),
-        w.wind_east_mps.as_ref().unwrap(),
-        w.wind_north_mps.as_ref().unwrap(),
-    );
+    assert!((k - (2.0f64 / 0.03).ln() / (10.0f64 / 0.03).ln()).abs() < 1e-15 && (k - 0.72295).abs() < 1e-4);
+    let (v, e, nn) = (w.wind_speed_mps.as_ref().unwrap(), w.wind_east_mps.as_ref().unwrap(), w.wind_north_mps.as_ref().unwrap());
     for i in 0..n {
         assert!((v[i] - k * v10[i]).abs() < 1e-12);
         assert!((e[i].hypot(nn[i]) - v[i]).abs() < 1e-9);
@@ -747,10 +479,7 @@ fn weather_round_trip() {
             // The air moves towards dir + 180: its velocity points away from where the wind comes from.
             let to = nn[i].atan2(e[i]);
             let from = (90.0 - dir[i]).to_radians();
-            assert!(
-                ((to - from).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs()
-                    < 1e-6
-            );
+            assert!(((to - from).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-6);
         }
     }
 }
@@ -764,39 +493,19 @@ fn traffic_round_trip() {
     use crate::models::sinusoid::{Harmonic, Sinusoids};
     use crate::models::traffic::{DensityModel, RoadTypeTraffic, TrafficSoc, fit_density};
     let truth = DensityModel {
-        deterministic: Sinusoids {
-            mean: 30.0,
-            daily: Harmonic {
-                amplitude: 8.0,
-                phase_rad: -1.5,
-            },
-            annual: None,
-            n: 0,
-        },
-        residual: crate::models::ar1::Ar1 {
-            c: 0.0,
-            phi: 0.9,
-            sigma2_e: 1.0,
-            n: 0,
-        },
+        deterministic: Sinusoids { mean: 30.0, daily: Harmonic { amplitude: 8.0, phase_rad: -1.5 }, annual: None, n: 0 },
+        residual: crate::models::ar1::Ar1 { c: 0.0, phi: 0.9, sigma2_e: 1.0, n: 0 },
         step_h: 1.0 / 12.0,
     };
-    let fitted = |m: &DensityModel| crate::models::fit::Fit::Fitted {
-        params: m.clone(),
-        n_used: 0,
-        unit: crate::models::fit::UsedUnit::Samples,
-    };
+    let fitted = |m: &DensityModel| crate::models::fit::Fit::Fitted { params: m.clone(), n_used: 0, unit: crate::models::fit::UsedUnit::Samples };
     let soc = TrafficSoc {
         road_types: vec![RoadTypeTraffic {
             road_type: "mainline".into(),
-            fundamental: crate::models::fit::Fit::NotFitted {
-                reason: "truth".into(),
-            },
+            fundamental: crate::models::fit::Fit::NotFitted { reason: "truth".into() },
             density: crate::models::fit::PerSeason::from_fn(|_| fitted(&truth)),
         }],
     };
-    let (ts, absent) =
-        super::weather::sample_traffic(&soc, Season::Mam, 0, 1_700_000_000, 60.0 * 86_400.0, 9, 0);
+    let (ts, absent) = super::weather::sample_traffic(&soc, Season::Mam, 0, 1_700_000_000, 60.0 * 86_400.0, 9, 0);
     assert!(absent.is_empty() && ts.len() == 1);
     let s = &ts[0];
     assert_eq!(s.t_s.len(), 60 * 288 + 1);
@@ -804,16 +513,10 @@ fn traffic_round_trip() {
     let t_h: Vec<f64> = s.t_s.iter().map(|t| t / 3600.0).collect();
     let f = fit_density(&t_h, &s.density_veh_per_km, 1.0 / 12.0).unwrap();
     let n = s.t_s.len() as f64;
-    assert!(
-        (f.residual.phi - 0.9).abs() < 4.0 * (0.19 / n).sqrt(),
-        "{f:?}"
-    );
+    assert!((f.residual.phi - 0.9).abs() < 4.0 * (0.19 / n).sqrt(), "{f:?}");
     let n_eff = n * 0.1 / 1.9;
     let se_amp = (2.0 * (1.0 / (1.0 - 0.81)) / n_eff).sqrt();
-    assert!(
-        (f.deterministic.daily.amplitude - 8.0).abs() < 4.0 * se_amp,
-        "{f:?}"
-    );
+    assert!((f.deterministic.daily.amplitude - 8.0).abs() < 4.0 * se_amp, "{f:?}");
 }
 
 /// Two-sample Kolmogorov-Smirnov statistic and its asymptotic p-value (Q_KS of sqrt(n1 n2 / (n1 + n2)) D;
@@ -835,9 +538,7 @@ fn ks_two_sample(a: &[f64], b: &[f64]) -> (f64, f64) {
     }
     let ne = (x.len() * y.len()) as f64 / (x.len() + y.len()) as f64;
     let lam = (ne.sqrt() + 0.12 + 0.11 / ne.sqrt()) * d;
-    let p = (1..=100)
-        .map(|k| 2.0 * (-1f64).powi(k - 1) * (-2.0 * (k as f64 * lam).powi(2)).exp())
-        .sum::<f64>();
+    let p = (1..=100).map(|k| 2.0 * (-1f64).powi(k - 1) * (-2.0 * (k as f64 * lam).powi(2)).exp()).sum::<f64>();
     (d, p.clamp(0.0, 1.0))
 }
 
@@ -848,19 +549,11 @@ fn ks_two_sample(a: &[f64], b: &[f64]) -> (f64, f64) {
 /// the speed-limit shares are printed for the report.
 #[test]
 fn vecto_cycle_resynthesised_keeps_its_class() {
-    let shared = std::env::var_os("OPCYCLE_SHARED")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::PathBuf::from("/work/shared"));
-    let text = std::fs::read_to_string(shared.join("data/vecto/cycles/RegionalDelivery.vdri"))
-        .expect("VECTO cycle (set OPCYCLE_SHARED)");
+    let shared = std::env::var_os("OPCYCLE_SHARED").map(std::path::PathBuf::from).unwrap_or_else(|| std::path::PathBuf::from("/work/shared"));
+    let text = std::fs::read_to_string(shared.join("data/vecto/cycles/RegionalDelivery.vdri")).expect("VECTO cycle (set OPCYCLE_SHARED)");
     let pts = crate::formats::vecto::parse_vdri(&text).unwrap();
     let imp = crate::import_vecto::VectoImport {
-        id: crate::oc::MissionId {
-            customer: "vecto".into(),
-            vehicle: "cycle".into(),
-            log: "RegionalDelivery".into(),
-            index: 0,
-        },
+        id: crate::oc::MissionId { customer: "vecto".into(), vehicle: "cycle".into(), log: "RegionalDelivery".into(), index: 0 },
         start_ns: 1_704_096_000_000_000_000,
         spacing_m: 10.0,
         start_alt_m: 0.0,
@@ -868,23 +561,10 @@ fn vecto_cycle_resynthesised_keeps_its_class() {
     };
     let orig = crate::import_vecto::vecto_mission(&pts, &imp).unwrap();
     let cfg = EstimateRoadConfig::default();
-    let doc = fit_document(
-        &inputs::from_mission(&orig, "RegionalDelivery", &cfg),
-        false,
-        &cfg,
-    )
-    .unwrap();
+    let doc = fit_document(&inputs::from_mission(&orig, "RegionalDelivery", &cfg), false, &cfg).unwrap();
     let ccfg = crate::classify::ClassifyConfig::default();
-    let class0 = crate::classify::classify_mission(&orig, &ccfg)
-        .topography
-        .unwrap();
-    let inp = SynthInputs {
-        road: &doc.road,
-        mission: &doc.mission,
-        weather: None,
-        traffic: None,
-        reference: Some(&orig),
-    };
+    let class0 = crate::classify::classify_mission(&orig, &ccfg).topography.unwrap();
+    let inp = SynthInputs { road: &doc.road, mission: &doc.mission, weather: None, traffic: None, reference: Some(&orig) };
     let mut set = settings(2024, 0.0);
     set.distance_m = None;
     let n = 200u64;
@@ -898,8 +578,7 @@ fn vecto_cycle_resynthesised_keeps_its_class() {
         stops += d.summary.road_stops + d.summary.mission_stops;
         grades.extend_from_slice(d.grid.get(GridSignal::GradePct).unwrap());
         for v in d.grid.get(GridSignal::SpeedLimitMps).unwrap() {
-            *limits.entry((v * 3.6).round() as i64).or_default() +=
-                1.0 / (n as f64 * d.grid.len() as f64);
+            *limits.entry((v * 3.6).round() as i64).or_default() += 1.0 / (n as f64 * d.grid.len() as f64);
         }
     }
     let g0 = orig.grid.get(GridSignal::GradePct).unwrap();
@@ -914,14 +593,8 @@ fn vecto_cycle_resynthesised_keeps_its_class() {
         "RegionalDelivery: class {:?} (sigma_Y^2 {:.3}); synthetic same class {same}/{n}; stops {n0} vs mean {mean:.2}; grade KS D {dks:.4}, nominal p {p:.3e}; speed-limit shares original {lim0:?} synthetic {limits:?}",
         class0.class, class0.variance_pct2
     );
-    assert!(
-        same as f64 >= 0.95 * n as f64,
-        "{same} of {n} dOCs in the original's class"
-    );
-    assert!(
-        (mean - n0 as f64).abs() < 4.0 * (n0 as f64 / n as f64).sqrt(),
-        "stops {n0} vs {mean}"
-    );
+    assert!(same as f64 >= 0.95 * n as f64, "{same} of {n} dOCs in the original's class");
+    assert!((mean - n0 as f64).abs() < 4.0 * (n0 as f64 / n as f64).sqrt(), "stops {n0} vs {mean}");
 }
 
 /// Roughness (Laplace AR(1)) and ground type (Markov chain) of the sampled road refit to the truth: phi
@@ -933,50 +606,26 @@ fn roughness_ground_type_and_hill_length_round_trip() {
     let n = 200_000usize;
     let r = super::road::sample_road(&road, n, 21, 0).unwrap();
     let x = r.roughness.as_ref().unwrap();
-    let Fit::Fitted {
-        params: m, n_used, ..
-    } = crate::models::road::roughness::fit_roughness(x, 10.0, 100).unwrap()
-    else {
-        panic!()
-    };
+    let Fit::Fitted { params: m, n_used, .. } = crate::models::road::roughness::fit_roughness(x, 10.0, 100).unwrap() else { panic!() };
     let nf = n_used as f64;
     assert!((m.phi - 0.8).abs() < 4.0 * (0.36 / nf).sqrt(), "{m:?}");
-    assert!(
-        (m.laplace_scale - 0.5).abs() < 4.0 * 0.5 / nf.sqrt(),
-        "{m:?}"
-    );
+    assert!((m.laplace_scale - 0.5).abs() < 4.0 * 0.5 / nf.sqrt(), "{m:?}");
     let g = r.ground_type.as_ref().unwrap();
-    let Fit::Fitted { params: c, .. } = crate::models::road::markov::fit_code_chain(g, 10.0, 1)
-    else {
-        panic!()
-    };
+    let Fit::Fitted { params: c, .. } = crate::models::road::markov::fit_code_chain(g, 10.0, 1) else { panic!() };
     chain_ok("ground_type", &c, road.ground_type.params().unwrap());
     // Hill length of the global topography (no road type runs: one stretch).
     let mut flat = road.clone();
     flat.road_type = Fit::not_fitted("test: one run");
     flat.speed_signs = Fit::not_fitted("test");
     let r = super::road::sample_road(&flat, n, 22, 0).unwrap();
-    let Fit::Fitted {
-        params: t, n_used, ..
-    } = crate::models::road::topography::fit_topography(r.grade_pct.as_ref().unwrap(), 10.0, 100)
-        .unwrap()
+    let Fit::Fitted { params: t, n_used, .. } = crate::models::road::topography::fit_topography(r.grade_pct.as_ref().unwrap(), 10.0, 100).unwrap()
     else {
         panic!()
     };
     let tt = flat.topography.params().unwrap();
     let p = tt.phi;
     let se_phi = ((1.0 - p * p) / n_used as f64).sqrt();
-    let dldphi =
-        tt.hill_length_m * 2.0 / ((1.0 - p * p).sqrt() * (std::f64::consts::PI - 2.0 * p.asin()));
-    assert!(
-        (t.hill_length_m - tt.hill_length_m).abs() < 4.0 * dldphi * se_phi,
-        "L_h {} vs {}",
-        t.hill_length_m,
-        tt.hill_length_m
-    );
-    assert!(
-        r.absent.iter().any(|a| a.starts_with("road.road_type"))
-            && r.road_type.is_none()
-            && r.speed_limit_mps.is_none()
-    );
+    let dldphi = tt.hill_length_m * 2.0 / ((1.0 - p * p).sqrt() * (std::f64::consts::PI - 2.0 * p.asin()));
+    assert!((t.hill_length_m - tt.hill_length_m).abs() < 4.0 * dldphi * se_phi, "L_h {} vs {}", t.hill_length_m, tt.hill_length_m);
+    assert!(r.absent.iter().any(|a| a.starts_with("road.road_type")) && r.road_type.is_none() && r.speed_limit_mps.is_none());
 }

@@ -3,9 +3,7 @@
 //! cargo profile), for the round-trip tests and `examples/bench_synth.rs`. Values are plausible for a
 //! regional-delivery truck, not fitted to any data.
 
-use crate::models::mission::{
-    CargoChange, CargoLeg, CargoProfile, LogNormalParams, MissionSoc, MissionStops,
-};
+use crate::models::mission::{CargoChange, CargoLeg, CargoProfile, LogNormalParams, MissionSoc, MissionStops};
 use crate::models::road::curviness::{CurveRules, Curviness};
 use crate::models::road::events::{PointEventModel, PoissonIntensity, UniformBounds};
 use crate::models::road::markov::MarkovChain;
@@ -15,11 +13,7 @@ use crate::models::road::topography::topography_from_hill;
 use crate::models::road::{Fit, RoadSoc, RoadTypeSecondary, UsedUnit};
 
 fn fitted<T>(params: T) -> Fit<T> {
-    Fit::Fitted {
-        params,
-        n_used: 0,
-        unit: UsedUnit::Samples,
-    }
+    Fit::Fitted { params, n_used: 0, unit: UsedUnit::Samples }
 }
 
 fn chain<S: Copy>(states: Vec<S>, p: Vec<Vec<f64>>, mean_m: Vec<f64>) -> MarkovChain<S> {
@@ -37,12 +31,7 @@ fn chain<S: Copy>(states: Vec<S>, p: Vec<Vec<f64>>, mean_m: Vec<f64>) -> MarkovC
 
 fn poisson(per_km: f64, t: Option<(f64, f64)>, v: Option<(f64, f64)>) -> PointEventModel {
     let b = |x: Option<(f64, f64)>| match x {
-        Some((a, b)) => fitted(UniformBounds {
-            min: a,
-            max: b,
-            min_unbiased: a,
-            max_unbiased: b,
-        }),
+        Some((a, b)) => fitted(UniformBounds { min: a, max: b, min_unbiased: a, max_unbiased: b }),
         None => Fit::not_fitted("truth: no mark"),
     };
     PointEventModel {
@@ -88,13 +77,7 @@ pub fn curviness_truth() -> Curviness {
     }
 }
 
-fn secondary(
-    class: usize,
-    name: &str,
-    speed: Fit<MarkovChain<f64>>,
-    hill_m: f64,
-    var: f64,
-) -> RoadTypeSecondary {
+fn secondary(class: usize, name: &str, speed: Fit<MarkovChain<f64>>, hill_m: f64, var: f64) -> RoadTypeSecondary {
     RoadTypeSecondary {
         class,
         name: name.into(),
@@ -102,11 +85,7 @@ fn secondary(
         speed_signs: speed,
         stop_signs: Fit::not_fitted("truth"),
         give_way: Fit::not_fitted("truth"),
-        traffic_lights: if class == 0 {
-            fitted(poisson(1.0, Some((5.0, 40.0)), None))
-        } else {
-            Fit::not_fitted("truth: none")
-        },
+        traffic_lights: if class == 0 { fitted(poisson(1.0, Some((5.0, 40.0)), None)) } else { Fit::not_fitted("truth: none") },
         speed_bumps: Fit::not_fitted("truth"),
         topography: fitted(topography_from_hill(hill_m, var, 0.0, 10.0)),
         curviness: Fit::not_fitted("truth: global"),
@@ -115,15 +94,7 @@ fn secondary(
 
 /// A known-truth road and mission sOC on a 10 m grid.
 pub fn truth() -> (RoadSoc, MissionSoc) {
-    let rt_chain = chain(
-        vec![0usize, 1, 2],
-        vec![
-            vec![0.0, 0.7, 0.3],
-            vec![0.5, 0.0, 0.5],
-            vec![0.2, 0.8, 0.0],
-        ],
-        vec![3000.0, 6000.0, 12000.0],
-    );
+    let rt_chain = chain(vec![0usize, 1, 2], vec![vec![0.0, 0.7, 0.3], vec![0.5, 0.0, 0.5], vec![0.2, 0.8, 0.0]], vec![3000.0, 6000.0, 12000.0]);
     let road = RoadSoc {
         spacing_m: 10.0,
         length_m: 200_000.0,
@@ -146,11 +117,7 @@ pub fn truth() -> (RoadSoc, MissionSoc) {
                 .collect(),
             vec![1000.0; 5],
         )),
-        ground_type: fitted(chain(
-            vec![1u32, 4],
-            vec![vec![0.0, 1.0], vec![1.0, 0.0]],
-            vec![8000.0, 2000.0],
-        )),
+        ground_type: fitted(chain(vec![1u32, 4], vec![vec![0.0, 1.0], vec![1.0, 0.0]], vec![8000.0, 2000.0])),
         stop_signs: fitted(poisson(0.2, Some((2.0, 10.0)), None)),
         give_way: Fit::not_fitted("truth: absent"),
         traffic_lights: Fit::not_fitted("truth: urban only"),
@@ -158,61 +125,15 @@ pub fn truth() -> (RoadSoc, MissionSoc) {
         unclassified_stops: Fit::not_fitted("truth: map events"),
         topography: fitted(topography_from_hill(600.0, 3.0, 0.0, 10.0)),
         curviness: fitted(curviness_truth()),
-        roughness: fitted(Roughness {
-            spacing_m: 10.0,
-            c: 0.4,
-            phi: 0.8,
-            laplace_scale: 0.5,
-            sigma2_e: 0.5,
-            mean: 2.0,
-            variance: 0.5 / 0.36,
-        }),
+        roughness: fitted(Roughness { spacing_m: 10.0, c: 0.4, phi: 0.8, laplace_scale: 0.5, sigma2_e: 0.5, mean: 2.0, variance: 0.5 / 0.36 }),
         per_road_type: vec![
-            secondary(
-                0,
-                "urban",
-                fitted(chain(
-                    vec![q(30.0), q(50.0)],
-                    vec![vec![0.0, 1.0], vec![1.0, 0.0]],
-                    vec![500.0, 1500.0],
-                )),
-                300.0,
-                6.0,
-            ),
-            secondary(
-                1,
-                "rural",
-                fitted(chain(
-                    vec![q(70.0), q(80.0)],
-                    vec![vec![0.0, 1.0], vec![1.0, 0.0]],
-                    vec![2000.0, 3000.0],
-                )),
-                500.0,
-                3.0,
-            ),
-            secondary(
-                2,
-                "motorway",
-                Fit::not_fitted("truth: one limit"),
-                1500.0,
-                1.5,
-            ),
+            secondary(0, "urban", fitted(chain(vec![q(30.0), q(50.0)], vec![vec![0.0, 1.0], vec![1.0, 0.0]], vec![500.0, 1500.0])), 300.0, 6.0),
+            secondary(1, "rural", fitted(chain(vec![q(70.0), q(80.0)], vec![vec![0.0, 1.0], vec![1.0, 0.0]], vec![2000.0, 3000.0])), 500.0, 3.0),
+            secondary(2, "motorway", Fit::not_fitted("truth: one limit"), 1500.0, 1.5),
         ],
     };
-    let bounds = fitted(UniformBounds {
-        min: 0.0,
-        max: 0.0,
-        min_unbiased: 0.0,
-        max_unbiased: 0.0,
-    });
-    let leg = |a: f64, b: f64, m: f64| CargoLeg {
-        start_m: a,
-        end_m: b,
-        mass_kg: Some(m),
-        payload_kg: None,
-        mad_kg: None,
-        n_samples: 10,
-    };
+    let bounds = fitted(UniformBounds { min: 0.0, max: 0.0, min_unbiased: 0.0, max_unbiased: 0.0 });
+    let leg = |a: f64, b: f64, m: f64| CargoLeg { start_m: a, end_m: b, mass_kg: Some(m), payload_kg: None, mad_kg: None, n_samples: 10 };
     let mission = MissionSoc {
         length_m: 200_000.0,
         n_missions: 1,
@@ -227,29 +148,12 @@ pub fn truth() -> (RoadSoc, MissionSoc) {
                 n_events: 0,
                 mean_gap_m: None,
             }),
-            duration_lognormal: fitted(LogNormalParams {
-                mu: 1200f64.ln(),
-                sigma: 0.5,
-            }),
+            duration_lognormal: fitted(LogNormalParams { mu: 1200f64.ln(), sigma: 0.5 }),
             duration_bounds: bounds,
         },
         cargo: fitted(CargoProfile {
-            legs: vec![
-                leg(0.0, 1.0, 20_000.0),
-                leg(1.0, 2.0, 30_000.0),
-                leg(2.0, 3.0, 30_000.0),
-                leg(3.0, 4.0, 40_000.0),
-            ],
-            changes: vec![
-                CargoChange {
-                    dist_m: 1.0,
-                    delta_kg: 10_000.0,
-                },
-                CargoChange {
-                    dist_m: 3.0,
-                    delta_kg: 10_000.0,
-                },
-            ],
+            legs: vec![leg(0.0, 1.0, 20_000.0), leg(1.0, 2.0, 30_000.0), leg(2.0, 3.0, 30_000.0), leg(3.0, 4.0, 40_000.0)],
+            changes: vec![CargoChange { dist_m: 1.0, delta_kg: 10_000.0 }, CargoChange { dist_m: 3.0, delta_kg: 10_000.0 }],
         }),
         pto: Fit::not_fitted("truth: not logged"),
         curb_mass_kg: None,

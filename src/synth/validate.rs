@@ -39,10 +39,7 @@ impl V {
     }
     fn nonneg(&mut self, f: &str, x: f64) {
         if self.finite(f, x) && x < 0.0 {
-            self.fail(
-                f.to_string(),
-                format!("{x} is negative (a variance, scale or count cannot be)"),
-            );
+            self.fail(f.to_string(), format!("{x} is negative (a variance, scale or count cannot be)"));
         }
     }
     fn positive(&mut self, f: &str, x: f64) {
@@ -52,10 +49,7 @@ impl V {
     }
     fn phi(&mut self, f: &str, x: f64) {
         if self.finite(f, x) && x.abs() >= 1.0 {
-            self.fail(
-                f.to_string(),
-                format!("{x} is not < 1 in magnitude (the AR(1) would not be stationary)"),
-            );
+            self.fail(f.to_string(), format!("{x} is not < 1 in magnitude (the AR(1) would not be stationary)"));
         }
     }
     fn prob(&mut self, f: &str, x: f64) {
@@ -81,10 +75,7 @@ impl V {
             ("intensity_1pm", c.intensity_1pm.len()),
         ] {
             if len != n {
-                self.fail(
-                    format!("{f}.{what}"),
-                    format!("{len} entries for {n} states"),
-                );
+                self.fail(format!("{f}.{what}"), format!("{len} entries for {n} states"));
             }
         }
         for (i, s) in c.states.iter().enumerate() {
@@ -93,10 +84,7 @@ impl V {
         for (i, r) in c.probabilities.iter().enumerate() {
             if let Some(r) = r {
                 if r.len() != n {
-                    self.fail(
-                        format!("{f}.probabilities[{i}]"),
-                        format!("{} entries for {n} states", r.len()),
-                    );
+                    self.fail(format!("{f}.probabilities[{i}]"), format!("{} entries for {n} states", r.len()));
                 }
                 self.row(&format!("{f}.probabilities[{i}]"), r);
             }
@@ -115,24 +103,15 @@ impl V {
             self.nonneg(&format!("{f}.min"), u.min);
             self.nonneg(&format!("{f}.max"), u.max);
             if self.err.is_none() && u.max < u.min {
-                self.fail(
-                    format!("{f}.max"),
-                    format!("{} is below min {}", u.max, u.min),
-                );
+                self.fail(format!("{f}.max"), format!("{} is below min {}", u.max, u.min));
             }
         }
     }
     fn events(&mut self, f: &str, m: &Fit<PointEventModel>) {
         if let Some(m) = m.params() {
-            self.nonneg(
-                &format!("{f}.intensity.intensity_1pm"),
-                m.intensity.intensity_1pm,
-            );
+            self.nonneg(&format!("{f}.intensity.intensity_1pm"), m.intensity.intensity_1pm);
             self.bounds(&format!("{f}.standstill_s"), &m.standstill_s);
-            self.bounds(
-                &format!("{f}.recommended_speed_mps"),
-                &m.recommended_speed_mps,
-            );
+            self.bounds(&format!("{f}.recommended_speed_mps"), &m.recommended_speed_mps);
         }
     }
     fn topo(&mut self, f: &str, t: &Fit<crate::models::road::topography::Topography>) {
@@ -194,19 +173,13 @@ pub fn validate_road(r: &RoadSoc) -> Result<(), SynthError> {
             v.fail("road.road_type.classes".into(), e.to_string());
         }
         if let Some(&s) = c.states.iter().find(|&&s| s >= rt.classes.len()) {
-            v.fail(
-                "road.road_type.chain.states".into(),
-                format!("class {s} is not one of the {} classes", rt.classes.len()),
-            );
+            v.fail("road.road_type.chain.states".into(), format!("class {s} is not one of the {} classes", rt.classes.len()));
         }
     }
     if let Some(c) = r.speed_signs.params() {
         v.chain("road.speed_signs", c);
         if let Some((i, s)) = c.states.iter().enumerate().find(|(_, s)| **s <= 0.0) {
-            v.fail(
-                format!("road.speed_signs.states[{i}]"),
-                format!("speed limit {s} m/s must be > 0"),
-            );
+            v.fail(format!("road.speed_signs.states[{i}]"), format!("speed limit {s} m/s must be > 0"));
         }
     }
     if let Some(c) = r.ground_type.params() {
@@ -278,14 +251,8 @@ pub fn validate_weather(w: &WeatherSoc) -> Result<(), SynthError> {
     }
     for (name, f) in [("temperature", &w.temperature), ("humidity", &w.humidity)] {
         if let Some(m) = f.params() {
-            v.finite(
-                &format!("soc.{name}.deterministic.mean"),
-                m.deterministic.mean,
-            );
-            v.nonneg(
-                &format!("soc.{name}.deterministic.daily.amplitude"),
-                m.deterministic.daily.amplitude,
-            );
+            v.finite(&format!("soc.{name}.deterministic.mean"), m.deterministic.mean);
+            v.nonneg(&format!("soc.{name}.deterministic.daily.amplitude"), m.deterministic.daily.amplitude);
             for (k, s) in Season::ALL.iter().enumerate() {
                 if let WFit::Fitted { params, .. } = m.residual.get(*s) {
                     v.ar1(&format!("soc.{name}.residual.{}", SEASONS[k]), params);
@@ -296,10 +263,7 @@ pub fn validate_weather(w: &WeatherSoc) -> Result<(), SynthError> {
     if let Some(p) = w.pressure.params() {
         let b = &p.best;
         if b.d > 1 {
-            v.fail(
-                "soc.pressure.best.d".into(),
-                format!("{} is not 0 or 1", b.d),
-            );
+            v.fail("soc.pressure.best.d".into(), format!("{} is not 0 or 1", b.d));
         }
         v.nonneg("soc.pressure.best.sigma2_e", b.sigma2_e);
         for (i, a) in b.ar.iter().enumerate() {
@@ -327,16 +291,10 @@ pub fn validate_weather(w: &WeatherSoc) -> Result<(), SynthError> {
         }
         if let WFit::Fitted { params, .. } = w.wind.get(*s) {
             let f = format!("soc.wind.{}", SEASONS[k]);
-            v.finite(
-                &format!("{f}.mean_direction_deg"),
-                params.mean_direction_deg,
-            );
+            v.finite(&format!("{f}.mean_direction_deg"), params.mean_direction_deg);
             let var = &params.var;
             for (i, r) in var.sigma_u.iter().enumerate() {
-                v.nonneg(
-                    &format!("{f}.var.sigma_u[{i}][{i}]"),
-                    r.get(i).copied().unwrap_or(f64::NAN),
-                );
+                v.nonneg(&format!("{f}.var.sigma_u[{i}][{i}]"), r.get(i).copied().unwrap_or(f64::NAN));
             }
             for (i, c) in var.c.iter().enumerate() {
                 v.finite(&format!("{f}.var.c[{i}]"), *c);
@@ -354,10 +312,7 @@ pub fn validate_traffic(t: &TrafficSoc) -> Result<(), SynthError> {
         for (k, s) in Season::ALL.iter().enumerate() {
             if let WFit::Fitted { params, .. } = rt.density.get(*s) {
                 let f = format!("soc.road_types[{i}].density.{}", SEASONS[k]);
-                v.finite(
-                    &format!("{f}.deterministic.mean"),
-                    params.deterministic.mean,
-                );
+                v.finite(&format!("{f}.deterministic.mean"), params.deterministic.mean);
                 v.ar1(&format!("{f}.residual"), &params.residual);
                 v.positive(&format!("{f}.step_h"), params.step_h);
             }

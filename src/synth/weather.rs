@@ -46,11 +46,7 @@ pub struct WeatherSettings {
 
 impl Default for WeatherSettings {
     fn default() -> Self {
-        WeatherSettings {
-            pressure_start_hpa: 1013.25,
-            vehicle_height_m: 2.0,
-            roughness_length_m: 0.03,
-        }
+        WeatherSettings { pressure_start_hpa: 1013.25, vehicle_height_m: 2.0, roughness_length_m: 0.03 }
     }
 }
 
@@ -103,22 +99,12 @@ fn reason<T>(f: &Fit<T>) -> String {
 
 /// Season and start: `fixed` keeps the start (its season), else the season is drawn from the sOC's shares
 /// and the start moved to a uniformly drawn day of that season (same year, same time of day).
-pub fn season_and_start(
-    soc: Option<&WeatherSoc>,
-    utc_offset_s: i64,
-    base_start_s: i64,
-    fixed: bool,
-    seed: u64,
-    index: u64,
-) -> (Option<Season>, i64) {
+pub fn season_and_start(soc: Option<&WeatherSoc>, utc_offset_s: i64, base_start_s: i64, fixed: bool, seed: u64, index: u64) -> (Option<Season>, i64) {
     let Some(shares) = soc.and_then(|w| w.seasons.params()) else {
         return (None, base_start_s);
     };
     if fixed {
-        return (
-            Some(Season::from_unix_s(base_start_s, utc_offset_s)),
-            base_start_s,
-        );
+        return (Some(Season::from_unix_s(base_start_s, utc_offset_s)), base_start_s);
     }
     let mut rng = stream(seed, index, Stream::Season);
     let k = super::road::draw_index(&shares.share, &mut rng);
@@ -127,10 +113,8 @@ pub fn season_and_start(
     let (year, _, _) = civil_from_unix_s(local);
     let jan1 = crate::models::season::unix_s_from_civil(year, 1, 1, 0);
     let tod = (local - jan1).rem_euclid(86_400);
-    let days: Vec<i64> = (0..366)
-        .map(|d| jan1 + d * 86_400)
-        .filter(|&t| civil_from_unix_s(t).0 == year && Season::from_unix_s(t, 0) == season)
-        .collect();
+    let days: Vec<i64> =
+        (0..366).map(|d| jan1 + d * 86_400).filter(|&t| civil_from_unix_s(t).0 == year && Season::from_unix_s(t, 0) == season).collect();
     if days.is_empty() {
         return (Some(season), base_start_s);
     }
@@ -138,22 +122,12 @@ pub fn season_and_start(
     (Some(season), day + tod - utc_offset_s)
 }
 
-fn sinusoid_ar1(
-    m: &SinusoidAr1,
-    season: Season,
-    t_h: &[f64],
-    rng: &mut rand::rngs::StdRng,
-) -> Option<Vec<f64>> {
+fn sinusoid_ar1(m: &SinusoidAr1, season: Season, t_h: &[f64], rng: &mut rand::rngs::StdRng) -> Option<Vec<f64>> {
     let a = m.residual.get(season).params()?;
     let z: f64 = rand_distr::Distribution::sample(&rand_distr::StandardNormal, rng);
     let x0 = a.mean() + a.variance().max(0.0).sqrt() * z;
     let r = ar1::simulate(a, t_h.len(), x0, rng);
-    Some(
-        t_h.iter()
-            .zip(&r)
-            .map(|(&t, e)| m.deterministic.eval(t) + e)
-            .collect(),
-    )
+    Some(t_h.iter().zip(&r).map(|(&t, e)| m.deterministic.eval(t) + e).collect())
 }
 
 /// Sample `hours` hourly values from the hour containing `start_s` (Unix s), local offset `utc_offset_s`.
@@ -170,29 +144,16 @@ pub fn sample_weather(
 ) -> Result<SampledWeather, SynthError> {
     let t0 = start_s.div_euclid(3600) * 3600;
     let t_s: Vec<i64> = (0..hours as i64).map(|k| t0 + 3600 * k).collect();
-    let t_h: Vec<f64> = t_s
-        .iter()
-        .map(|&t| (t + utc_offset_s) as f64 / 3600.0)
-        .collect();
-    let mut w = SampledWeather {
-        season: Some(season),
-        t_s,
-        ..Default::default()
-    };
+    let t_h: Vec<f64> = t_s.iter().map(|&t| (t + utc_offset_s) as f64 / 3600.0).collect();
+    let mut w = SampledWeather { season: Some(season), t_s, ..Default::default() };
     let sname = ["djf", "mam", "jja", "son"][season.index()];
-    for (name, f, tag) in [
-        ("temperature", &soc.temperature, Stream::Temperature),
-        ("humidity", &soc.humidity, Stream::Humidity),
-    ] {
+    for (name, f, tag) in [("temperature", &soc.temperature, Stream::Temperature), ("humidity", &soc.humidity, Stream::Humidity)] {
         let mut rng = stream(seed, index, tag);
         let v = match f.params() {
             Some(m) => match sinusoid_ar1(m, season, &t_h, &mut rng) {
                 Some(v) => Some(v),
                 None => {
-                    w.absent.push(format!(
-                        "weather.{name}.residual.{sname}: {}",
-                        reason(m.residual.get(season))
-                    ));
+                    w.absent.push(format!("weather.{name}.residual.{sname}: {}", reason(m.residual.get(season))));
                     None
                 }
             },
@@ -210,16 +171,9 @@ pub fn sample_weather(
     match soc.pressure.params() {
         Some(sel) => {
             let y0 = sel.best.mean.unwrap_or(set.pressure_start_hpa);
-            w.pressure_hpa = Some(simulate_arima(
-                &sel.best,
-                hours,
-                y0,
-                &mut stream(seed, index, Stream::Pressure),
-            ));
+            w.pressure_hpa = Some(simulate_arima(&sel.best, hours, y0, &mut stream(seed, index, Stream::Pressure)));
         }
-        None => w
-            .absent
-            .push(format!("weather.pressure: {}", reason(&soc.pressure))),
+        None => w.absent.push(format!("weather.pressure: {}", reason(&soc.pressure))),
     }
     match soc.precipitation.get(season) {
         Fit::Fitted { params, .. } => match params.amount.params() {
@@ -227,50 +181,27 @@ pub fn sample_weather(
                 let mut rng = stream(seed, index, Stream::Precipitation);
                 let wet0 = rng.random::<f64>() < params.occurrence.wet_share();
                 let p = simulate_precipitation(&params.occurrence, g, hours, wet0, &mut rng)
-                    .map_err(|e| SynthError::Model {
-                        model: format!("weather.precipitation.{sname}"),
-                        detail: e.to_string(),
-                    })?;
+                    .map_err(|e| SynthError::Model { model: format!("weather.precipitation.{sname}"), detail: e.to_string() })?;
                 w.precip_mm = Some(p);
             }
-            None => w.absent.push(format!(
-                "weather.precipitation.{sname}.amount: {}",
-                reason(&params.amount)
-            )),
+            None => w.absent.push(format!("weather.precipitation.{sname}.amount: {}", reason(&params.amount))),
         },
-        f => w
-            .absent
-            .push(format!("weather.precipitation.{sname}: {}", reason(f))),
+        f => w.absent.push(format!("weather.precipitation.{sname}: {}", reason(f))),
     }
     match soc.wind.get(season) {
         Fit::Fitted { params, .. } => {
             let (v10, dir) = simulate_wind(params, hours, &mut stream(seed, index, Stream::Wind))
-                .map_err(|e| SynthError::Model {
-                model: format!("weather.wind.{sname}"),
-                detail: e.to_string(),
-            })?;
+                .map_err(|e| SynthError::Model { model: format!("weather.wind.{sname}"), detail: e.to_string() })?;
             let f = log_profile_factor(set.vehicle_height_m, set.roughness_length_m);
             let v: Vec<f64> = v10.iter().map(|x| x * f).collect();
             // Air moves towards dir + 180 deg: velocity (east, north) = -v (sin dir, cos dir).
-            w.wind_east_mps = Some(
-                v.iter()
-                    .zip(&dir)
-                    .map(|(s, d)| -s * d.to_radians().sin())
-                    .collect(),
-            );
-            w.wind_north_mps = Some(
-                v.iter()
-                    .zip(&dir)
-                    .map(|(s, d)| -s * d.to_radians().cos())
-                    .collect(),
-            );
+            w.wind_east_mps = Some(v.iter().zip(&dir).map(|(s, d)| -s * d.to_radians().sin()).collect());
+            w.wind_north_mps = Some(v.iter().zip(&dir).map(|(s, d)| -s * d.to_radians().cos()).collect());
             w.wind_speed_mps = Some(v);
             w.wind_speed_10m_mps = Some(v10);
             w.wind_dir_deg = Some(dir);
         }
-        f => w
-            .absent
-            .push(format!("weather.wind.{sname}: {}", reason(f))),
+        f => w.absent.push(format!("weather.wind.{sname}: {}", reason(f))),
     }
     Ok(w)
 }
@@ -305,22 +236,11 @@ pub fn sample_traffic(
                 let t0 = (start_s as f64 / step_s).floor() * step_s;
                 let n = (duration_s / step_s).ceil().max(0.0) as usize + 1;
                 let t_s: Vec<f64> = (0..n).map(|k| t0 + k as f64 * step_s).collect();
-                let t_h: Vec<f64> = t_s
-                    .iter()
-                    .map(|t| (t + utc_offset_s as f64) / 3600.0)
-                    .collect();
+                let t_h: Vec<f64> = t_s.iter().map(|t| (t + utc_offset_s as f64) / 3600.0).collect();
                 let d = simulate_density(params, &t_h, &mut rng);
-                out.push(SampledTraffic {
-                    road_type: rt.road_type.clone(),
-                    t_s,
-                    density_veh_per_km: d,
-                });
+                out.push(SampledTraffic { road_type: rt.road_type.clone(), t_s, density_veh_per_km: d });
             }
-            f => absent.push(format!(
-                "traffic.{}.density.{sname}: {}",
-                rt.road_type,
-                reason(f)
-            )),
+            f => absent.push(format!("traffic.{}.density.{sname}: {}", rt.road_type, reason(f))),
         }
     }
     (out, absent)

@@ -26,7 +26,8 @@ fn component_of(rel: &Path) -> String {
     }
     let inner = &parts[1..];
     let is_run = inner.iter().any(|p| p == "run" || p == "run.rs")
-        || (top == "estimate" && (inner.len() == 1 && (inner[0] == "mod.rs" || inner[0] == "error.rs") || inner.first().is_some_and(|p| p == "records")));
+        || (top == "estimate"
+            && (inner.len() == 1 && (inner[0] == "mod.rs" || inner[0] == "error.rs") || inner.first().is_some_and(|p| p == "records")));
     if is_run { format!("{top}/run") } else { top }
 }
 
@@ -64,7 +65,8 @@ fn arrows_in(text: &str) -> Vec<(String, usize)> {
                     }
                 }
             } else {
-                let segs: Vec<&str> = after.split(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':')).next().unwrap_or("").split("::").collect();
+                let segs: Vec<&str> =
+                    after.split(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':')).next().unwrap_or("").split("::").collect();
                 if !segs[0].is_empty() {
                     out.push((target_of(segs[0], segs.get(1).copied()), ln + 1));
                 }

@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use opcycle::classify::{ClassifyConfig, GtaClass};
-use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
-use opcycle::ingest::{IngestConfig, discover, ingest_all};
 use opcycle::classify::run::{ClassifyReport, classify_files};
+use opcycle::classify::{ClassifyConfig, GtaClass};
 use opcycle::import_vecto::run::{ImportVectoArgs, run as import_vecto};
+use opcycle::ingest::{IngestConfig, discover, ingest_all};
+use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
 
 fn import_args(cycle: &str, out: PathBuf) -> ImportVectoArgs {
     ImportVectoArgs {
@@ -54,7 +54,14 @@ fn vecto_cycles_classify_p_flat() {
         println!(
             "{c}: {} sigma_Y^2 {:.4} %^2 (Yule-Walker, 10 m), OLS {:.4}, distance-weighted {raw:.4} (notes {expect}), \
              phi {:.5}, L_h {:.0} m, {:.1} km, {:.2} h nominal, {:.2} stops/km",
-            t.class, t.variance_raw_pct2, t.variance_ols_pct2, t.phi, t.hill_length_m, m.mission.distance_km, m.mission.duration_h, m.mission.stops_per_km
+            t.class,
+            t.variance_raw_pct2,
+            t.variance_ols_pct2,
+            t.phi,
+            t.hill_length_m,
+            m.mission.distance_km,
+            m.mission.duration_h,
+            m.mission.stops_per_km
         );
         assert_eq!(t.class, GtaClass::PFlat, "{c}");
         assert_eq!(t.noise_var_pct2, 0.0);
@@ -123,9 +130,21 @@ fn sample_fleet_classes_match_the_true_profiles() {
             println!(
                 "{} m{k}: true sigma_Y^2 {v:.3} {want} ({} {:.0}-{:.0} m, {} profile points, {:.0} m); ingested raw {:.3} {} (OLS {:.3}, coverage {:.2}), \
                  noise {:.3}, corrected {:.3} {}, range {}..{}",
-                spec.log_id, mt.cycle, mt.from_m, mt.to_m, mt.grade_profile.len(), mt.distance_m,
-                t.variance_raw_pct2, t.class_raw, t.variance_ols_pct2, t.coverage,
-                t.noise_var_pct2, t.variance_corrected_pct2, t.class_corrected, t.class_low, t.class_high
+                spec.log_id,
+                mt.cycle,
+                mt.from_m,
+                mt.to_m,
+                mt.grade_profile.len(),
+                mt.distance_m,
+                t.variance_raw_pct2,
+                t.class_raw,
+                t.variance_ols_pct2,
+                t.coverage,
+                t.noise_var_pct2,
+                t.variance_corrected_pct2,
+                t.class_corrected,
+                t.class_low,
+                t.class_high
             );
             assert!(t.class_low <= want && want <= t.class_high, "{} m{k}: true {want} outside {}..{}", spec.log_id, t.class_low, t.class_high);
             if t.class_low == t.class_high {
@@ -205,7 +224,14 @@ fn command_line() {
     let exe = env!("CARGO_BIN_EXE_opcycle");
     let vdri = crate::support::data().join("vecto/cycles/RegionalDelivery.vdri");
     let oc = dir.join("in/vecto/rd/RegionalDelivery.m0.oc.mcap");
-    let st = Command::new(exe).args(["import-vecto"]).arg(&vdri).arg("--out").arg(&oc).args(["--customer", "vecto", "--vehicle", "rd", "--spacing-m", "10"]).output().unwrap();
+    let st = Command::new(exe)
+        .args(["import-vecto"])
+        .arg(&vdri)
+        .arg("--out")
+        .arg(&oc)
+        .args(["--customer", "vecto", "--vehicle", "rd", "--spacing-m", "10"])
+        .output()
+        .unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     std::fs::write(dir.join("in/vecto/rd/junk.oc.mcap"), b"junk").unwrap();
     let out = Command::new(exe).arg("classify").arg(dir.join("in")).arg("--out").arg(dir.join("out")).output().unwrap();

@@ -6,8 +6,8 @@ use crate::support::logs as common;
 use crate::support::viewer;
 
 use opcycle::classify::ClassifyConfig;
-use opcycle::classify::run::view::{BEV_METADATA, MATRIX_METADATA, read_summary};
 use opcycle::classify::run::classify_files;
+use opcycle::classify::run::view::{BEV_METADATA, MATRIX_METADATA, read_summary};
 use opcycle::import_vecto::run::{ImportVectoArgs, run as import_vecto};
 
 #[test]
@@ -50,7 +50,10 @@ fn classify_outputs_open_in_rerun() {
         assert!(lines[0].contains("P-FLAT (sigma_Y^2"), "{}", lines[0]);
     }
     let m = &rep.customers["vecto"].files.iter().find(|f| f.ends_with("mission-matrix.mcap")).unwrap().clone();
-    viewer::check_viewer(m, &[("/matrix/count/p_flat", "Scalars:scalars"), ("/matrix/total/p_flat", "Scalars:scalars"), ("/matrix/log", "TextLog:text")]);
+    viewer::check_viewer(
+        m,
+        &[("/matrix/count/p_flat", "Scalars:scalars"), ("/matrix/total/p_flat", "Scalars:scalars"), ("/matrix/log", "TextLog:text")],
+    );
     let (meta, lines) = read_summary(m).unwrap();
     assert_eq!(meta[MATRIX_METADATA]["classified"], "2");
     assert!(lines.iter().any(|l| l.starts_with("reference (class P-FLAT)")), "{lines:?}");

@@ -12,11 +12,7 @@ use opcycle::ingest::{IngestConfig, ingest_file};
 const T0_S: u64 = 1_436_509_052;
 
 fn ident() -> Identity {
-    Identity {
-        customer: "c".into(),
-        vehicle: "v".into(),
-        log_id: "bus".into(),
-    }
+    Identity { customer: "c".into(), vehicle: "v".into(), log_id: "bus".into() }
 }
 
 /// 600 frames: CCVS1 at 36 km/h every 100 ms plus an 11-bit frame every 7th, at irregular microseconds.
@@ -42,25 +38,15 @@ fn render(kind: &str) -> String {
     let mut s = String::new();
     let mut prev = 0u64;
     for (k, (us, id, data)) in frames().iter().enumerate() {
-        let (sec, frac) = (
-            (T0_S * 1_000_000 + us) / 1_000_000,
-            (T0_S * 1_000_000 + us) % 1_000_000,
-        );
+        let (sec, frac) = ((T0_S * 1_000_000 + us) / 1_000_000, (T0_S * 1_000_000 + us) % 1_000_000);
         let long = format!("  can0  {id:>8}   [{}] {}", data.len(), hex_spaced(data));
         let line = match kind {
-            "L" => format!(
-                "({sec:010}.{frac:06}) can0 {id}#{}",
-                data.iter().map(|b| format!("{b:02X}")).collect::<String>()
-            ),
+            "L" => format!("({sec:010}.{frac:06}) can0 {id}#{}", data.iter().map(|b| format!("{b:02X}")).collect::<String>()),
             "ta" => format!("({sec:010}.{frac:06}){long}"),
             "tA" => {
                 // Only the seconds within the first hour change in this log (60 s).
                 let rel = sec - T0_S;
-                format!(
-                    "(2015-07-10 06:{:02}:{:02}.{frac:06}){long}",
-                    17 + (32 + rel) / 60,
-                    (32 + rel) % 60
-                )
+                format!("(2015-07-10 06:{:02}:{:02}.{frac:06}){long}", 17 + (32 + rel) / 60, (32 + rel) % 60)
             }
             "td" => {
                 let d = us - prev;
@@ -102,10 +88,7 @@ fn every_timestamp_variant_gives_the_same_mcap_as_candump_l() {
     let n_frames = frames().len() as u64;
     let reference = write(&dir, "L", &render("L"));
     let ref_mcap = dir.join("L.mcap");
-    assert_eq!(
-        convert(&reference, None, None, &ident(), &ref_mcap).unwrap(),
-        n_frames
-    );
+    assert_eq!(convert(&reference, None, None, &ident(), &ref_mcap).unwrap(), n_frames);
     let want = std::fs::read(&ref_mcap).unwrap();
     let start = Some(T0_S * 1_000_000_000);
     for (kind, fmt, start_ns) in [
@@ -118,29 +101,14 @@ fn every_timestamp_variant_gives_the_same_mcap_as_candump_l() {
         let input = write(&dir, kind, &render(kind));
         let out = dir.join(format!("{kind}.mcap"));
         let fmt = fmt.map(|f| CanTextFormat::from_name(f).unwrap());
-        let n = convert(&input, fmt, start_ns, &ident(), &out)
-            .unwrap_or_else(|e| panic!("{kind}: {e}"));
+        let n = convert(&input, fmt, start_ns, &ident(), &out).unwrap_or_else(|e| panic!("{kind}: {e}"));
         assert_eq!(n, n_frames, "{kind}");
-        assert!(
-            std::fs::read(&out).unwrap() == want,
-            "{kind}: MCAP differs from the candump -L conversion"
-        );
+        assert!(std::fs::read(&out).unwrap() == want, "{kind}: MCAP differs from the candump -L conversion");
     }
     // And it is a log ingest reads: 60 s at 10 m/s.
-    let rep = ingest_file(
-        &ref_mcap,
-        None,
-        &IngestConfig::default(),
-        &[],
-        &dir.join("out"),
-    )
-    .unwrap();
+    let rep = ingest_file(&ref_mcap, None, &IngestConfig::default(), &[], &dir.join("out")).unwrap();
     assert_eq!(rep.missions.len(), 1);
-    assert!(
-        (rep.missions[0].distance_m - 599.0).abs() < 2.0,
-        "{}",
-        rep.missions[0].distance_m
-    );
+    assert!((rep.missions[0].distance_m - 599.0).abs() < 2.0, "{}", rep.missions[0].distance_m);
 }
 
 #[test]
@@ -150,44 +118,20 @@ fn relative_forms_need_start_and_an_explicit_format() {
     let out = dir.join("x.mcap");
     // Sniffing cannot tell -td from -tz.
     let e = convert(&td, None, Some(0), &ident(), &out).unwrap_err();
-    assert!(
-        matches!(e, ConvertError::CandumpRelativeAmbiguous { .. }),
-        "{e}"
-    );
-    assert!(
-        e.to_string().contains("bus.log") && e.to_string().contains("candump-td"),
-        "{e}"
-    );
+    assert!(matches!(e, ConvertError::CandumpRelativeAmbiguous { .. }), "{e}");
+    assert!(e.to_string().contains("bus.log") && e.to_string().contains("candump-td"), "{e}");
     for f in ["candump-td", "candump-tz"] {
         let e = convert(&td, CanTextFormat::from_name(f), None, &ident(), &out).unwrap_err();
         assert!(matches!(e, ConvertError::NeedStartCandump { .. }), "{e}");
-        assert!(
-            e.to_string().contains("--start") && e.to_string().contains("bus.log"),
-            "{e}"
-        );
+        assert!(e.to_string().contains("--start") && e.to_string().contains("bus.log"), "{e}");
     }
     // No timestamps at all: refused, naming the file.
-    let plain = write(
-        &dir,
-        "plain",
-        "  can0  18FEF100   [8]  FF FF 00 0A FF FF FF FF\n",
-    );
+    let plain = write(&dir, "plain", "  can0  18FEF100   [8]  FF FF 00 0A FF FF FF FF\n");
     let e = convert(&plain, None, None, &ident(), &out).unwrap_err();
     assert!(matches!(e, ConvertError::CandumpNoTimestamps { .. }), "{e}");
     // -tz with a stamp going backwards is refused like -L.
-    let tz = write(
-        &dir,
-        "tz",
-        &format!("{}(000.000001)  can0  123   [0] \n", render("tz")),
-    );
-    let e = convert(
-        &tz,
-        CanTextFormat::from_name("candump-tz"),
-        Some(0),
-        &ident(),
-        &out,
-    )
-    .unwrap_err();
+    let tz = write(&dir, "tz", &format!("{}(000.000001)  can0  123   [0] \n", render("tz")));
+    let e = convert(&tz, CanTextFormat::from_name("candump-tz"), Some(0), &ident(), &out).unwrap_err();
     assert!(e.to_string().contains("time goes backwards"), "{e}");
     assert!(!out.exists());
 }
@@ -209,13 +153,8 @@ fn hostile_lines_fail_naming_file_and_line() {
     ] {
         let input = write(&dir, "ta", &format!("{good}{bad}\n"));
         let out = dir.join("bad.mcap");
-        let e = convert(&input, None, None, &ident(), &out)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("bus.log") && e.contains(&format!("line {n}")),
-            "{bad}: {e}"
-        );
+        let e = convert(&input, None, None, &ident(), &out).unwrap_err().to_string();
+        assert!(e.contains("bus.log") && e.contains(&format!("line {n}")), "{bad}: {e}");
         assert!(!out.exists());
     }
 }

@@ -5,17 +5,14 @@
 
 use crate::support::logs as common;
 
-use opcycle::ingest::config::DbcMapping;
 use opcycle::convert::{CanTextFormat, Identity, convert, parse_start};
+use opcycle::ingest::config::DbcMapping;
 use opcycle::ingest::{IngestConfig, ingest_file, load_dbc};
 use opcycle::mcapio::contract::read_mission;
 use opcycle::oc::Signal;
 
-const FILES: [&str; 3] = [
-    "LOG_FCBF0606_00003482_00000001-60B621D9.csv",
-    "LOG_TP_FCBF0606_00002058_00000001-5FAB8E54.csv",
-    "other_asammdf-basics_input_00000001.csv",
-];
+const FILES: [&str; 3] =
+    ["LOG_FCBF0606_00003482_00000001-60B621D9.csv", "LOG_TP_FCBF0606_00002058_00000001-5FAB8E54.csv", "other_asammdf-basics_input_00000001.csv"];
 
 fn ident() -> Identity {
     Identity { customer: "css".into(), vehicle: "demo".into(), log_id: "x".into() }
@@ -28,8 +25,18 @@ fn css_exports_convert_ingest_and_agree_with_the_dbc() {
     let cfg = IngestConfig { min_mission_m: 0.0, ..Default::default() };
     let mut dbc_cfg = cfg.clone();
     dbc_cfg.dbc = vec![
-        DbcMapping { file: "CSS-Electronics-SAE-J1939-DEMO.dbc".into(), signal: "EngineSpeed".into(), canonical: "engine_speed_rpm".into(), scale: 1.0 },
-        DbcMapping { file: "CSS-Electronics-SAE-J1939-DEMO.dbc".into(), signal: "WheelBasedVehicleSpeed".into(), canonical: "wheel_speed_mps".into(), scale: 1.0 / 3.6 },
+        DbcMapping {
+            file: "CSS-Electronics-SAE-J1939-DEMO.dbc".into(),
+            signal: "EngineSpeed".into(),
+            canonical: "engine_speed_rpm".into(),
+            scale: 1.0,
+        },
+        DbcMapping {
+            file: "CSS-Electronics-SAE-J1939-DEMO.dbc".into(),
+            signal: "WheelBasedVehicleSpeed".into(),
+            canonical: "wheel_speed_mps".into(),
+            scale: 1.0 / 3.6,
+        },
     ];
     dbc_cfg.validate().unwrap();
     let dbc = load_dbc(&dbc_cfg, &css).unwrap();

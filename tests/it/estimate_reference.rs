@@ -17,11 +17,7 @@ use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
 
 fn jv(x: &[f64]) -> Value {
-    Value::Array(
-        x.iter()
-            .map(|&v| if v.is_finite() { json!(v) } else { Value::Null })
-            .collect(),
-    )
+    Value::Array(x.iter().map(|&v| if v.is_finite() { json!(v) } else { Value::Null }).collect())
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -36,11 +32,7 @@ fn longest_finite(x: &[f64]) -> Vec<f64> {
 
 fn run_python(cases: &Map<String, Value>) -> Value {
     let dir = crate::support::tmpdir("ref-weather");
-    std::fs::write(
-        dir.join("cases.json"),
-        serde_json::to_string(cases).unwrap(),
-    )
-    .unwrap();
+    std::fs::write(dir.join("cases.json"), serde_json::to_string(cases).unwrap()).unwrap();
     let py = std::env::var("OPCYCLE_PYTHON").unwrap_or_else(|_| "python3".into());
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/ref_weather.py");
     let out = std::process::Command::new(&py)
@@ -73,16 +65,8 @@ fn estimators_agree_with_statsmodels_and_scipy() {
 
     // ---- AR(1): synthetic and real (longest gap-free run of Jokioinen temperature, EWR humidity).
     let mut ar1_series: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    let truth = Ar1 {
-        c: 0.3,
-        phi: 0.9,
-        sigma2_e: 2.0,
-        n: 0,
-    };
-    ar1_series.insert(
-        "ar1_synth".into(),
-        simulate(&truth, 5000, truth.mean(), &mut rng),
-    );
+    let truth = Ar1 { c: 0.3, phi: 0.9, sigma2_e: 2.0, n: 0 };
+    ar1_series.insert("ar1_synth".into(), simulate(&truth, 5000, truth.mean(), &mut rng));
     ar1_series.insert("ar1_jok_temp".into(), longest_finite(&jok.temp_c));
     ar1_series.insert("ar1_ewr_rh".into(), longest_finite(&ewr.rh_pct));
     for (k, x) in &ar1_series {
@@ -90,33 +74,15 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     }
     // Pooled segments: EWR temperature split at its gaps.
     let runs = finite_runs(&ewr.temp_c, 0..ewr.temp_c.len(), 2);
-    let segs: Vec<Vec<f64>> = runs
-        .iter()
-        .map(|r| ewr.temp_c[r.clone()].to_vec())
-        .collect();
+    let segs: Vec<Vec<f64>> = runs.iter().map(|r| ewr.temp_c[r.clone()].to_vec()).collect();
     assert!(segs.len() > 1, "EWR temperature should have gaps");
-    cases.insert(
-        "ar1seg_ewr_temp".into(),
-        json!({"kind": "ar1seg", "segments": segs.iter().map(|s| jv(s)).collect::<Vec<_>>()}),
-    );
+    cases.insert("ar1seg_ewr_temp".into(), json!({"kind": "ar1seg", "segments": segs.iter().map(|s| jv(s)).collect::<Vec<_>>()}));
 
     // ---- Gamma: synthetic and wet hours (>= 0.1 mm) of both records.
-    let g = GammaFit {
-        shape: 0.7,
-        rate: 1.6,
-        n: 0,
-    };
+    let g = GammaFit { shape: 0.7, rate: 1.6, n: 0 };
     let mut gamma_series: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    gamma_series.insert(
-        "gamma_synth".into(),
-        simulate_gamma(&g, 3000, &mut rng).unwrap(),
-    );
-    let wet = |x: &[f64]| {
-        x.iter()
-            .copied()
-            .filter(|v| v.is_finite() && *v >= 0.1)
-            .collect::<Vec<f64>>()
-    };
+    gamma_series.insert("gamma_synth".into(), simulate_gamma(&g, 3000, &mut rng).unwrap());
+    let wet = |x: &[f64]| x.iter().copied().filter(|v| v.is_finite() && *v >= 0.1).collect::<Vec<f64>>();
     gamma_series.insert("gamma_jok".into(), wet(&jok.precip_mm));
     gamma_series.insert("gamma_ewr".into(), wet(&ewr.precip_mm));
     for (k, x) in &gamma_series {
@@ -128,10 +94,7 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     let tv = Var {
         p: 2,
         c: vec![0.5, 1.0],
-        phi: vec![
-            vec![vec![0.6, 0.1], vec![0.2, 0.3]],
-            vec![vec![-0.1, 0.0], vec![0.05, 0.2]],
-        ],
+        phi: vec![vec![vec![0.6, 0.1], vec![0.2, 0.3]], vec![vec![-0.1, 0.0], vec![0.05, 0.2]]],
         sigma_u: vec![vec![1.0, 0.2], vec![0.2, 2.0]],
         sigma_u_mle: vec![],
         m: 0,
@@ -141,21 +104,9 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     let sv = simulate_var(&tv, 3000, &[1.0, 2.0], &mut rng).unwrap();
     let dir = ewr.wind_dir_deg.as_ref().unwrap();
     let (md, _) = mean_direction_deg(dir, &ewr.wind_speed_mps).unwrap();
-    let (a, b) = var_variables(
-        &ewr.wind_speed_mps,
-        dir,
-        WindRepresentation::SpeedRelativeDirection,
-        md,
-    );
-    let both: Vec<f64> = a
-        .iter()
-        .zip(&b)
-        .map(|(x, y)| if y.is_finite() { *x } else { f64::NAN })
-        .collect();
-    let r = finite_runs(&both, 0..both.len(), 1)
-        .into_iter()
-        .max_by_key(|r| r.len())
-        .unwrap();
+    let (a, b) = var_variables(&ewr.wind_speed_mps, dir, WindRepresentation::SpeedRelativeDirection, md);
+    let both: Vec<f64> = a.iter().zip(&b).map(|(x, y)| if y.is_finite() { *x } else { f64::NAN }).collect();
+    let r = finite_runs(&both, 0..both.len(), 1).into_iter().max_by_key(|r| r.len()).unwrap();
     let wind = vec![a[r.clone()].to_vec(), b[r].to_vec()];
     let maxlags = 8;
     let var_series = [("var_synth", sv, 2usize), ("var_ewr_wind", wind, 0)];
@@ -190,36 +141,15 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     y0[1000..1020].iter_mut().for_each(|v| *v = f64::NAN);
     y0[1500] = f64::NAN;
     arima_series.push(("arima_synth_101".into(), y0, (1, 0, 1)));
-    let t1 = Arima {
-        p: 2,
-        d: 1,
-        q: 1,
-        mean: None,
-        ar: vec![0.6, -0.2],
-        ma: vec![0.4],
-        sigma2_e: 0.1,
-        ..t0.clone()
-    };
+    let t1 = Arima { p: 2, d: 1, q: 1, mean: None, ar: vec![0.6, -0.2], ma: vec![0.4], sigma2_e: 0.1, ..t0.clone() };
     let mut y1 = simulate_arima(&t1, 3000, 1000.0, &mut rng);
     y1[200] = f64::NAN;
     y1[2000..2005].iter_mut().for_each(|v| *v = f64::NAN);
     arima_series.push(("arima_synth_211".into(), y1, (2, 1, 1)));
-    arima_series.push((
-        "arima_ewr_pressure_111".into(),
-        ewr.pressure_hpa.clone(),
-        (1, 1, 1),
-    ));
-    arima_series.push((
-        "arima_jok_pressure_2013_211".into(),
-        jok.pressure_hpa[..8760].to_vec(),
-        (2, 1, 1),
-    ));
+    arima_series.push(("arima_ewr_pressure_111".into(), ewr.pressure_hpa.clone(), (1, 1, 1)));
+    arima_series.push(("arima_jok_pressure_2013_211".into(), jok.pressure_hpa[..8760].to_vec(), (2, 1, 1)));
     // Near unit root with d = 0: statsmodels stops before the optimum (see the parameter check below).
-    arima_series.push((
-        "arima_jok_pressure_2013_201".into(),
-        jok.pressure_hpa[..8760].to_vec(),
-        (2, 0, 1),
-    ));
+    arima_series.push(("arima_jok_pressure_2013_201".into(), jok.pressure_hpa[..8760].to_vec(), (2, 0, 1)));
     let mut arima_fits = BTreeMap::new();
     for (name, y, (p, d, q)) in &arima_series {
         let fit = fit_arima(y, *p, *d, *q).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -242,56 +172,29 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     let sref: Vec<&[f64]> = segs.iter().map(|s| s.as_slice()).collect();
     let o = fit_ols_segments(&sref).unwrap();
     let r = &res["ar1seg_ewr_temp"];
-    assert!(
-        rel(o.c, f(&r["c"])) < 1e-10
-            && rel(o.phi, f(&r["phi"])) < 1e-10
-            && rel(o.sigma2_e, f(&r["sigma2"])) < 1e-10,
-        "{o:?} {r}"
-    );
+    assert!(rel(o.c, f(&r["c"])) < 1e-10 && rel(o.phi, f(&r["phi"])) < 1e-10 && rel(o.sigma2_e, f(&r["sigma2"])) < 1e-10, "{o:?} {r}");
 
     for (k, x) in &gamma_series {
         let gf = fit_gamma(x).unwrap();
         let r = &res[k];
-        assert!(
-            rel(gf.shape, f(&r["shape"])) < 1e-8,
-            "{k} shape {} {}",
-            gf.shape,
-            r["shape"]
-        );
+        assert!(rel(gf.shape, f(&r["shape"])) < 1e-8, "{k} shape {} {}", gf.shape, r["shape"]);
         assert!(rel(1.0 / gf.rate, f(&r["scale"])) < 1e-8, "{k} scale");
     }
 
     for (k, (fit, p_sel, aics)) in &var_fits {
         let r = &res[k];
-        assert_eq!(
-            *p_sel as u64,
-            r["selected_aic"].as_u64().unwrap(),
-            "{k} selected order"
-        );
+        assert_eq!(*p_sel as u64, r["selected_aic"].as_u64().unwrap(), "{k} selected order");
         for (i, a) in aics.iter().enumerate() {
-            assert!(
-                rel(*a, f(&r["aics"][i])) < 1e-9,
-                "{k} aic {i}: {a} {}",
-                r["aics"][i]
-            );
+            assert!(rel(*a, f(&r["aics"][i])) < 1e-9, "{k} aic {i}: {a} {}", r["aics"][i]);
         }
         for i in 0..2 {
             assert!(rel(fit.c[i], f(&r["intercept"][i])) < 1e-10, "{k} c");
             for j in 0..2 {
-                assert!(
-                    rel(fit.sigma_u[i][j], f(&r["sigma_u"][i][j])) < 1e-10,
-                    "{k} sigma_u"
-                );
-                assert!(
-                    rel(fit.sigma_u_mle[i][j], f(&r["sigma_u_mle"][i][j])) < 1e-10,
-                    "{k} sigma_u_mle"
-                );
+                assert!(rel(fit.sigma_u[i][j], f(&r["sigma_u"][i][j])) < 1e-10, "{k} sigma_u");
+                assert!(rel(fit.sigma_u_mle[i][j], f(&r["sigma_u_mle"][i][j])) < 1e-10, "{k} sigma_u_mle");
                 for l in 0..fit.p {
                     let want = f(&r["coefs"][l][i][j]);
-                    assert!(
-                        (fit.phi[l][i][j] - want).abs() < 1e-10 * want.abs().max(1e-2),
-                        "{k} phi {l} {i} {j}"
-                    );
+                    assert!((fit.phi[l][i][j] - want).abs() < 1e-10 * want.abs().max(1e-2), "{k} phi {l} {i} {j}");
                 }
             }
         }
@@ -301,27 +204,13 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     for (k, fit) in &arima_fits {
         let r = &res[k];
         let theirs_default: Vec<f64> = r["params"].as_array().unwrap().iter().map(f).collect();
-        let theirs: Vec<f64> = r["params_tight"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(f)
-            .collect();
-        eprintln!(
-            "{k}: statsmodels default-tolerance params {theirs_default:?}, tight llf {}",
-            r["llf_tight"]
-        );
+        let theirs: Vec<f64> = r["params_tight"].as_array().unwrap().iter().map(f).collect();
+        eprintln!("{k}: statsmodels default-tolerance params {theirs_default:?}, tight llf {}", r["llf_tight"]);
         let ours = fit.statsmodels_params();
         let llf = f(&r["llf"]);
         let at_ours = f(&r["loglike_at_ours"]);
-        eprintln!(
-            "{k}: ours {ours:?} ll {} | statsmodels {theirs:?} llf {llf} loglike(ours) {at_ours}",
-            fit.loglike
-        );
-        assert!(
-            at_ours >= llf - 1e-6,
-            "{k}: statsmodels loglike at our params {at_ours} < its llf {llf} - 1e-6"
-        );
+        eprintln!("{k}: ours {ours:?} ll {} | statsmodels {theirs:?} llf {llf} loglike(ours) {at_ours}", fit.loglike);
+        assert!(at_ours >= llf - 1e-6, "{k}: statsmodels loglike at our params {at_ours} < its llf {llf} - 1e-6");
         // The reported log-likelihood is statsmodels' at the same parameters (issue 13).
         assert!(
             (fit.loglike - at_ours).abs() < 1e-6,
@@ -332,19 +221,13 @@ fn estimators_agree_with_statsmodels_and_scipy() {
         if at_ours > f(&r["llf_tight"]) + 1e-3 {
             // statsmodels' own likelihood is clearly higher at our parameters: its optimiser stopped early on
             // a flat ridge, so its parameters are not the MLE and a parameter comparison is meaningless.
-            eprintln!(
-                "{k}: SKIPPED parameter check: ours better than statsmodels (tight) by {} in its own loglike",
-                at_ours - f(&r["llf_tight"])
-            );
+            eprintln!("{k}: SKIPPED parameter check: ours better than statsmodels (tight) by {} in its own loglike", at_ours - f(&r["llf_tight"]));
             skipped.push(k.clone());
             continue;
         }
         assert_eq!(ours.len(), theirs.len(), "{k}: parameter count");
         for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
-            assert!(
-                rel(*a, *b) < 1e-4 || (a - b).abs() < 1e-6,
-                "{k} param {i}: ours {a} statsmodels {b}"
-            );
+            assert!(rel(*a, *b) < 1e-4 || (a - b).abs() < 1e-6, "{k} param {i}: ours {a} statsmodels {b}");
         }
     }
     eprintln!("ARIMA parameter comparisons skipped (ours better by > 1e-3): {skipped:?}");

@@ -7,12 +7,12 @@ use crate::support::viewer;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use opcycle::models::road::topography::{fit_topography_altitude, TopographyMethod};
-use opcycle::models::road::Fit;
-use opcycle::ingest::{discover as ingest_discover, ingest_all, IngestConfig};
+use opcycle::estimate::road::{EstimateRoadConfig, RoadReport, RoadSocDocument, discover, run};
+use opcycle::ingest::{IngestConfig, discover as ingest_discover, ingest_all};
 use opcycle::mcapio::contract::read_mission;
+use opcycle::models::road::Fit;
+use opcycle::models::road::topography::{TopographyMethod, fit_topography_altitude};
 use opcycle::oc::{EventKind, GridSignal};
-use opcycle::estimate::road::{discover, run, EstimateRoadConfig, RoadReport, RoadSocDocument};
 use serde_json::Value;
 
 /// The sample fleet ingested once per test binary: (mission OC folder, estimate output folder, report).
@@ -119,10 +119,7 @@ fn sample_fleet_per_mission_and_pooled() {
     with_alt.sort_by_key(|w| w.0);
     let gsegs: Vec<&[f64]> = with_alt.iter().map(|w| w.1.as_slice()).collect();
     let hsegs: Vec<&[f64]> = with_alt.iter().map(|w| w.2.as_slice()).collect();
-    let Fit::Fitted { params: want, n_used: want_n, .. } = fit_topography_altitude(&hsegs, &gsegs, 10.0, 300.0, 300.0, 50).unwrap()
-    else {
-        panic!()
-    };
+    let Fit::Fitted { params: want, n_used: want_n, .. } = fit_topography_altitude(&hsegs, &gsegs, 10.0, 300.0, 300.0, 50).unwrap() else { panic!() };
     let Fit::Fitted { params: got, n_used, .. } = &doc.road.topography else { panic!("{:?}", doc.road.topography) };
     assert_eq!(got.method, TopographyMethod::AltitudeKalman);
     assert_eq!((*n_used, got.n_segments), (want_n, want.n_segments));
@@ -201,7 +198,7 @@ fn bad_inputs_are_reported_and_skipped_missing_data_is_not_fitted() {
 #[test]
 fn command_line_and_pipeline_table() {
     use clap::Parser;
-    use opcycle::cli::{run as cli_run, Cli};
+    use opcycle::cli::{Cli, run as cli_run};
     use opcycle::io::report::Outcome;
     use opcycle::pipeline::Pipeline;
     let (oc, _, _) = fleet();

@@ -5,10 +5,10 @@
 
 use crate::support::road as common;
 
+use opcycle::estimate::road::{EstimateRoadConfig, RoadSocDocument, run};
 use opcycle::mcapio::contract::write_mission;
-use opcycle::oc::{DistanceGrid, Event, EventKind, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
 use opcycle::models::road::PointEventKind;
-use opcycle::estimate::road::{run, EstimateRoadConfig, RoadSocDocument};
+use opcycle::oc::{DistanceGrid, Event, EventKind, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -54,7 +54,14 @@ fn mission(seed: u64, index: usize, length_m: f64) -> MissionOc {
         .collect();
     // The synthetic mission stops are at 25 % and 60 %; keep the one at 60 % (the cargo change).
     for ss in s.standstills.iter().filter(|x| x.dist_m > 0.5 * length_m) {
-        events.push(Event { kind: EventKind::MissionStop, start_ns: at(ss.dist_m), duration_s: ss.duration_s, dist_m: ss.dist_m, lat_deg: f64::NAN, lon_deg: f64::NAN });
+        events.push(Event {
+            kind: EventKind::MissionStop,
+            start_ns: at(ss.dist_m),
+            duration_s: ss.duration_s,
+            dist_m: ss.dist_m,
+            lat_deg: f64::NAN,
+            lon_deg: f64::NAN,
+        });
     }
     events.sort_by_key(|e| e.start_ns);
     let id = MissionId { customer: "truth".into(), vehicle: "T1".into(), log: format!("seed{seed}"), index: 0 };

@@ -170,7 +170,8 @@ fn csv_rules_units_gaps_drops_and_order_errors() {
     let toml = dir.join("p.toml");
     std::fs::write(&toml, PIPELINE).unwrap();
     let csv = synthetic_csv(&dir);
-    let o = opcycle(&["estimate", "weather", csv.to_str().unwrap(), "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "w"]);
+    let o =
+        opcycle(&["estimate", "weather", csv.to_str().unwrap(), "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "w"]);
     assert!(o.status.success(), "{}", text(&o));
     let j = read_json(&dir.join("w.json"));
     // Local 2013-01-01 00:00 at UTC+1 is 2012-12-31T23:00Z.
@@ -215,7 +216,16 @@ fn csv_rules_units_gaps_drops_and_order_errors() {
     let mut lines: Vec<String> = std::fs::read_to_string(&csv).unwrap().lines().map(String::from).collect();
     lines.insert(6, lines[5].clone());
     std::fs::write(&dup, lines.join("\n")).unwrap();
-    let o = opcycle(&["estimate", "weather", dup.to_str().unwrap(), csv.to_str().unwrap(), "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    let o = opcycle(&[
+        "estimate",
+        "weather",
+        dup.to_str().unwrap(),
+        csv.to_str().unwrap(),
+        "--pipeline",
+        toml.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let t = text(&o);
     assert!(t.contains("dup.csv: line 7: time 2013-01-01T03:00:00Z is equal to the previous sample's 2013-01-01T03:00:00Z (line 6)"), "{t}");
@@ -267,7 +277,17 @@ fn mcap_topics_as_input_match_csv() {
     w.finish().unwrap();
     std::fs::write(dir.join("same.csv"), csv).unwrap();
     for (input, name) in [(mcap.clone(), "m"), (dir.join("same.csv"), "c")] {
-        let o = opcycle(&["estimate", "weather", input.to_str().unwrap(), "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", name]);
+        let o = opcycle(&[
+            "estimate",
+            "weather",
+            input.to_str().unwrap(),
+            "--pipeline",
+            toml.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--name",
+            name,
+        ]);
         assert!(o.status.success(), "{}", text(&o));
     }
     let (m, c) = (read_json(&dir.join("m.json")), read_json(&dir.join("c.json")));

@@ -144,12 +144,25 @@ fn nan_and_out_of_range_values_are_skipped_with_a_warning() {
             _ => "72".to_string(),
         };
         out.write(ch, t, format!(r#"{{"speed": {{"kmh": {v}}}}}"#).as_bytes()).unwrap();
-        let fix = GnssFix { t_ns: t, lat_deg: if i == 400 { f64::NAN } else { LAT0 + 20.0 * i as f64 / 111_195.0 }, lon_deg: LON0, alt_m: 50.0, valid: true, horiz_std_m: 2.0 };
+        let fix = GnssFix {
+            t_ns: t,
+            lat_deg: if i == 400 { f64::NAN } else { LAT0 + 20.0 * i as f64 / 111_195.0 },
+            lon_deg: LON0,
+            alt_m: 50.0,
+            valid: true,
+            horiz_std_m: 2.0,
+        };
         out.write(gnss, t, &ros2::encode_nav_sat_fix(&fix, "gnss")).unwrap();
     }
     out.finish().unwrap();
     let mut c = cfg();
-    c.decoded.push(DecodedMapping { topic: "/vehicle/state".into(), field: "speed.kmh".into(), signal: "wheel_speed_mps".into(), unit: "km/h".into(), scale: 1.0 });
+    c.decoded.push(DecodedMapping {
+        topic: "/vehicle/state".into(),
+        field: "speed.kmh".into(),
+        signal: "wheel_speed_mps".into(),
+        unit: "km/h".into(),
+        scale: 1.0,
+    });
     c.validate().unwrap();
     let rep = ingest_file(&p, Some(&dir.join("in")), &c, &[], &dir.join("out")).unwrap();
     let st = &rep.topics["/vehicle/state"];
@@ -268,10 +281,7 @@ fn no_flipped_byte_or_cut_anywhere_makes_ingest_panic() {
     // A short log (one mission) with uncompressed chunks, so flips land in record headers,
     // lengths, schemas and payloads alike; and cuts at many offsets.
     let dir = tmpdir("fuzz");
-    let s = Script {
-        legs: vec![Leg::Stand { s: 5.0 }, Leg::DriveTo { until_m: 2000.0, v_mps: 20.0 }, Leg::Stand { s: 5.0 }],
-        ..Default::default()
-    };
+    let s = Script { legs: vec![Leg::Stand { s: 5.0 }, Leg::DriveTo { until_m: 2000.0, v_mps: 20.0 }, Leg::Stand { s: 5.0 }], ..Default::default() };
     let p = log_with(&dir, OutOptions { zstd: false, message_indexes: true, zstd_level: 0 }, &s, "in/log-1.mcap");
     let good = std::fs::read(&p).unwrap();
     let bad = dir.join("in/bad.mcap");

@@ -99,7 +99,13 @@ fn decoded_float64_multi_array_topics_are_mapped_by_index() {
     out.finish().unwrap();
     let mut cfg = IngestConfig::default();
     for (field, signal, unit) in [("1", "wheel_speed_mps", "km/h"), ("2", "ambient_temp_c", "F"), ("0", "engine_speed_rpm", "rpm")] {
-        cfg.decoded.push(DecodedMapping { topic: "/telematics/values".into(), field: field.into(), signal: signal.into(), unit: unit.into(), scale: 1.0 });
+        cfg.decoded.push(DecodedMapping {
+            topic: "/telematics/values".into(),
+            field: field.into(),
+            signal: signal.into(),
+            unit: unit.into(),
+            scale: 1.0,
+        });
     }
     cfg.validate().unwrap();
     let rep = ingest_file(&p, Some(&dir), &cfg, &[], &dir.join("out")).unwrap();

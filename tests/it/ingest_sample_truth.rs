@@ -32,8 +32,16 @@ fn ingested_sample_logs_match_the_truth() {
             let rel = (s.distance_m - t.distance_m) / t.distance_m;
             eprintln!(
                 "{} m{}: distance {:.0} m (truth {:.0}, {:+.2} %), odometer {:.0}, gnss {:.0}; duration {:.0} s (truth {:.0}); noise {:.3} %^2",
-                spec.log_id, s.id.index, s.distance_m, t.distance_m, 100.0 * rel, s.distance_odometer_m, s.distance_gnss_m,
-                s.duration_s(), t.duration_s, s.grade_noise_var_pct2
+                spec.log_id,
+                s.id.index,
+                s.distance_m,
+                t.distance_m,
+                100.0 * rel,
+                s.distance_odometer_m,
+                s.distance_gnss_m,
+                s.duration_s(),
+                t.duration_s,
+                s.grade_noise_var_pct2
             );
             assert!(rel.abs() < 0.01, "{}: distance {} vs truth {}", spec.log_id, s.distance_m, t.distance_m);
             assert!((s.distance_odometer_m - t.distance_m).abs() < 15.0, "{}: VDHR has 5 m resolution", spec.log_id);
@@ -89,8 +97,12 @@ fn committed_sample_logs_are_what_the_generator_makes() {
 }
 
 fn walk_sizes(d: &std::path::Path) -> u64 {
-    std::fs::read_dir(d).unwrap().flatten().map(|e| {
-        let p = e.path();
-        if p.is_dir() { walk_sizes(&p) } else { e.metadata().unwrap().len() }
-    }).sum()
+    std::fs::read_dir(d)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            let p = e.path();
+            if p.is_dir() { walk_sizes(&p) } else { e.metadata().unwrap().len() }
+        })
+        .sum()
 }

@@ -4,13 +4,13 @@
 use crate::support::road as common;
 
 use opcycle::models::ar1;
-use opcycle::models::road::curviness::{fit_curves, simulate_curves, CurveRules};
+use opcycle::models::road::Fit;
+use opcycle::models::road::curviness::{CurveRules, fit_curves, simulate_curves};
 use opcycle::models::road::events::fit_intensity;
 use opcycle::models::road::topography::{fit_topography, fit_topography_segments, simulate_topography, topography_from_hill};
-use opcycle::models::road::Fit;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
-use serde_json::{json, Value};
+use serde_json::{Value, json};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)

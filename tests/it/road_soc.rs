@@ -2,7 +2,7 @@
 
 use crate::support::road as common;
 
-use opcycle::models::road::{fit_road_soc, Fit, RoadEstimateError, RoadFitConfig, RoadGrid, RoadSoc, Standstill};
+use opcycle::models::road::{Fit, RoadEstimateError, RoadFitConfig, RoadGrid, RoadSoc, Standstill, fit_road_soc};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde_json::Value;
@@ -81,9 +81,8 @@ fn full_road_soc_round_trips_through_json() {
 fn without_map_events_standstills_feed_unclassified_stops() {
     let mut rng = StdRng::seed_from_u64(5);
     let s = common::synthetic_mission(50_000.0, 10.0, &mut rng);
-    let ss: Vec<Standstill> = (0..20)
-        .map(|i| Standstill { dist_m: 2000.0 * i as f64 + 500.0, duration_s: 5.0 + i as f64, is_mission_stop: i % 7 == 0 })
-        .collect();
+    let ss: Vec<Standstill> =
+        (0..20).map(|i| Standstill { dist_m: 2000.0 * i as f64 + 500.0, duration_s: 5.0 + i as f64, is_mission_stop: i % 7 == 0 }).collect();
     let soc = fit_road_soc(&grid(&s), &[], &ss, &RoadFitConfig::default()).unwrap();
     let Fit::Fitted { params: u, n_used, .. } = &soc.unclassified_stops else { panic!("{:?}", soc.unclassified_stops) };
     assert_eq!(*n_used, 17);

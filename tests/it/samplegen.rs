@@ -10,7 +10,10 @@ fn library() -> &'static CycleLibrary {
     static LIB: OnceLock<CycleLibrary> = OnceLock::new();
     LIB.get_or_init(|| {
         let root = crate::support::data().join("vecto");
-        CycleLibrary::load(&mut |rel| std::fs::read(root.join(rel)).map(|b| String::from_utf8_lossy(&b).into_owned()).map_err(|e| format!("{e} (set OPCYCLE_DATA)"))).unwrap()
+        CycleLibrary::load(&mut |rel| {
+            std::fs::read(root.join(rel)).map(|b| String::from_utf8_lossy(&b).into_owned()).map_err(|e| format!("{e} (set OPCYCLE_DATA)"))
+        })
+        .unwrap()
     })
 }
 
@@ -22,10 +25,15 @@ fn run(spec: &LogSpec) -> (Vec<LogItem>, LogTruth) {
 
 fn fleet() -> &'static Vec<(LogSpec, Vec<LogItem>, LogTruth)> {
     static F: OnceLock<Vec<(LogSpec, Vec<LogItem>, LogTruth)>> = OnceLock::new();
-    F.get_or_init(|| sample_fleet().into_iter().map(|s| {
-        let (i, t) = run(&s);
-        (s, i, t)
-    }).collect())
+    F.get_or_init(|| {
+        sample_fleet()
+            .into_iter()
+            .map(|s| {
+                let (i, t) = run(&s);
+                (s, i, t)
+            })
+            .collect()
+    })
 }
 
 fn pgn(id: u32) -> u32 {
@@ -57,8 +65,15 @@ fn fleet_size_and_structure() {
     for (spec, items, truth) in fleet() {
         let frames = items.iter().filter(|i| matches!(i, LogItem::Can(_))).count() as u64;
         assert_eq!(frames, truth.can_frames);
-        eprintln!("{}: {} CAN frames, {} GNSS fixes, {} map items, {:.1} km, key-on {:.0} s", spec.log_id, frames, truth.gnss_fixes, truth.map_items, truth.total_distance_m / 1000.0,
-            truth.engine_on.iter().map(|(a, b)| (b - a) as f64 / 1e9).sum::<f64>());
+        eprintln!(
+            "{}: {} CAN frames, {} GNSS fixes, {} map items, {:.1} km, key-on {:.0} s",
+            spec.log_id,
+            frames,
+            truth.gnss_fixes,
+            truth.map_items,
+            truth.total_distance_m / 1000.0,
+            truth.engine_on.iter().map(|(a, b)| (b - a) as f64 / 1e9).sum::<f64>()
+        );
         total += frames;
         assert_eq!(truth.missions.len(), spec.missions.len());
     }
@@ -69,7 +84,11 @@ fn fleet_size_and_structure() {
     assert_eq!(customers.len(), 2);
     // One log with a key-off between missions, one with a long idle.
     assert!(fleet().iter().any(|f| f.2.engine_on.len() >= 2 && f.2.missions.len() >= 2));
-    assert!(fleet().iter().any(|f| f.2.engine_on.len() == 1 && f.2.missions.len() >= 2 && f.2.missions[1].start_ns - f.2.missions[0].drive_end_ns > 300_000_000_000));
+    assert!(
+        fleet().iter().any(|f| f.2.engine_on.len() == 1
+            && f.2.missions.len() >= 2
+            && f.2.missions[1].start_ns - f.2.missions[0].drive_end_ns > 300_000_000_000)
+    );
 }
 
 #[test]
@@ -203,7 +222,12 @@ fn deterministic_per_seed() {
 fn bench_log_is_busy() {
     let spec = bench_log(600.0);
     let mut n = 0u64;
-    let truth = generate(&spec, library(), &mut |it| if matches!(it, LogItem::Can(_)) { n += 1 }).unwrap();
+    let truth = generate(&spec, library(), &mut |it| {
+        if matches!(it, LogItem::Can(_)) {
+            n += 1
+        }
+    })
+    .unwrap();
     let on_h: f64 = truth.engine_on.iter().map(|(a, b)| (b - a) as f64 / 3.6e12).sum();
     eprintln!("bench: {n} frames in {:.0} s = {:.2} M/h", on_h * 3600.0, n as f64 / on_h / 1e6);
     assert!(n as f64 / on_h >= 3.0e6);

@@ -13,28 +13,19 @@ use opcycle::sim::run::{SimArgs, load_vehicle, run};
 use std::path::{Path, PathBuf};
 
 fn vehicle(name: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/vehicles"))
-        .join(format!("{name}.toml"))
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/vehicles")).join(format!("{name}.toml"))
 }
 
 fn cycle_oc(name: &str) -> MissionOc {
     let p = crate::support::data().join(format!("vecto/cycles/{name}.vdri"));
-    let text = String::from_utf8_lossy(
-        &std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e} (set OPCYCLE_DATA)", p.display())),
-    )
-    .into_owned();
+    let text = String::from_utf8_lossy(&std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e} (set OPCYCLE_DATA)", p.display()))).into_owned();
     let pts = parse_vdri(&text).unwrap();
     oc_of(&pts, name)
 }
 
 fn oc_of(pts: &[VectoPoint], name: &str) -> MissionOc {
     let imp = VectoImport {
-        id: MissionId {
-            customer: "vecto".into(),
-            vehicle: "cycle".into(),
-            log: name.into(),
-            index: 0,
-        },
+        id: MissionId { customer: "vecto".into(), vehicle: "cycle".into(), log: name.into(), index: 0 },
         start_ns: 1_704_067_200_000_000_000,
         spacing_m: 10.0,
         start_alt_m: 0.0,
@@ -45,17 +36,7 @@ fn oc_of(pts: &[VectoPoint], name: &str) -> MissionOc {
 
 fn drive(t: &Truck, oc: &MissionOc, payload: f64, dt: f64) -> opcycle::sim::docsim::SimSummary {
     let r = SimRoute::from_mission(oc, t.spec.mass.empty_kg()).unwrap();
-    simulate(
-        t,
-        &r,
-        &SimOptions {
-            dt_s: dt,
-            payload_kg: Some(payload),
-            profile_step_m: 2.0,
-        },
-    )
-    .unwrap()
-    .summary
+    simulate(t, &r, &SimOptions { dt_s: dt, payload_kg: Some(payload), profile_step_m: 2.0 }).unwrap().summary
 }
 
 #[test]
@@ -77,12 +58,7 @@ fn every_shipped_vehicle_loads() {
     assert!((t.spec.cd_a_m2 - 0.663 * 9.5).abs() < 1e-9);
     // VECTO's generic loss maps are linear: the fit reproduces them (5.06 Nm + 5.06 Nm/krpm + 2 %).
     let g = &t.spec.gearbox.gears[0];
-    assert!(
-        (g.loss_const_nm - 5.06).abs() < 1e-6
-            && (g.loss_per_krpm_nm - 5.06).abs() < 1e-6
-            && (g.loss_frac - 0.02).abs() < 1e-9,
-        "{g:?}"
-    );
+    assert!((g.loss_const_nm - 5.06).abs() < 1e-6 && (g.loss_per_krpm_nm - 5.06).abs() < 1e-6 && (g.loss_frac - 0.02).abs() < 1e-9, "{g:?}");
 }
 
 #[test]
@@ -92,41 +68,19 @@ fn bad_vehicle_files_name_the_file_and_the_point() {
     let case = |name: &str, text: String| -> String {
         let p = dir.join(format!("{name}.toml"));
         std::fs::write(&p, text).unwrap();
-        let e = load_vehicle(&p)
-            .map(|_| ())
-            .expect_err("must fail")
-            .to_string();
+        let e = load_vehicle(&p).map(|_| ()).expect_err("must fail").to_string();
         assert!(e.contains(&p.display().to_string()), "{e}");
         e
     };
-    let no_map: String = good
-        .lines()
-        .filter(|l| !l.starts_with("fuel_map"))
-        .collect::<Vec<_>>()
-        .join("\n");
+    let no_map: String = good.lines().filter(|l| !l.starts_with("fuel_map")).collect::<Vec<_>>().join("\n");
     let e = case("nomap", no_map);
-    assert!(
-        e.contains("engine.fuel_map") && e.contains("missing"),
-        "{e}"
-    );
-    let e = case(
-        "negmass",
-        good.replace("body_kg = 7500.0", "body_kg = -7500.0"),
-    );
+    assert!(e.contains("engine.fuel_map") && e.contains("missing"), "{e}");
+    let e = case("negmass", good.replace("body_kg = 7500.0", "body_kg = -7500.0"));
     assert!(e.contains("mass.body_kg"), "{e}");
     // Full load above the map: 2,300 Nm -> 2,600 Nm at 1,200 rpm (the map's 1,200 rpm line ends at 2,300).
-    let e = case(
-        "fullload",
-        good.replace("[1200.0, 2300.0, -179.0]", "[1200.0, 2600.0, -179.0]"),
-    );
-    assert!(
-        e.contains("engine.full_load[4]") && e.contains("2600"),
-        "{e}"
-    );
-    let e = case(
-        "unknown",
-        good.replace("aux_power_w = 6000.0", "aux_power_w = 6000.0\nturbo = true"),
-    );
+    let e = case("fullload", good.replace("[1200.0, 2300.0, -179.0]", "[1200.0, 2600.0, -179.0]"));
+    assert!(e.contains("engine.full_load[4]") && e.contains("2600"), "{e}");
+    let e = case("unknown", good.replace("aux_power_w = 6000.0", "aux_power_w = 6000.0\nturbo = true"));
     assert!(e.contains("turbo"), "{e}");
 }
 
@@ -157,11 +111,7 @@ fn vecto_40t_on_long_haul_and_regional_delivery() {
                 (s.energy.service_brake_j + s.energy.retarder_j) / 1e6,
                 s.energy.aux_j / 1e6
             );
-            assert!(
-                s.l_per_100km > 15.0 && s.l_per_100km < 50.0,
-                "{cyc} {label}: {}",
-                s.l_per_100km
-            );
+            assert!(s.l_per_100km > 15.0 && s.l_per_100km < 50.0, "{cyc} {label}: {}", s.l_per_100km);
             assert!(s.l_per_100km > last, "{cyc}: fuel must rise with load");
             last = s.l_per_100km;
             assert!(s.energy.residual_j().abs() < 1e-6 * s.energy.engine_positive_j);
@@ -176,12 +126,7 @@ fn step_size_has_converged_on_long_haul() {
     let a = drive(&t, &oc, 19_300.0, 0.5);
     let b = drive(&t, &oc, 19_300.0, 0.125);
     let rel = (a.fuel_g - b.fuel_g) / b.fuel_g;
-    println!(
-        "LongHaul reference load: dt 0.5 s {:.4} l/100km, dt 0.125 s {:.4} l/100km ({:+.3} %)",
-        a.l_per_100km,
-        b.l_per_100km,
-        100.0 * rel
-    );
+    println!("LongHaul reference load: dt 0.5 s {:.4} l/100km, dt 0.125 s {:.4} l/100km ({:+.3} %)", a.l_per_100km, b.l_per_100km, 100.0 * rel);
     assert!(rel.abs() < 0.005, "{rel}");
 }
 
@@ -193,83 +138,33 @@ fn engine_pair_and_fleet_run_end_to_end() {
     // Two real cycles and one the truck cannot climb: a stop on a 35 % ramp (the 40 t truck launches
     // at idle with 1,180 Nm, 93 kN at the wheel, against 130 kN of grade force).
     for c in ["LongHaul", "RegionalDelivery"] {
-        opcycle::mcapio::contract::write_mission(
-            &docs.join(format!("{c}.m0.oc.mcap")),
-            &cycle_oc(c),
-        )
-        .unwrap();
+        opcycle::mcapio::contract::write_mission(&docs.join(format!("{c}.m0.oc.mcap")), &cycle_oc(c)).unwrap();
     }
     let steep = [
-        VectoPoint {
-            s_m: 0.0,
-            v_kmh: 30.0,
-            grade_pct: 0.0,
-            stop_s: 0.0,
-        },
-        VectoPoint {
-            s_m: 1000.0,
-            v_kmh: 30.0,
-            grade_pct: 35.0,
-            stop_s: 0.0,
-        },
-        VectoPoint {
-            s_m: 1100.0,
-            v_kmh: 0.0,
-            grade_pct: 35.0,
-            stop_s: 20.0,
-        },
-        VectoPoint {
-            s_m: 1101.0,
-            v_kmh: 30.0,
-            grade_pct: 35.0,
-            stop_s: 0.0,
-        },
-        VectoPoint {
-            s_m: 1300.0,
-            v_kmh: 30.0,
-            grade_pct: 0.0,
-            stop_s: 0.0,
-        },
-        VectoPoint {
-            s_m: 2000.0,
-            v_kmh: 30.0,
-            grade_pct: 0.0,
-            stop_s: 0.0,
-        },
+        VectoPoint { s_m: 0.0, v_kmh: 30.0, grade_pct: 0.0, stop_s: 0.0 },
+        VectoPoint { s_m: 1000.0, v_kmh: 30.0, grade_pct: 35.0, stop_s: 0.0 },
+        VectoPoint { s_m: 1100.0, v_kmh: 0.0, grade_pct: 35.0, stop_s: 20.0 },
+        VectoPoint { s_m: 1101.0, v_kmh: 30.0, grade_pct: 35.0, stop_s: 0.0 },
+        VectoPoint { s_m: 1300.0, v_kmh: 30.0, grade_pct: 0.0, stop_s: 0.0 },
+        VectoPoint { s_m: 2000.0, v_kmh: 30.0, grade_pct: 0.0, stop_s: 0.0 },
     ];
-    opcycle::mcapio::contract::write_mission(
-        &docs.join("steep.m0.oc.mcap"),
-        &oc_of(&steep, "steep"),
-    )
-    .unwrap();
+    opcycle::mcapio::contract::write_mission(&docs.join("steep.m0.oc.mcap"), &oc_of(&steep, "steep")).unwrap();
     let run_with = |threads: usize, out: &Path| {
         let args = SimArgs {
             inputs: vec![docs.clone()],
-            vehicle: vec![
-                vehicle("pair_large_engine_3550nm"),
-                vehicle("pair_small_engine_2600nm"),
-            ],
+            vehicle: vec![vehicle("pair_large_engine_3550nm"), vehicle("pair_small_engine_2600nm")],
             out: out.to_path_buf(),
             payload_kg: Some(25_000.0),
             pipeline: None,
         };
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&args, &SimConfig::default()).unwrap())
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| run(&args, &SimConfig::default()).unwrap())
     };
     let out1 = dir.join("out1");
     let out2 = dir.join("out2");
     let o1 = run_with(1, &out1);
     run_with(2, &out2);
-    assert!(
-        matches!(o1, opcycle::io::report::Outcome::Partial),
-        "the steep dOC must fail"
-    );
-    let rep: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out1.join("sim-report.json")).unwrap())
-            .unwrap();
+    assert!(matches!(o1, opcycle::io::report::Outcome::Partial), "the steep dOC must fail");
+    let rep: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out1.join("sim-report.json")).unwrap()).unwrap();
     let runs = rep["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 6);
     let failed: Vec<&serde_json::Value> = runs.iter().filter(|r| !r["error"].is_null()).collect();
@@ -279,24 +174,14 @@ fn engine_pair_and_fleet_run_end_to_end() {
         assert!(e.contains("steep") && e.contains("cannot climb"), "{e}");
     }
     let fuel = |veh: &str, doc: &str| {
-        runs.iter()
-            .find(|r| r["vehicle"] == veh && r["doc"].as_str().unwrap().contains(doc))
-            .unwrap()["l_per_100km"]
-            .as_f64()
-            .unwrap()
+        runs.iter().find(|r| r["vehicle"] == veh && r["doc"].as_str().unwrap().contains(doc)).unwrap()["l_per_100km"].as_f64().unwrap()
     };
     for doc in ["LongHaul", "RegionalDelivery"] {
-        let (big, small) = (
-            fuel("pair_large_engine_3550nm", doc),
-            fuel("pair_small_engine_2600nm", doc),
-        );
+        let (big, small) = (fuel("pair_large_engine_3550nm", doc), fuel("pair_small_engine_2600nm", doc));
         println!("{doc} at 25 t: large engine {big:.2} l/100km, small engine {small:.2} l/100km");
         assert!(big.is_finite() && small.is_finite());
         for k in ["kg_co2", "trip_time_s", "distance_km"] {
-            assert!(
-                runs.iter().all(|r| r["error"].is_null() == r[k].is_f64()),
-                "{k}"
-            );
+            assert!(runs.iter().all(|r| r["error"].is_null() == r[k].is_f64()), "{k}");
         }
     }
     // Shared bins: both vehicles' histograms cover the same edges and count their 2 good runs.
@@ -304,23 +189,10 @@ fn engine_pair_and_fleet_run_end_to_end() {
     assert_eq!(d.len(), 2);
     for x in d {
         assert_eq!(x["n"], 2);
-        assert_eq!(
-            x["histogram"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|c| c.as_u64().unwrap())
-                .sum::<u64>(),
-            2
-        );
+        assert_eq!(x["histogram"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).sum::<u64>(), 2);
     }
     // Same bytes whatever the thread count.
-    for f in [
-        "sim-report.json",
-        "fuel-summary.csv",
-        "fuel-histogram.csv",
-        "pair_small_engine_2600nm/LongHaul.m0.sim.mcap",
-    ] {
+    for f in ["sim-report.json", "fuel-summary.csv", "fuel-histogram.csv", "pair_small_engine_2600nm/LongHaul.m0.sim.mcap"] {
         let a = std::fs::read(out1.join(f)).unwrap();
         let b = std::fs::read(out2.join(f)).unwrap_or_default();
         let a_txt = String::from_utf8_lossy(&a).replace(out1.to_str().unwrap(), "OUT");
@@ -328,12 +200,8 @@ fn engine_pair_and_fleet_run_end_to_end() {
         assert!(a_txt == b_txt, "{f} differs between 1 and 2 threads");
     }
     assert!(
-        std::fs::metadata(out1.join("fuel-summary.parquet"))
-            .unwrap()
-            .len()
-            > 0
-            && std::fs::read(out1.join("fuel-distribution.mcap")).unwrap()
-                == std::fs::read(out2.join("fuel-distribution.mcap")).unwrap()
+        std::fs::metadata(out1.join("fuel-summary.parquet")).unwrap().len() > 0
+            && std::fs::read(out1.join("fuel-distribution.mcap")).unwrap() == std::fs::read(out2.join("fuel-distribution.mcap")).unwrap()
     );
 }
 
@@ -349,22 +217,11 @@ fn steady_80_kmh_level_against_vecto() {
     spec.aux_power_w = 0.0;
     let t = Truck::new(&spec).unwrap();
     let v = 80.0 / 3.6;
-    let env = opcycle::sim::docsim::StepEnv {
-        grade_pct: 0.0,
-        rho: 1.188,
-        head_wind_mps: 0.0,
-        roll_factor: 1.0,
-        pto_w: 0.0,
-    };
-    let o =
-        opcycle::sim::docsim::step_physics(&t, 14_600.0 + 19_300.0, v, 0.0, false, 12, 10.0, &env);
+    let env = opcycle::sim::docsim::StepEnv { grade_pct: 0.0, rho: 1.188, head_wind_mps: 0.0, roll_factor: 1.0, pto_w: 0.0 };
+    let o = opcycle::sim::docsim::step_physics(&t, 14_600.0 + 19_300.0, v, 0.0, false, 12, 10.0, &env);
     let kw = |x: f64| x / 1000.0;
     let (air, roll) = (kw(o.f_air * v), kw(o.f_roll * v));
-    let (air_v, roll_v, tr_v) = (
-        0.501806 * 3600.0 / 44.0,
-        0.533239 * 3600.0 / 44.0,
-        0.112720 * 3600.0 / 44.0,
-    );
+    let (air_v, roll_v, tr_v) = (0.501806 * 3600.0 / 44.0, 0.533239 * 3600.0 / 44.0, 0.112720 * 3600.0 / 44.0);
     println!(
         "steady 80 km/h, 33.9 t, no aux: ours air {air:.2} kW (VECTO {air_v:.2}), roll {roll:.2} kW (VECTO {roll_v:.2}), driveline {:.2} kW (VECTO {tr_v:.2}), engine {:.2} kW (VECTO 93.91), gear {} at {:.0} rpm, fuel {:.0} g/h (VECTO 17869)",
         kw(o.p_loss),
@@ -381,9 +238,5 @@ fn steady_80_kmh_level_against_vecto() {
     // Driveline: gearbox, axle and retarder drag from VECTO's own (linear) loss maps.
     assert!((kw(o.p_loss) - tr_v).abs() < 0.03 * tr_v);
     assert!((kw(o.p_engine) - 93.908).abs() < 0.01 * 93.908);
-    assert!(
-        (o.fuel_gph - 17_869.25).abs() < 0.02 * 17_869.25,
-        "{}",
-        o.fuel_gph
-    );
+    assert!((o.fuel_gph - 17_869.25).abs() < 0.02 * 17_869.25, "{}", o.fuel_gph);
 }

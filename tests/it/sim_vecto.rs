@@ -35,7 +35,11 @@ fn parses_all_cycles() {
             m2 += ds * w[0].grade_pct * w[0].grade_pct;
         }
         let var = m2 / sw - (m1 / sw).powi(2);
-        let want = match c { "LongHaul" => 2.36, "RegionalDelivery" => 3.06, _ => 5.03 };
+        let want = match c {
+            "LongHaul" => 2.36,
+            "RegionalDelivery" => 3.06,
+            _ => 5.03,
+        };
         assert!((var - want).abs() < 0.02, "{c}: variance {var}");
     }
 }
@@ -71,7 +75,11 @@ fn fuel_consumption_is_plausible_on_real_cycles() {
         let mut max_rpm: f64 = 0.0;
         let sum = simulate_cycle(&t, &acc, &c, &opts, &mut |s| max_rpm = max_rpm.max(s.out.engine_speed_rpm)).unwrap();
         let l100 = sum.fuel_g / 836.0 / (sum.distance_m / 100_000.0);
-        eprintln!("{name} on {cycle} {from}-{to}: {:.0} s, {:.2} km, {l100:.1} L/100 km, max {max_rpm:.0} rpm", sum.duration_s, sum.distance_m / 1000.0);
+        eprintln!(
+            "{name} on {cycle} {from}-{to}: {:.0} s, {:.2} km, {l100:.1} L/100 km, max {max_rpm:.0} rpm",
+            sum.duration_s,
+            sum.distance_m / 1000.0
+        );
         assert!(l100 > lo && l100 < hi, "{name}: {l100} L/100km");
         assert!((sum.distance_m - (to - from)).abs() < 0.5);
         assert!(max_rpm <= t.max_rpm);

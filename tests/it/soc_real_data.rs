@@ -24,11 +24,7 @@ fn record(w: &common::Weather, utc_offset_s: i64) -> WeatherRecord<'_> {
 #[test]
 fn nyc_weather_soc() {
     let w = common::nyc("EWR");
-    let cfg = WeatherConfig {
-        arima_max_p: 2,
-        arima_max_q: 2,
-        ..Default::default()
-    };
+    let cfg = WeatherConfig { arima_max_p: 2, arima_max_q: 2, ..Default::default() };
     let soc = fit_weather_soc(&record(&w, -5 * 3600), &cfg).unwrap();
     let t = soc.temperature.params().expect("temperature");
     // Newark: annual mean ~13 C, annual amplitude ~11-13 C, warmest near late July.
@@ -58,20 +54,10 @@ fn jokioinen_one_year_wind_absent() {
     let n = 8760;
     let mut one = w.clone();
     one.t_s.truncate(n);
-    for v in [
-        &mut one.temp_c,
-        &mut one.rh_pct,
-        &mut one.pressure_hpa,
-        &mut one.precip_mm,
-        &mut one.wind_speed_mps,
-    ] {
+    for v in [&mut one.temp_c, &mut one.rh_pct, &mut one.pressure_hpa, &mut one.precip_mm, &mut one.wind_speed_mps] {
         v.truncate(n);
     }
-    let cfg = WeatherConfig {
-        arima_max_p: 1,
-        arima_max_q: 1,
-        ..Default::default()
-    };
+    let cfg = WeatherConfig { arima_max_p: 1, arima_max_q: 1, ..Default::default() };
     let soc = fit_weather_soc(&record(&one, 0), &cfg).unwrap();
     for s in Season::ALL {
         match soc.wind.get(s) {
@@ -91,38 +77,17 @@ fn adot_traffic_soc() {
     for which in ["main", "ramp"] {
         let t = common::adot(which);
         let t_h: Vec<f64> = t.t_min.iter().map(|m| m / 60.0).collect();
-        let seasons: Vec<Season> = t
-            .month
-            .iter()
-            .map(|&m| Season::from_month(m).unwrap())
-            .collect();
-        road_types.push(
-            fit_road_type(
-                which,
-                &t_h,
-                &seasons,
-                &t.density_veh_per_km,
-                &t.speed_kmph,
-                5.0 / 60.0,
-            )
-            .unwrap(),
-        );
+        let seasons: Vec<Season> = t.month.iter().map(|&m| Season::from_month(m).unwrap()).collect();
+        road_types.push(fit_road_type(which, &t_h, &seasons, &t.density_veh_per_km, &t.speed_kmph, 5.0 / 60.0).unwrap());
     }
     let soc = TrafficSoc { road_types };
     let main = soc.road_types[0].fundamental.params().unwrap();
     // Free-flow speed of an Arizona freeway: 70-78 mph = 113-126 km/h.
-    assert!(
-        (100.0..135.0).contains(&main.free_flow_speed_kmph),
-        "{main:?}"
-    );
+    assert!((100.0..135.0).contains(&main.free_flow_speed_kmph), "{main:?}");
     assert!(main.jam_density_veh_per_km > 30.0);
     for rt in &soc.road_types {
         for s in Season::ALL {
-            let d = rt
-                .density
-                .get(s)
-                .params()
-                .unwrap_or_else(|| panic!("{} {s:?}", rt.road_type));
+            let d = rt.density.get(s).params().unwrap_or_else(|| panic!("{} {s:?}", rt.road_type));
             assert!(d.residual.phi > 0.0 && d.residual.phi < 1.0);
             assert!(d.deterministic.mean > 0.0);
         }

@@ -15,15 +15,10 @@ fn synth_outputs_open_in_rerun() {
     let dir = common::tmpdir("synth-viewer");
     let (road, mission) = opcycle::synth::truth::truth();
     let root = env!("CARGO_MANIFEST_DIR");
-    let w: opcycle::estimate::weather::run::WeatherSocFile = serde_json::from_str(
-        &std::fs::read_to_string(format!("{root}/examples/soc/weather_nyc_ewr.json")).unwrap(),
-    )
-    .unwrap();
-    let t: opcycle::estimate::traffic::run::TrafficSocFile = serde_json::from_str(
-        &std::fs::read_to_string(format!("{root}/examples/soc/traffic_adot_mainline.json"))
-            .unwrap(),
-    )
-    .unwrap();
+    let w: opcycle::estimate::weather::run::WeatherSocFile =
+        serde_json::from_str(&std::fs::read_to_string(format!("{root}/examples/soc/weather_nyc_ewr.json")).unwrap()).unwrap();
+    let t: opcycle::estimate::traffic::run::TrafficSocFile =
+        serde_json::from_str(&std::fs::read_to_string(format!("{root}/examples/soc/traffic_adot_mainline.json")).unwrap()).unwrap();
     let inp = SynthInputs {
         road: &road,
         mission: &mission,
@@ -36,11 +31,7 @@ fn synth_outputs_open_in_rerun() {
         distance_m: Some(20_000.0),
         days: None,
         start_s: 1_704_096_000,
-        origin: RouteOrigin {
-            lat_deg: 57.7,
-            lon_deg: 12.0,
-            heading_deg: 0.0,
-        },
+        origin: RouteOrigin { lat_deg: 57.7, lon_deg: 12.0, heading_deg: 0.0 },
         start_altitude_m: 0.0,
         default_speed_kmh: 80.0,
         weather: WeatherSettings::default(),
@@ -53,15 +44,7 @@ fn synth_outputs_open_in_rerun() {
     assert_eq!(docs.len(), 2);
     for d in &docs {
         let dest = dir.join(format!("{}.oc.mcap", d.oc.summary.id.stem()));
-        let series: Vec<Series<'_>> = d
-            .series
-            .iter()
-            .map(|s| Series {
-                topic: &s.topic,
-                t_ns: &s.t_ns,
-                values: &s.values,
-            })
-            .collect();
+        let series: Vec<Series<'_>> = d.series.iter().map(|s| Series { topic: &s.topic, t_ns: &s.t_ns, values: &s.values }).collect();
         write_doc(&dest, &d.oc, &d.grid_extra, &series, Default::default()).unwrap();
         let got = viewer::check_viewer(
             &dest,

@@ -6,12 +6,11 @@
 //! errors (failure probability about 6e-5 per check if the SEs are right); the SEs themselves are checked by
 //! replication (spread of the estimates over seeds against the mean reported SE).
 
+use opcycle::ingest::road::altitude_grade;
 use opcycle::models::road::Fit;
 use opcycle::models::road::topography::{
-    Topography, TopographyMethod, fit_topography, fit_topography_altitude, simulate_topography,
-    topography_from_hill,
+    Topography, TopographyMethod, fit_topography, fit_topography_altitude, simulate_topography, topography_from_hill,
 };
-use opcycle::ingest::road::altitude_grade;
 use opcycle::oc::GnssFix;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -85,36 +84,18 @@ fn simulate(seed: u64, hill_m: f64, var: f64, noise_m: f64, bias: Bias, length_m
         });
     }
     let (altitude, grade, _) = altitude_grade(&fd, &fixes, n, LS, WINDOW);
-    Case {
-        g_true: g,
-        grade,
-        altitude,
-        truth,
-    }
+    Case { g_true: g, grade, altitude, truth }
 }
 
 fn fit(c: &Case) -> Topography {
-    match fit_topography_altitude(
-        &[c.altitude.as_slice()],
-        &[c.grade.as_slice()],
-        LS,
-        WINDOW,
-        WINDOW,
-        50,
-    )
-    .unwrap()
-    {
+    match fit_topography_altitude(&[c.altitude.as_slice()], &[c.grade.as_slice()], LS, WINDOW, WINDOW, 50).unwrap() {
         Fit::Fitted { params, .. } => params,
         Fit::NotFitted { reason } => panic!("not fitted: {reason}"),
     }
 }
 
 fn ols(c: &Case) -> Topography {
-    fit_topography(&c.grade, LS, 50)
-        .unwrap()
-        .params()
-        .copied()
-        .expect("OLS fitted")
+    fit_topography(&c.grade, LS, 50).unwrap().params().copied().expect("OLS fitted")
 }
 
 /// Two checks per parameter (phi, sigma_Y^2, L_h, mean), each |z| < 4 (failure probability about 6e-5 per
@@ -134,11 +115,7 @@ fn ols(c: &Case) -> Topography {
 fn check(label: &str, m: &Topography, c: &Case, extra_var: f64) {
     let t = &c.truth;
     assert_eq!(m.method, TopographyMethod::AltitudeKalman);
-    let o = fit_topography(&c.g_true, LS, 50)
-        .unwrap()
-        .params()
-        .copied()
-        .expect("oracle fitted");
+    let o = fit_topography(&c.g_true, LS, 50).unwrap().params().copied().expect("oracle fitted");
     let n = c.g_true.len() as f64;
     let p2 = t.phi * t.phi;
     let se_phi = ((1.0 - p2) / n).sqrt();
@@ -147,9 +124,7 @@ fn check(label: &str, m: &Topography, c: &Case, extra_var: f64) {
     let phi_expected = t.phi - (1.0 + 3.0 * t.phi) / n;
     let lh_expected = opcycle::models::road::topography::hill_length_m(phi_expected, LS);
     // Delta method at the truth: dL_h/dphi = L_h 2 / (sqrt(1 - phi^2) (pi - 2 asin phi)) (eq. 2.23).
-    let slope = lh_expected * 2.0
-        / ((1.0 - phi_expected * phi_expected).sqrt()
-            * (std::f64::consts::PI - 2.0 * phi_expected.asin()));
+    let slope = lh_expected * 2.0 / ((1.0 - phi_expected * phi_expected).sqrt() * (std::f64::consts::PI - 2.0 * phi_expected.asin()));
     let se_lh = slope * se_phi;
     let zo = [
         (m.phi - o.phi) / m.phi_se,
@@ -194,16 +169,8 @@ fn check(label: &str, m: &Topography, c: &Case, extra_var: f64) {
         zt[3]
     );
     for (k, what) in ["phi", "variance", "L_h", "mean"].into_iter().enumerate() {
-        assert!(
-            zo[k].abs() < 4.0,
-            "{label}: {what} {:+.2} reported SEs from the noise-free oracle",
-            zo[k]
-        );
-        assert!(
-            zt[k].abs() < 4.0,
-            "{label}: {what} {:+.2} asymptotic SEs from the population truth",
-            zt[k]
-        );
+        assert!(zo[k].abs() < 4.0, "{label}: {what} {:+.2} reported SEs from the noise-free oracle", zo[k]);
+        assert!(zt[k].abs() < 4.0, "{label}: {what} {:+.2} asymptotic SEs from the population truth", zt[k]);
     }
 }
 
@@ -218,16 +185,8 @@ fn white_noise_and_long_hills() {
             let c = simulate(seed, hill, var, noise, Bias::None, 400_000.0);
             let m = fit(&c);
             let o = ols(&c);
-            println!(
-                "  OLS on the grid grade: phi {:.5} var {:.4} L_h {:.0} m",
-                o.phi, o.variance_pct2, o.hill_length_m
-            );
-            check(
-                &format!("L_h {hill} m, var {var}, noise {noise} m"),
-                &m,
-                &c,
-                0.0,
-            );
+            println!("  OLS on the grid grade: phi {:.5} var {:.4} L_h {:.0} m", o.phi, o.variance_pct2, o.hill_length_m);
+            check(&format!("L_h {hill} m, var {var}, noise {noise} m"), &m, &c, 0.0);
         }
     }
 }
@@ -239,23 +198,9 @@ fn white_noise_and_long_hills() {
 fn slowly_varying_bias() {
     let sine_var = (2.0 * std::f64::consts::PI * 3.0 / 20_000.0 * 100.0).powi(2) / 2.0;
     for (i, (hill, var)) in [(1000.0, 1.0), (2400.0, 0.19)].into_iter().enumerate() {
-        let c = simulate(
-            300 + i as u64,
-            hill,
-            var,
-            1.5,
-            Bias::Sine(3.0, 20_000.0),
-            400_000.0,
-        );
+        let c = simulate(300 + i as u64, hill, var, 1.5, Bias::Sine(3.0, 20_000.0), 400_000.0);
         check(&format!("sine bias, L_h {hill}"), &fit(&c), &c, sine_var);
-        let c = simulate(
-            400 + i as u64,
-            hill,
-            var,
-            1.5,
-            Bias::GaussMarkov(2.0, 10_000.0),
-            400_000.0,
-        );
+        let c = simulate(400 + i as u64, hill, var, 1.5, Bias::GaussMarkov(2.0, 10_000.0), 400_000.0);
         let m = fit(&c);
         println!(
             "Gauss-Markov bias, L_h {hill}: phi {:.6} (truth {:.6}) var {:.4} (se {:.4}, truth {var}) L_h {:.0} (truth {hill}) noise {:.3}",
@@ -292,19 +237,9 @@ fn standard_errors_match_replication() {
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
     };
-    for (what, v, se) in [
-        ("phi", &phi, se_phi),
-        ("variance", &var, se_var),
-        ("L_h", &lh, se_lh),
-    ] {
+    for (what, v, se) in [("phi", &phi, se_phi), ("variance", &var, se_var), ("L_h", &lh, se_lh)] {
         let ratio = sd(v) / se;
-        println!(
-            "{what}: spread over {reps} seeds {:.4e}, mean reported SE {se:.4e}, ratio {ratio:.3}",
-            sd(v)
-        );
-        assert!(
-            (0.65..1.5).contains(&ratio),
-            "{what}: spread / SE = {ratio}"
-        );
+        println!("{what}: spread over {reps} seeds {:.4e}, mean reported SE {se:.4e}, ratio {ratio:.3}", sd(v));
+        assert!((0.65..1.5).contains(&ratio), "{what}: spread / SE = {ratio}");
     }
 }

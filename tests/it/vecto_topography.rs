@@ -6,9 +6,9 @@
 
 use crate::support::road as common;
 
+use opcycle::models::road::Fit;
 use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
 use opcycle::models::road::topography::fit_topography;
-use opcycle::models::road::Fit;
 
 /// Parse a VECTO distance cycle: CSV with BOM, header `<s>,<v>,<grad>,<stop>`; returns (s_m, grade_pct).
 fn read_vdri(name: &str) -> (Vec<f64>, Vec<f64>) {
@@ -58,9 +58,9 @@ fn vecto_grade_variance() {
 /// in a mission OC file) gives the same topography as the direct fit, sigma_Y^2 within 5 % of the raw 2.36.
 #[test]
 fn vecto_long_haul_through_the_stage() {
+    use opcycle::estimate::road::{EstimateRoadConfig, RoadSocDocument, run};
     use opcycle::mcapio::contract::write_mission;
     use opcycle::oc::{DistanceGrid, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
-    use opcycle::estimate::road::{run, EstimateRoadConfig, RoadSocDocument};
     let (s, g) = read_vdri("LongHaul.vdri");
     let (_, raw) = distance_weighted_moments(&s, &g).unwrap();
     let grid = resample_piecewise_constant(&s, &g, 10.0).unwrap();
@@ -84,7 +84,11 @@ fn vecto_long_haul_through_the_stage() {
             warnings: vec![],
             vin: None,
         },
-        grid: DistanceGrid { spacing_m: 10.0, t_ns: (0..n as u64).map(|k| t0 + k * 400_000_000).collect(), signals: vec![(GridSignal::GradePct, grid.clone())] },
+        grid: DistanceGrid {
+            spacing_m: 10.0,
+            t_ns: (0..n as u64).map(|k| t0 + k * 400_000_000).collect(),
+            signals: vec![(GridSignal::GradePct, grid.clone())],
+        },
         time: TimeSeries { step_s: 1.0, ..Default::default() },
         events: vec![],
         track: vec![],
@@ -98,7 +102,10 @@ fn vecto_long_haul_through_the_stage() {
     let t = doc.road.topography.params().unwrap();
     let Fit::Fitted { params: direct, .. } = fit_topography(&grid, 10.0, 50).unwrap() else { panic!() };
     assert_eq!(t, &direct);
-    println!("LongHaul through the stage: sigma_Y^2 {:.4} %^2 vs raw {raw:.4}, L_h {:.0} m at L_s {} m", t.variance_pct2, t.hill_length_m, t.spacing_m);
+    println!(
+        "LongHaul through the stage: sigma_Y^2 {:.4} %^2 vs raw {raw:.4}, L_h {:.0} m at L_s {} m",
+        t.variance_pct2, t.hill_length_m, t.spacing_m
+    );
     assert!((t.variance_pct2 - raw).abs() / raw < 0.05 && (raw - 2.36).abs() < 0.01);
     assert!(!doc.road.speed_signs.is_fitted() && !doc.road.curviness.is_fitted());
     std::fs::remove_dir_all(&dir).ok();

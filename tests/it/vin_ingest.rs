@@ -7,8 +7,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use opcycle::convert::{Identity, convert};
-use opcycle::formats::can::j1939::{self, PGN_VI, VehicleIdentification, encode_bam};
 use opcycle::formats::can::cantext;
+use opcycle::formats::can::j1939::{self, PGN_VI, VehicleIdentification, encode_bam};
 use opcycle::ingest::{IngestConfig, ingest_file};
 use opcycle::mcapio::contract::{MISSION_METADATA, read_mission};
 use opcycle::mcapio::read::{Item, for_each};
@@ -18,47 +18,21 @@ const T0_NS: u64 = 1_436_509_052_000_000_000;
 const VIN: &str = "YV2A4C2A9RA123456";
 
 fn line(f: &CanFrame) -> String {
-    let hex: String = f.data[..usize::from(f.len)]
-        .iter()
-        .map(|b| format!("{b:02X}"))
-        .collect();
-    format!(
-        "({}.{:06}) can0 {:08X}#{hex}\n",
-        f.t_ns / 1_000_000_000,
-        f.t_ns % 1_000_000_000 / 1000,
-        f.id
-    )
+    let hex: String = f.data[..usize::from(f.len)].iter().map(|b| format!("{b:02X}")).collect();
+    format!("({}.{:06}) can0 {:08X}#{hex}\n", f.t_ns / 1_000_000_000, f.t_ns % 1_000_000_000 / 1000, f.id)
 }
 
 /// 60 s of CCVS1 at 36 km/h (10 Hz); with `vin`, a VIN BAM every 5 s, the third one with a lost packet and
 /// the fifth with its packets reversed.
 fn log_text(vin: bool) -> String {
     let mut frames = Vec::new();
-    let ccvs = j1939::J1939Id {
-        priority: 6,
-        pgn: j1939::PGN_CCVS1,
-        source: 0,
-        destination: None,
-    }
-    .to_raw();
+    let ccvs = j1939::J1939Id { priority: 6, pgn: j1939::PGN_CCVS1, source: 0, destination: None }.to_raw();
     for i in 0..600u64 {
-        frames.push(CanFrame {
-            t_ns: T0_NS + i * 100_000_000,
-            id: ccvs,
-            extended: true,
-            len: 8,
-            data: j1939::encode_ccvs1(Some(10.0)),
-        });
+        frames.push(CanFrame { t_ns: T0_NS + i * 100_000_000, id: ccvs, extended: true, len: 8, data: j1939::encode_ccvs1(Some(10.0)) });
     }
     if vin {
         for k in 0..12u64 {
-            let mut b = encode_bam(
-                PGN_VI,
-                0,
-                format!("{VIN}*").as_bytes(),
-                T0_NS + k * 5_000_000_000 + 1_000_000,
-                50_000_000,
-            );
+            let mut b = encode_bam(PGN_VI, 0, format!("{VIN}*").as_bytes(), T0_NS + k * 5_000_000_000 + 1_000_000, 50_000_000);
             if k == 2 {
                 b.remove(2);
             }
@@ -94,21 +68,13 @@ fn ingest(dir: &Path, name: &str, text: &str) -> opcycle::oc::MissionOc {
     let log = dir.join(format!("{name}.log"));
     std::fs::write(&log, text).unwrap();
     let mcap = dir.join(format!("{name}.mcap"));
-    let ident = Identity {
-        customer: "c".into(),
-        vehicle: "v".into(),
-        log_id: name.into(),
-    };
+    let ident = Identity { customer: "c".into(), vehicle: "v".into(), log_id: name.into() };
     convert(&log, None, None, &ident, &mcap).unwrap();
     let rep = ingest_file(&mcap, None, &IngestConfig::default(), &[], &dir.join("out")).unwrap();
     assert_eq!(rep.missions.len(), 1, "{name}");
     let m = read_mission(&rep.missions[0].output).unwrap();
     let meta = mission_metadata(&rep.missions[0].output);
-    assert_eq!(
-        meta.get("vin"),
-        m.summary.vin.as_ref(),
-        "{name}: metadata and summary agree"
-    );
+    assert_eq!(meta.get("vin"), m.summary.vin.as_ref(), "{name}: metadata and summary agree");
     m
 }
 

@@ -32,10 +32,13 @@ fn frame(records: &[Record]) -> PolarsResult<DataFrame> {
                 Column::new(name.as_str().into(), v)
             }
             Value::Int(_) => {
-                let v: Vec<Option<i64>> = records.iter().map(|r| match cell(r) {
-                    Some(Value::Int(i)) => Some(i),
-                    _ => None,
-                }).collect();
+                let v: Vec<Option<i64>> = records
+                    .iter()
+                    .map(|r| match cell(r) {
+                        Some(Value::Int(i)) => Some(i),
+                        _ => None,
+                    })
+                    .collect();
                 Column::new(name.as_str().into(), v)
             }
         };

@@ -17,12 +17,12 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::classify::record::Record;
+use crate::classify::{GtaClass, MissionMatrix};
 use crate::mcapio::read::{self, Item, ReadError};
 use crate::mcapio::ros2::{self, LogLevel};
 use crate::mcapio::write::{OutMcap, OutOptions};
 use crate::mcapio::{IDENTITY_METADATA, McapIoError};
-use crate::classify::record::Record;
-use crate::classify::{GtaClass, MissionMatrix};
 use crate::oc::MissionId;
 
 /// Metadata record name of a mission's bird's-eye view.
@@ -58,7 +58,14 @@ fn options() -> OutOptions {
 
 /// Writes one mission's bird's-eye view. `record` is the mission row; `class_index` (0 FLAT .. 3 V-HILLY)
 /// is added as a Scalar when the mission has a class; `line` is the TextLog line.
-pub fn write_mission_bev(dest: &Path, id: &MissionId, start_ns: u64, record: &Record, class: Option<GtaClass>, line: &str) -> Result<(), McapIoError> {
+pub fn write_mission_bev(
+    dest: &Path,
+    id: &MissionId,
+    start_ns: u64,
+    record: &Record,
+    class: Option<GtaClass>,
+    line: &str,
+) -> Result<(), McapIoError> {
     let mut out = OutMcap::create(dest, options())?;
     let mut ident = BTreeMap::new();
     ident.insert("customer".to_string(), id.customer.clone());
@@ -73,11 +80,15 @@ pub fn write_mission_bev(dest: &Path, id: &MissionId, start_ns: u64, record: &Re
         let v = if name == "class_index" {
             class.map_or(f64::NAN, |c| c.index() as f64)
         } else {
-            record.iter().find(|(k, _)| k == name).and_then(|(_, v)| match v {
-                crate::classify::record::Value::Num(x) => Some(*x),
-                crate::classify::record::Value::Int(i) => Some(*i as f64),
-                crate::classify::record::Value::Text(_) => None,
-            }).unwrap_or(f64::NAN)
+            record
+                .iter()
+                .find(|(k, _)| k == name)
+                .and_then(|(_, v)| match v {
+                    crate::classify::record::Value::Num(x) => Some(*x),
+                    crate::classify::record::Value::Int(i) => Some(*i as f64),
+                    crate::classify::record::Value::Text(_) => None,
+                })
+                .unwrap_or(f64::NAN)
         };
         if v.is_finite() {
             let ch = out.ros2_channel(&format!("/bev/{name}"), ros2::FLOAT64_MULTI_ARRAY)?;

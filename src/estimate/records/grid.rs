@@ -152,10 +152,20 @@ pub fn hourly(vars: &[RawVar]) -> Result<HourlyGrid, String> {
             .map(|h| match (n[h], v.quantity) {
                 (0, _) => f64::NAN,
                 (1, Quantity::Precipitation) if expected <= 1.0 => first[h],
-                (_, Quantity::Precipitation) => if f64::from(n[h]) >= expected { sum[h] } else { f64::NAN },
+                (_, Quantity::Precipitation) => {
+                    if f64::from(n[h]) >= expected {
+                        sum[h]
+                    } else {
+                        f64::NAN
+                    }
+                }
                 (1, _) => first[h],
                 (_, Quantity::Direction) => {
-                    if sin[h].hypot(cos[h]) < 1e-9 * f64::from(n[h]) { f64::NAN } else { sin[h].atan2(cos[h]).to_degrees().rem_euclid(360.0) }
+                    if sin[h].hypot(cos[h]) < 1e-9 * f64::from(n[h]) {
+                        f64::NAN
+                    } else {
+                        sin[h].atan2(cos[h]).to_degrees().rem_euclid(360.0)
+                    }
                 }
                 (k, _) => sum[h] / f64::from(k),
             })
@@ -217,7 +227,11 @@ mod tests {
     fn binning_rules() {
         let t0 = 1_356_998_400.0;
         // 30-min temperature with a missing half hour; 30-min precipitation; direction around north.
-        let temp = var("temperature", Quantity::Temperature, &[(t0, 1.0), (t0 + 1800.0, 3.0), (t0 + 3600.0, 5.0), (t0 + 5400.0, f64::NAN), (t0 + 3.0 * 3600.0, 7.0)]);
+        let temp = var(
+            "temperature",
+            Quantity::Temperature,
+            &[(t0, 1.0), (t0 + 1800.0, 3.0), (t0 + 3600.0, 5.0), (t0 + 5400.0, f64::NAN), (t0 + 3.0 * 3600.0, 7.0)],
+        );
         let rain = var("precipitation", Quantity::Precipitation, &[(t0, 0.5), (t0 + 1800.0, 0.25), (t0 + 3600.0, 1.0), (t0 + 5400.0, f64::NAN)]);
         let dir = var("wind_direction", Quantity::Direction, &[(t0, 350.0), (t0 + 1800.0, 10.0), (t0 + 3600.0, 360.0)]);
         let g = hourly(&[temp, rain, dir]).unwrap();

@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::estimate::StageError;
 use super::units::Quantity;
+use crate::estimate::StageError;
 
 /// One CSV column mapped to a variable.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -162,4 +162,3 @@ pub(crate) fn resolved_range(m: &dyn Mapping, q: Quantity) -> (f64, f64) {
     let (lo, hi) = m.range();
     (lo.unwrap_or(dlo), hi.unwrap_or(dhi))
 }
-

@@ -10,11 +10,11 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::estimate::StageError;
 use super::csv::{iso_utc, parse_time, split_line, strip_bom};
-pub use super::mapping::{CsvColumn, CsvSource, CsvTime, Mapping, RowFilter, TopicField, validate_csv, validate_mapping};
 use super::mapping::resolved_range;
+pub use super::mapping::{CsvColumn, CsvSource, CsvTime, Mapping, RowFilter, TopicField, validate_csv, validate_mapping};
 use super::units::Quantity;
+use crate::estimate::StageError;
 use crate::mcapio::soc::{FieldReadError, read_fields};
 
 /// A variable to read: its name, quantity and mapping.
@@ -194,7 +194,11 @@ pub fn read_csv<V>(path: &Path, src: &CsvSource<V>, vars: &[VarSpec<'_, CsvColum
         }
         let f = split_line(line, src.delimiter);
         if f.len() < need {
-            return Err(StageError::BadLine { path: path.to_path_buf(), line: lineno, detail: format!("{} field(s), the mapping needs {need}", f.len()) });
+            return Err(StageError::BadLine {
+                path: path.to_path_buf(),
+                line: lineno,
+                detail: format!("{} field(s), the mapping needs {need}", f.len()),
+            });
         }
         if let Some((c, want)) = filter
             && f[c].trim() != want

@@ -46,7 +46,9 @@ impl Quantity {
         match self {
             Quantity::Temperature => &[("degC", 1.0, 0.0), ("C", 1.0, 0.0), ("degF", F, -32.0 * F), ("F", F, -32.0 * F), ("K", 1.0, -273.15)],
             Quantity::RelativeHumidity => &[("%", 1.0, 0.0), ("fraction", 100.0, 0.0)],
-            Quantity::Pressure => &[("hPa", 1.0, 0.0), ("mbar", 1.0, 0.0), ("kPa", 10.0, 0.0), ("Pa", 0.01, 0.0), ("inHg", 33.863_886_666_666_67, 0.0)],
+            Quantity::Pressure => {
+                &[("hPa", 1.0, 0.0), ("mbar", 1.0, 0.0), ("kPa", 10.0, 0.0), ("Pa", 0.01, 0.0), ("inHg", 33.863_886_666_666_67, 0.0)]
+            }
             Quantity::Precipitation => &[("mm", 1.0, 0.0), ("cm", 10.0, 0.0), ("in", 25.4, 0.0)],
             Quantity::WindSpeed => &[("m/s", 1.0, 0.0), ("km/h", 1.0 / 3.6, 0.0), ("mph", 0.447_04, 0.0), ("kn", 1852.0 / 3600.0, 0.0)],
             Quantity::Direction => &[("deg", 1.0, 0.0)],

@@ -6,10 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use super::RoadStageError;
 use crate::models::mission::MissionRules;
+use crate::models::road::RoadFitConfig;
 use crate::models::road::curviness::CurveRules;
 use crate::models::road::events::EventRules;
 use crate::models::road::road_type::RoadTypeClasses;
-use crate::models::road::RoadFitConfig;
 
 /// Road and mission sOC settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

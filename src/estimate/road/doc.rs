@@ -6,8 +6,8 @@ use serde_json::Value;
 
 use super::config::EstimateRoadConfig;
 use super::inputs::{RoadInputs, SourceMission};
-use crate::models::mission::{fit_mission_soc, MissionInput, MissionSoc};
-use crate::models::road::{fit_road_soc, RoadEstimateError, RoadSoc, UsedUnit};
+use crate::models::mission::{MissionInput, MissionSoc, fit_mission_soc};
+use crate::models::road::{RoadEstimateError, RoadSoc, UsedUnit, fit_road_soc};
 
 /// Format tag of the document.
 pub const FORMAT: &str = "opcycle.soc.road/1";
@@ -83,11 +83,8 @@ pub struct RoadSocDocument {
 /// Fits road and mission models for `inp` and assembles the document.
 pub fn fit_document(inp: &RoadInputs, pooled: bool, cfg: &EstimateRoadConfig) -> Result<RoadSocDocument, RoadEstimateError> {
     let road = fit_road_soc(&inp.grid(), &inp.events, &inp.standstills, &cfg.road_fit())?;
-    let parts: Vec<MissionInput<'_>> = inp
-        .parts
-        .iter()
-        .map(|p| MissionInput { length_m: p.length_m, standstills: &p.standstills, mass: &p.mass, pto: None })
-        .collect();
+    let parts: Vec<MissionInput<'_>> =
+        inp.parts.iter().map(|p| MissionInput { length_m: p.length_m, standstills: &p.standstills, mass: &p.mass, pto: None }).collect();
     let mission = fit_mission_soc(&parts, cfg.mission.curb_mass_kg, &cfg.mission_rules())?;
     let signals = inp
         .signals()

@@ -211,7 +211,9 @@ pub fn from_mission(oc: &MissionOc, path: &str, cfg: &EstimateRoadConfig) -> Roa
     }
     let passed = mark_passing(&mut events, &standstills, speed_mps.as_deref(), ls, cfg);
     if passed > 0 {
-        notes.push(format!("{passed} map event(s) passed without stopping: passing speed as recommended speed (give way, traffic light also standstill 0 s)"));
+        notes.push(format!(
+            "{passed} map event(s) passed without stopping: passing speed as recommended speed (give way, traffic light also standstill 0 s)"
+        ));
     }
     let mass: Vec<MassSample> = mass_kg
         .as_deref()

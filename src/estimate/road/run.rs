@@ -6,7 +6,6 @@
 //! line in the report; the others carry on. Missing signals and too few events are not failures: those
 //! sub-models are `not_fitted` with the reason.
 
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -19,10 +18,10 @@ use super::config::EstimateRoadConfig;
 use super::doc::fit_document;
 use super::inputs::RoadInputs;
 
-use crate::models::road::RoadEstimateError;
 use crate::mcapio::McapIoError;
 use crate::mcapio::contract::{ContractError, read_mission};
 use crate::mcapio::road_soc::write_soc;
+use crate::models::road::RoadEstimateError;
 
 /// Arguments of `opcycle estimate road`.
 #[derive(clap::Args, Debug, Clone)]
@@ -182,7 +181,8 @@ pub fn run(files: &[PathBuf], out: &Path, pooled: Option<&str>, cfg: &EstimateRo
     for (i, r) in read.into_iter().enumerate() {
         plan.push(r.and_then(|inp| {
             let s = &inp.sources[0];
-            let base = crate::io::paths::vehicle_dir(out, &s.customer, &s.vehicle).join(format!("{}.road.soc", crate::io::paths::component(&inp.name)));
+            let base =
+                crate::io::paths::vehicle_dir(out, &s.customer, &s.vehicle).join(format!("{}.road.soc", crate::io::paths::component(&inp.name)));
             if let Some(&j) = dest.get(&base) {
                 return Err(RoadStageError::Pool {
                     path: files[i].clone(),
@@ -254,7 +254,14 @@ pub fn run_cli(args: &RoadArgs, cfg: &EstimateRoadConfig) -> Result<bool, RoadSt
     let rep = run(&files, &args.out, args.pooled.as_deref(), cfg)?;
     for f in rep.files.iter().chain(rep.pooled.iter()) {
         match &f.error {
-            None => crate::io::report::ok_line(format_args!("{}: {}: {} sub-model(s) fitted, {} not fitted -> {}", f.input, f.name.as_deref().unwrap_or("?"), f.fitted, f.not_fitted, f.outputs[0].display())),
+            None => crate::io::report::ok_line(format_args!(
+                "{}: {}: {} sub-model(s) fitted, {} not fitted -> {}",
+                f.input,
+                f.name.as_deref().unwrap_or("?"),
+                f.fitted,
+                f.not_fitted,
+                f.outputs[0].display()
+            )),
             Some(e) => crate::io::report::fail_line(&f.input, e),
         }
     }

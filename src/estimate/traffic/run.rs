@@ -11,7 +11,9 @@ use serde::{Deserialize, Serialize};
 use crate::estimate::StageError;
 use crate::estimate::records::csv::iso_utc;
 use crate::estimate::records::grid::common_times;
-use crate::estimate::records::series::{CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv, validate_mapping};
+use crate::estimate::records::series::{
+    CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv, validate_mapping,
+};
 use crate::estimate::records::units::Quantity;
 use crate::models::season::{Season, civil_from_unix_s};
 use crate::models::traffic::{RoadTypeTraffic, TrafficSoc, fit_road_type};
@@ -77,7 +79,11 @@ impl TrafficStageConfig {
             });
         }
         if self.csv.is_none() && self.mcap.is_none() {
-            return Err(StageError::Config { table: "estimate.traffic".into(), field: "csv".into(), problem: "give a [estimate.traffic.csv] or [estimate.traffic.mcap] mapping".into() });
+            return Err(StageError::Config {
+                table: "estimate.traffic".into(),
+                field: "csv".into(),
+                problem: "give a [estimate.traffic.csv] or [estimate.traffic.mcap] mapping".into(),
+            });
         }
         if let Some(c) = &self.csv {
             validate_csv(c, "estimate.traffic.csv")?;
@@ -211,15 +217,15 @@ pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<Ro
         None
     };
     let d: Vec<f64> = t_s.windows(2).map(|w| w[1] - w[0]).collect();
-    let samples: Vec<crate::estimate::records::series::Sample> = t_s.iter().map(|&t| crate::estimate::records::series::Sample { t_s: t, v: 0.0, at: 0 }).collect();
-    let step_s = crate::estimate::records::grid::modal_step_s(&samples).ok_or_else(|| StageError::Unusable { path: path.to_path_buf(), detail: "fewer than two samples".into() })?;
+    let samples: Vec<crate::estimate::records::series::Sample> =
+        t_s.iter().map(|&t| crate::estimate::records::series::Sample { t_s: t, v: 0.0, at: 0 }).collect();
+    let step_s = crate::estimate::records::grid::modal_step_s(&samples)
+        .ok_or_else(|| StageError::Unusable { path: path.to_path_buf(), detail: "fewer than two samples".into() })?;
     let jumps: Vec<f64> = d.iter().copied().filter(|&x| x > 1.01 * step_s).collect();
     let off_s = cfg.local_utc_offset_h * 3600.0;
     let t_h: Vec<f64> = t_s.iter().map(|t| (t + off_s) / 3600.0).collect();
-    let seasons: Vec<Season> = t_s
-        .iter()
-        .map(|&t| Season::from_month(civil_from_unix_s((t + off_s).floor() as i64).1).unwrap_or(Season::Djf))
-        .collect();
+    let seasons: Vec<Season> =
+        t_s.iter().map(|&t| Season::from_month(civil_from_unix_s((t + off_s).floor() as i64).1).unwrap_or(Season::Djf)).collect();
     if step_s > 3600.0 {
         warnings.push(format!("{road}: sampled every {step_s} s: the daily sinusoid of eq. 2.37 needs several samples per day"));
     }

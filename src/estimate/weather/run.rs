@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 use crate::estimate::StageError;
 use crate::estimate::records::csv::iso_utc;
 use crate::estimate::records::grid::{gap_report, hourly};
-use crate::estimate::records::series::{CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv, validate_mapping};
+use crate::estimate::records::series::{
+    CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv, validate_mapping,
+};
 use crate::estimate::records::units::Quantity;
 use crate::models::fit::Fit;
 use crate::models::weather::{WeatherConfig, WeatherRecord, WeatherSoc, fit_weather_soc};
@@ -185,7 +187,10 @@ pub fn read_hourly(path: &Path, cfg: &WeatherStageConfig) -> Result<HourlyRecord
     };
     let grid = hourly(&vars).map_err(|detail| StageError::Unusable { path: path.to_path_buf(), detail })?;
     if grid.t0_s < 0 {
-        return Err(StageError::Unusable { path: path.to_path_buf(), detail: format!("the record starts before 1970 ({})", iso_utc(grid.t0_s as f64)) });
+        return Err(StageError::Unusable {
+            path: path.to_path_buf(),
+            detail: format!("the record starts before 1970 ({})", iso_utc(grid.t0_s as f64)),
+        });
     }
     let mut cols: [Vec<f64>; 6] = std::array::from_fn(|_| vec![f64::NAN; grid.hours]);
     let mut mapped = [false; 6];

@@ -95,9 +95,7 @@ pub fn sniff_long(line: &str) -> Option<LongSniff> {
     Some(match stamp {
         None => LongSniff::NoTimestamp,
         Some(s) if s.contains('-') => LongSniff::Known(CandumpTimestamps::AbsoluteDate),
-        Some(s) if s.split('.').next().is_some_and(|i| i.len() == 10) => {
-            LongSniff::Known(CandumpTimestamps::Absolute)
-        }
+        Some(s) if s.split('.').next().is_some_and(|i| i.len() == 10) => LongSniff::Known(CandumpTimestamps::Absolute),
         Some(_) => LongSniff::Relative,
     })
 }
@@ -117,21 +115,12 @@ impl CandumpLongParser {
     /// A parser for stamps of kind `stamps`; `start_ns` (ns since the Unix epoch) anchors relative stamps and is
     /// ignored for absolute ones.
     pub fn new(stamps: CandumpTimestamps, start_ns: u64) -> CandumpLongParser {
-        CandumpLongParser {
-            stamps,
-            start_ns,
-            clock_ns: 0,
-            after_error: false,
-        }
+        CandumpLongParser { stamps, start_ns, clock_ns: 0, after_error: false }
     }
 
     /// Parses one line (`line_no` 1-based, for errors). `Ok(None)` for blank lines, `#` comments, remote and
     /// error frames and the detail lines of error frames.
-    pub fn parse_line(
-        &mut self,
-        line: &str,
-        line_no: usize,
-    ) -> Result<Option<CanFrame>, CanTextError> {
+    pub fn parse_line(&mut self, line: &str, line_no: usize) -> Result<Option<CanFrame>, CanTextError> {
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             return Ok(None);
@@ -140,28 +129,16 @@ impl CandumpLongParser {
             return Ok(None);
         }
         self.after_error = false;
-        let bad = |what: &'static str| CanTextError::BadLine {
-            line: line_no,
-            what,
-            text: snippet(t),
-        };
+        let bad = |what: &'static str| CanTextError::BadLine { line: line_no, what, text: snippet(t) };
         let Some(s) = t.strip_prefix('(') else {
-            return Err(bad(
-                "expected `(time) interface id [len] data` (candump with a -t option)",
-            ));
+            return Err(bad("expected `(time) interface id [len] data` (candump with a -t option)"));
         };
-        let (stamp, rest) = s
-            .split_once(')')
-            .ok_or_else(|| bad("timestamp has no closing `)`"))?;
-        let bad_ts = || CanTextError::BadTimestamp {
-            line: line_no,
-            text: stamp.to_string(),
-        };
+        let (stamp, rest) = s.split_once(')').ok_or_else(|| bad("timestamp has no closing `)`"))?;
+        let bad_ts = || CanTextError::BadTimestamp { line: line_no, text: stamp.to_string() };
         let t_ns = self.time_of(stamp).ok_or_else(bad_ts)?;
 
         let mut tok = Tokens(rest);
-        tok.next()
-            .ok_or_else(|| bad("no interface after the timestamp"))?;
+        tok.next().ok_or_else(|| bad("no interface after the timestamp"))?;
         let mut id_text = tok.next().ok_or_else(|| bad("no CAN id"))?;
         if matches!(id_text, "TX" | "RX") {
             // `candump -x`: direction, then the BRS and ESI columns.
@@ -172,10 +149,7 @@ impl CandumpLongParser {
             }
             id_text = tok.next().ok_or_else(|| bad("no CAN id"))?;
         }
-        let bad_id = || CanTextError::BadId {
-            line: line_no,
-            text: id_text.to_string(),
-        };
+        let bad_id = || CanTextError::BadId { line: line_no, text: id_text.to_string() };
         if !id_text.bytes().all(|b| b.is_ascii_hexdigit()) {
             return Err(bad_id());
         }
@@ -214,16 +188,9 @@ impl CandumpLongParser {
         }
         if n != usize::from(dlc) {
             if tok.peek().is_some_and(|x| !x.starts_with('\'')) {
-                return Err(CanTextError::BadHex {
-                    line: line_no,
-                    text: snippet(rest),
-                });
+                return Err(CanTextError::BadHex { line: line_no, text: snippet(rest) });
             }
-            return Err(CanTextError::DlcMismatch {
-                line: line_no,
-                dlc,
-                bytes: n,
-            });
+            return Err(CanTextError::DlcMismatch { line: line_no, dlc, bytes: n });
         }
         let tail = tok.rest().trim();
         if error_frame {
@@ -235,18 +202,9 @@ impl CandumpLongParser {
         }
         let ascii_ok = tail.len() >= 2 && tail.starts_with('\'') && tail.ends_with('\'');
         if !(tail.is_empty() || ascii_ok) {
-            return Err(CanTextError::BadHex {
-                line: line_no,
-                text: snippet(rest),
-            });
+            return Err(CanTextError::BadHex { line: line_no, text: snippet(rest) });
         }
-        Ok(Some(CanFrame {
-            t_ns,
-            id: raw_id,
-            extended,
-            len: dlc,
-            data,
-        }))
+        Ok(Some(CanFrame { t_ns, id: raw_id, extended, len: dlc, data }))
     }
 
     /// The frame time, ns since the epoch, of a stamp's text; advances the `-td` clock. `None` if malformed or

@@ -28,38 +28,22 @@ pub fn parse_candump_line(line: &str, line_no: usize) -> Result<Option<CanFrame>
     if t.is_empty() || t.starts_with('#') {
         return Ok(None);
     }
-    let bad = |what: &'static str| CanTextError::BadLine {
-        line: line_no,
-        what,
-        text: snippet(t),
-    };
+    let bad = |what: &'static str| CanTextError::BadLine { line: line_no, what, text: snippet(t) };
     let mut tokens = t.split_whitespace();
-    let (Some(ts), Some(_iface), Some(frame)) = (tokens.next(), tokens.next(), tokens.next())
-    else {
+    let (Some(ts), Some(_iface), Some(frame)) = (tokens.next(), tokens.next(), tokens.next()) else {
         return Err(bad("expected `(seconds) interface id#data`"));
     };
     match (tokens.next(), tokens.next()) {
         (None, _) | (Some("T" | "R"), None) => {}
         _ => return Err(bad("unexpected text after the frame")),
     }
-    let ts_inner = ts
-        .strip_prefix('(')
-        .and_then(|s| s.strip_suffix(')'))
-        .ok_or_else(|| bad("timestamp must be in parentheses"))?;
-    let t_ns = parse_seconds_ns(ts_inner).ok_or_else(|| CanTextError::BadTimestamp {
-        line: line_no,
-        text: ts_inner.to_string(),
-    })?;
-    let (id_text, payload) = frame
-        .split_once('#')
-        .ok_or_else(|| bad("frame has no `#` between id and data"))?;
+    let ts_inner = ts.strip_prefix('(').and_then(|s| s.strip_suffix(')')).ok_or_else(|| bad("timestamp must be in parentheses"))?;
+    let t_ns = parse_seconds_ns(ts_inner).ok_or_else(|| CanTextError::BadTimestamp { line: line_no, text: ts_inner.to_string() })?;
+    let (id_text, payload) = frame.split_once('#').ok_or_else(|| bad("frame has no `#` between id and data"))?;
     if payload.starts_with('#') {
         return Err(CanTextError::CanFdUnsupported { line: line_no });
     }
-    let bad_id = || CanTextError::BadId {
-        line: line_no,
-        text: id_text.to_string(),
-    };
+    let bad_id = || CanTextError::BadId { line: line_no, text: id_text.to_string() };
     let raw_id = parse_hex_u32(id_text).ok_or_else(bad_id)?;
     let extended = match id_text.len() {
         3 if raw_id <= 0x7FF => false,
@@ -71,17 +55,8 @@ pub fn parse_candump_line(line: &str, line_no: usize) -> Result<Option<CanFrame>
         return Ok(None);
     }
     let hex: String = payload.chars().filter(|&c| c != '.').collect();
-    let (data, len) = parse_hex_payload(&hex).ok_or_else(|| CanTextError::BadHex {
-        line: line_no,
-        text: payload.to_string(),
-    })?;
-    Ok(Some(CanFrame {
-        t_ns,
-        id: raw_id,
-        extended,
-        len,
-        data,
-    }))
+    let (data, len) = parse_hex_payload(&hex).ok_or_else(|| CanTextError::BadHex { line: line_no, text: payload.to_string() })?;
+    Ok(Some(CanFrame { t_ns, id: raw_id, extended, len, data }))
 }
 
 /// Parses one line of the CSS Electronics CSV export (`timestamp_s,can_id,dlc,data_hex`), e.g.
@@ -93,83 +68,41 @@ pub fn parse_candump_line(line: &str, line_no: usize) -> Result<Option<CanFrame>
 ///   4..=8 digits = 29-bit id.
 /// - `dlc` is decimal 0..=8 and must equal the number of bytes in `data_hex`.
 /// - `Ok(None)` for blank lines, `#` comments and the header line.
-pub fn parse_css_csv_line(
-    line: &str,
-    line_no: usize,
-    t0_ns: u64,
-) -> Result<Option<CanFrame>, CanTextError> {
+pub fn parse_css_csv_line(line: &str, line_no: usize, t0_ns: u64) -> Result<Option<CanFrame>, CanTextError> {
     let t = line.trim();
     if t.is_empty() || t.starts_with('#') || t == CSS_CSV_HEADER {
         return Ok(None);
     }
-    let bad = |what: &'static str| CanTextError::BadLine {
-        line: line_no,
-        what,
-        text: snippet(t),
-    };
+    let bad = |what: &'static str| CanTextError::BadLine { line: line_no, what, text: snippet(t) };
     let fields: Vec<&str> = t.split(',').map(str::trim).collect();
     let [ts, id_text, dlc_text, hex] = fields.as_slice() else {
-        return Err(bad(
-            "expected 4 comma-separated fields timestamp_s,can_id,dlc,data_hex",
-        ));
+        return Err(bad("expected 4 comma-separated fields timestamp_s,can_id,dlc,data_hex"));
     };
-    let bad_ts = || CanTextError::BadTimestamp {
-        line: line_no,
-        text: ts.to_string(),
-    };
-    let t_ns = parse_seconds_ns(ts)
-        .and_then(|d| d.checked_add(t0_ns))
-        .ok_or_else(bad_ts)?;
-    let bad_id = || CanTextError::BadId {
-        line: line_no,
-        text: id_text.to_string(),
-    };
+    let bad_ts = || CanTextError::BadTimestamp { line: line_no, text: ts.to_string() };
+    let t_ns = parse_seconds_ns(ts).and_then(|d| d.checked_add(t0_ns)).ok_or_else(bad_ts)?;
+    let bad_id = || CanTextError::BadId { line: line_no, text: id_text.to_string() };
     let raw_id = parse_hex_u32(id_text).ok_or_else(bad_id)?;
     let extended = match id_text.len() {
         1..=3 if raw_id <= 0x7FF => false,
         4..=8 if raw_id <= 0x1FFF_FFFF => true,
         _ => return Err(bad_id()),
     };
-    let dlc: u8 = dlc_text
-        .parse()
-        .ok()
-        .filter(|d| *d <= 8)
-        .ok_or_else(|| bad("dlc is not a number 0..=8"))?;
-    let (data, len) = parse_hex_payload(hex).ok_or_else(|| CanTextError::BadHex {
-        line: line_no,
-        text: hex.to_string(),
-    })?;
+    let dlc: u8 = dlc_text.parse().ok().filter(|d| *d <= 8).ok_or_else(|| bad("dlc is not a number 0..=8"))?;
+    let (data, len) = parse_hex_payload(hex).ok_or_else(|| CanTextError::BadHex { line: line_no, text: hex.to_string() })?;
     if len != dlc {
-        return Err(CanTextError::DlcMismatch {
-            line: line_no,
-            dlc,
-            bytes: usize::from(len),
-        });
+        return Err(CanTextError::DlcMismatch { line: line_no, dlc, bytes: usize::from(len) });
     }
-    Ok(Some(CanFrame {
-        t_ns,
-        id: raw_id,
-        extended,
-        len,
-        data,
-    }))
+    Ok(Some(CanFrame { t_ns, id: raw_id, extended, len, data }))
 }
 
 /// All frames of a `candump -L` text, skipping what [`parse_candump_line`] skips; lines are numbered from 1.
 pub fn candump_frames(text: &str) -> impl Iterator<Item = Result<CanFrame, CanTextError>> + '_ {
-    text.lines()
-        .enumerate()
-        .filter_map(|(i, l)| parse_candump_line(l, i + 1).transpose())
+    text.lines().enumerate().filter_map(|(i, l)| parse_candump_line(l, i + 1).transpose())
 }
 
 /// All frames of a CSS CSV export, skipping what [`parse_css_csv_line`] skips; lines are numbered from 1.
-pub fn css_csv_frames(
-    text: &str,
-    t0_ns: u64,
-) -> impl Iterator<Item = Result<CanFrame, CanTextError>> + '_ {
-    text.lines()
-        .enumerate()
-        .filter_map(move |(i, l)| parse_css_csv_line(l, i + 1, t0_ns).transpose())
+pub fn css_csv_frames(text: &str, t0_ns: u64) -> impl Iterator<Item = Result<CanFrame, CanTextError>> + '_ {
+    text.lines().enumerate().filter_map(move |(i, l)| parse_css_csv_line(l, i + 1, t0_ns).transpose())
 }
 
 /// Hex digits (no prefix, no sign) to u32.

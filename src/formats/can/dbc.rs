@@ -69,9 +69,7 @@ impl DbcSignal {
         if size == 0 || size > 64 {
             return None;
         }
-        let bit = |pos: usize| -> Option<u64> {
-            data.get(pos / 8).map(|b| u64::from((b >> (pos % 8)) & 1))
-        };
+        let bit = |pos: usize| -> Option<u64> { data.get(pos / 8).map(|b| u64::from((b >> (pos % 8)) & 1)) };
         let mut v: u64 = 0;
         if self.little_endian {
             let start = usize::from(self.start_bit);
@@ -154,10 +152,7 @@ impl Dbc {
                     }
                     let msg = current
                         .and_then(|c| dbc.messages.get_mut(c))
-                        .ok_or_else(|| DbcError::DbcSignalOutsideMessage {
-                            line: line_no,
-                            signal: signal_name(trimmed),
-                        })?;
+                        .ok_or_else(|| DbcError::DbcSignalOutsideMessage { line: line_no, signal: signal_name(trimmed) })?;
                     match parsed {
                         Some(sig) => msg.signals.push(sig),
                         None => msg.multiplexed_skipped += 1,
@@ -228,122 +223,59 @@ fn odd_quotes(line: &str) -> bool {
 
 /// Splits a DBC id into (id, extended).
 fn split_id(raw: u32) -> (u32, bool) {
-    if raw & 0x8000_0000 != 0 {
-        (raw & 0x1FFF_FFFF, true)
-    } else {
-        (raw, false)
-    }
+    if raw & 0x8000_0000 != 0 { (raw & 0x1FFF_FFFF, true) } else { (raw, false) }
 }
 
 fn syntax(line: usize, what: impl Into<String>) -> DbcError {
-    DbcError::DbcSyntax {
-        line,
-        what: what.into(),
-    }
+    DbcError::DbcSyntax { line, what: what.into() }
 }
 
 /// `BO_ <id> <name>: <dlc> <transmitter>`
 fn parse_message(line: &str, line_no: usize) -> Result<DbcMessage, DbcError> {
     let rest = line.strip_prefix("BO_").unwrap_or(line).trim_start();
-    let (head, tail) = rest.split_once(':').ok_or_else(|| {
-        syntax(
-            line_no,
-            format!("BO_ without ':' after the name in `{line}`"),
-        )
-    })?;
+    let (head, tail) = rest.split_once(':').ok_or_else(|| syntax(line_no, format!("BO_ without ':' after the name in `{line}`")))?;
     let mut head_tokens = head.split_whitespace();
-    let id_text = head_tokens
-        .next()
-        .ok_or_else(|| syntax(line_no, "BO_ without an id"))?;
-    let name = head_tokens
-        .next()
-        .ok_or_else(|| syntax(line_no, "BO_ without a name"))?;
+    let id_text = head_tokens.next().ok_or_else(|| syntax(line_no, "BO_ without an id"))?;
+    let name = head_tokens.next().ok_or_else(|| syntax(line_no, "BO_ without a name"))?;
     if head_tokens.next().is_some() {
-        return Err(syntax(
-            line_no,
-            format!("BO_ has extra text before ':' in `{line}`"),
-        ));
+        return Err(syntax(line_no, format!("BO_ has extra text before ':' in `{line}`")));
     }
-    let raw_id: u32 = id_text
-        .parse()
-        .map_err(|_| syntax(line_no, format!("BO_ id `{id_text}` is not a decimal u32")))?;
-    let dlc_text = tail
-        .split_whitespace()
-        .next()
-        .ok_or_else(|| syntax(line_no, "BO_ without a DLC"))?;
-    let dlc: u8 = dlc_text.parse().map_err(|_| {
-        syntax(
-            line_no,
-            format!("BO_ DLC `{dlc_text}` is not a number 0..=255"),
-        )
-    })?;
+    let raw_id: u32 = id_text.parse().map_err(|_| syntax(line_no, format!("BO_ id `{id_text}` is not a decimal u32")))?;
+    let dlc_text = tail.split_whitespace().next().ok_or_else(|| syntax(line_no, "BO_ without a DLC"))?;
+    let dlc: u8 = dlc_text.parse().map_err(|_| syntax(line_no, format!("BO_ DLC `{dlc_text}` is not a number 0..=255")))?;
     let (id, extended) = split_id(raw_id);
-    Ok(DbcMessage {
-        id,
-        extended,
-        name: name.to_string(),
-        dlc,
-        signals: Vec::new(),
-        multiplexed_skipped: 0,
-    })
+    Ok(DbcMessage { id, extended, name: name.to_string(), dlc, signals: Vec::new(), multiplexed_skipped: 0 })
 }
 
 /// The signal name of an `SG_` line, for error messages.
 fn signal_name(line: &str) -> String {
-    line.split_whitespace()
-        .nth(1)
-        .unwrap_or("?")
-        .trim_end_matches(':')
-        .to_string()
+    line.split_whitespace().nth(1).unwrap_or("?").trim_end_matches(':').to_string()
 }
 
 /// `SG_ <name> [M|m<n>] : <start>|<size>@<order><sign> (<factor>,<offset>) [<min>|<max>] "<unit>" <rx>`.
 /// Returns `Ok(None)` for a multiplexed signal.
 fn parse_signal(line: &str, line_no: usize) -> Result<Option<DbcSignal>, DbcError> {
     let rest = line.strip_prefix("SG_").unwrap_or(line).trim_start();
-    let (head, tail) = rest
-        .split_once(':')
-        .ok_or_else(|| syntax(line_no, format!("SG_ without ':' in `{line}`")))?;
+    let (head, tail) = rest.split_once(':').ok_or_else(|| syntax(line_no, format!("SG_ without ':' in `{line}`")))?;
     let mut head_tokens = head.split_whitespace();
-    let name = head_tokens
-        .next()
-        .ok_or_else(|| syntax(line_no, "SG_ without a name"))?;
+    let name = head_tokens.next().ok_or_else(|| syntax(line_no, "SG_ without a name"))?;
     if let Some(mux) = head_tokens.next() {
         if mux.starts_with('m') {
             return Ok(None);
         }
         if mux != "M" {
-            return Err(syntax(
-                line_no,
-                format!("SG_ `{name}`: unknown multiplexer token `{mux}`"),
-            ));
+            return Err(syntax(line_no, format!("SG_ `{name}`: unknown multiplexer token `{mux}`")));
         }
     }
-    let err = |what: &str| {
-        syntax(
-            line_no,
-            format!("SG_ `{name}`: {what} in `{}`", tail.trim()),
-        )
-    };
+    let err = |what: &str| syntax(line_no, format!("SG_ `{name}`: {what} in `{}`", tail.trim()));
     let q1 = tail.find('"').ok_or_else(|| err("missing \"unit\""))?;
     let after = tail.get(q1 + 1..).unwrap_or("");
-    let q2 = after
-        .find('"')
-        .ok_or_else(|| err("unterminated \"unit\""))?;
+    let q2 = after.find('"').ok_or_else(|| err("unterminated \"unit\""))?;
     let unit = after.get(..q2).unwrap_or("").to_string();
-    let spec: String = tail
-        .get(..q1)
-        .unwrap_or("")
-        .chars()
-        .filter(|c| !c.is_whitespace())
-        .collect();
+    let spec: String = tail.get(..q1).unwrap_or("").chars().filter(|c| !c.is_whitespace()).collect();
     // spec: start|size@O S(factor,offset)[min|max]
-    let (start, rest) = spec
-        .split_once('|')
-        .ok_or_else(|| err("expected start|size"))?;
-    let (size, rest) = rest
-        .split_once('@')
-        .ok_or_else(|| err("expected size@order"))?;
+    let (start, rest) = spec.split_once('|').ok_or_else(|| err("expected start|size"))?;
+    let (size, rest) = rest.split_once('@').ok_or_else(|| err("expected size@order"))?;
     let mut chars = rest.chars();
     let little_endian = match chars.next() {
         Some('1') => true,
@@ -356,38 +288,21 @@ fn parse_signal(line: &str, line_no: usize) -> Result<Option<DbcSignal>, DbcErro
         _ => return Err(err("sign must be + or -")),
     };
     let rest = chars.as_str();
-    let inner = rest
-        .strip_prefix('(')
-        .and_then(|r| r.split_once(')'))
-        .ok_or_else(|| err("expected (factor,offset)"))?;
+    let inner = rest.strip_prefix('(').and_then(|r| r.split_once(')')).ok_or_else(|| err("expected (factor,offset)"))?;
     let (fo, rest) = inner;
-    let (factor, offset) = fo
-        .split_once(',')
-        .ok_or_else(|| err("expected (factor,offset)"))?;
-    let (min, max) = rest
-        .strip_prefix('[')
-        .and_then(|r| r.strip_suffix(']'))
-        .and_then(|r| r.split_once('|'))
-        .ok_or_else(|| err("expected [min|max]"))?;
+    let (factor, offset) = fo.split_once(',').ok_or_else(|| err("expected (factor,offset)"))?;
+    let (min, max) =
+        rest.strip_prefix('[').and_then(|r| r.strip_suffix(']')).and_then(|r| r.split_once('|')).ok_or_else(|| err("expected [min|max]"))?;
     let num = |t: &str, what: &str| -> Result<f64, DbcError> {
-        t.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| err(&format!("{what} `{t}` is not a finite number")))
+        t.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| err(&format!("{what} `{t}` is not a finite number")))
     };
-    let start_bit: u16 = start
-        .parse()
-        .map_err(|_| err(&format!("start bit `{start}` is not a number")))?;
-    let size: u16 = size
-        .parse()
-        .map_err(|_| err(&format!("size `{size}` is not a number")))?;
+    let start_bit: u16 = start.parse().map_err(|_| err(&format!("start bit `{start}` is not a number")))?;
+    let size: u16 = size.parse().map_err(|_| err(&format!("size `{size}` is not a number")))?;
     if size == 0 || size > 64 {
         return Err(err(&format!("size {size} is outside 1..=64")));
     }
     if start_bit >= 512 {
-        return Err(err(&format!(
-            "start bit {start_bit} is beyond a 64-byte frame"
-        )));
+        return Err(err(&format!("start bit {start_bit} is beyond a 64-byte frame")));
     }
     Ok(Some(DbcSignal {
         name: name.to_string(),

@@ -64,14 +64,8 @@ fn parses_messages_signals_and_spns() {
     assert_eq!((eec1.id, eec1.extended, eec1.dlc), (0x0CF0_04FE, true, 8));
     assert_eq!(eec1.pgn(), Some(61444));
     let es = eec1.signal("EngineSpeed").expect("signal");
-    assert_eq!(
-        (es.start_bit, es.size, es.little_endian, es.signed),
-        (24, 16, true, false)
-    );
-    assert_eq!(
-        (es.factor, es.offset, es.min, es.max),
-        (0.125, 0.0, 0.0, 8031.875)
-    );
+    assert_eq!((es.start_bit, es.size, es.little_endian, es.signed), (24, 16, true, false));
+    assert_eq!((es.factor, es.offset, es.min, es.max), (0.125, 0.0, 0.0, 8031.875));
     assert_eq!((es.unit.as_str(), es.spn), ("rpm", Some(190)));
     let ccvs = dbc.message("CCVS1").expect("CCVS1");
     assert_eq!(ccvs.pgn(), Some(65265));
@@ -92,20 +86,13 @@ fn parses_messages_signals_and_spns() {
 fn multiline_strings_do_not_leak_statements() {
     let dbc = Dbc::parse(CSS_LIKE).expect("valid DBC");
     assert!(dbc.message("NotAMessage").is_none());
-    assert!(
-        dbc.messages
-            .iter()
-            .all(|m| m.signal("NotASignal").is_none() && m.signal("Orphan").is_none())
-    );
+    assert!(dbc.messages.iter().all(|m| m.signal("NotASignal").is_none() && m.signal("Orphan").is_none()));
 }
 
 #[test]
 fn messages_for_pgn_ignores_priority_and_source() {
     let dbc = Dbc::parse(CSS_LIKE).expect("valid DBC");
-    let found: Vec<&str> = dbc
-        .messages_for_pgn(61444)
-        .map(|m| m.name.as_str())
-        .collect();
+    let found: Vec<&str> = dbc.messages_for_pgn(61444).map(|m| m.name.as_str()).collect();
     assert_eq!(found, ["EEC1"]);
     // Bus frame 0x0CF00400 (SA 0x00) has the same PGN as the DBC's 0x0CF004FE.
     assert_eq!(J1939Id::from_raw(0x0CF0_0400).pgn, 61444);
@@ -115,32 +102,15 @@ fn messages_for_pgn_ignores_priority_and_source() {
 #[test]
 fn decodes_css_signals() {
     let dbc = Dbc::parse(CSS_LIKE).expect("valid DBC");
-    let es = dbc
-        .message("EEC1")
-        .and_then(|m| m.signal("EngineSpeed"))
-        .expect("signal");
-    assert_eq!(
-        es.decode(&[0xF1, 0x8C, 0x96, 0x40, 0x1A, 0xFF, 0xFF, 0xFF]),
-        Some(840.0)
-    );
-    let ws = dbc
-        .message("CCVS1")
-        .and_then(|m| m.signal("WheelBasedVehicleSpeed"))
-        .expect("signal");
+    let es = dbc.message("EEC1").and_then(|m| m.signal("EngineSpeed")).expect("signal");
+    assert_eq!(es.decode(&[0xF1, 0x8C, 0x96, 0x40, 0x1A, 0xFF, 0xFF, 0xFF]), Some(840.0));
+    let ws = dbc.message("CCVS1").and_then(|m| m.signal("WheelBasedVehicleSpeed")).expect("signal");
     assert_eq!(ws.decode(&[0xFF, 0x00, 0x19, 0xFF, 0, 0, 0, 0]), Some(25.0));
-    let lat = dbc
-        .message("VP")
-        .and_then(|m| m.signal("Latitude"))
-        .expect("signal");
-    let v = lat
-        .decode(&[0x40, 0xC7, 0x8F, 0x9F, 0, 0, 0, 0])
-        .expect("fits");
+    let lat = dbc.message("VP").and_then(|m| m.signal("Latitude")).expect("signal");
+    let v = lat.decode(&[0x40, 0xC7, 0x8F, 0x9F, 0, 0, 0, 0]).expect("fits");
     assert!((v - 57.7).abs() < 1e-9, "{v}");
     // Motorola 12-bit signed at start bit 23: byte 2 (all 8 bits) then the high nibble of byte 3.
-    let t = dbc
-        .message("Motorola11")
-        .and_then(|m| m.signal("Temp"))
-        .expect("signal");
+    let t = dbc.message("Motorola11").and_then(|m| m.signal("Temp")).expect("signal");
     // raw 0xFFE = -2 -> -2 * 0.5 - 10 = -11.
     assert_eq!(t.decode(&[0, 0, 0xFF, 0xE0]), Some(-11.0));
     // raw 0x064 = 100 -> 40.
@@ -151,49 +121,25 @@ fn decodes_css_signals() {
 #[test]
 fn intel_bit_layout() {
     // Bits 12..=18: byte 1 bits 4-7 (low 4 bits of the value), byte 2 bits 0-2 (high 3 bits).
-    assert_eq!(
-        sig(12, 7, true, false).raw_bits(&[0x00, 0xA0, 0x05]),
-        Some(0b101_1010)
-    );
-    assert_eq!(
-        sig(0, 16, true, false).raw_bits(&[0x34, 0x12]),
-        Some(0x1234)
-    );
-    assert_eq!(
-        sig(0, 64, true, false).raw_bits(&[1, 2, 3, 4, 5, 6, 7, 8]),
-        Some(0x0807_0605_0403_0201)
-    );
+    assert_eq!(sig(12, 7, true, false).raw_bits(&[0x00, 0xA0, 0x05]), Some(0b101_1010));
+    assert_eq!(sig(0, 16, true, false).raw_bits(&[0x34, 0x12]), Some(0x1234));
+    assert_eq!(sig(0, 64, true, false).raw_bits(&[1, 2, 3, 4, 5, 6, 7, 8]), Some(0x0807_0605_0403_0201));
     assert_eq!(sig(56, 16, true, false).raw_bits(&[0; 8]), None);
-    assert_eq!(
-        sig(60, 4, true, false).raw_bits(&[0, 0, 0, 0, 0, 0, 0, 0xC0]),
-        Some(0xC)
-    );
+    assert_eq!(sig(60, 4, true, false).raw_bits(&[0, 0, 0, 0, 0, 0, 0, 0xC0]), Some(0xC));
 }
 
 #[test]
 fn motorola_bit_layout() {
     // Start bit 7 = MSB of byte 0: big-endian 16-bit.
-    assert_eq!(
-        sig(7, 16, false, false).raw_bits(&[0x12, 0x34]),
-        Some(0x1234)
-    );
+    assert_eq!(sig(7, 16, false, false).raw_bits(&[0x12, 0x34]), Some(0x1234));
     // Start bit 3: low nibble of byte 0 is the high part, then all of byte 1.
-    assert_eq!(
-        sig(3, 12, false, false).raw_bits(&[0xAB, 0xCD]),
-        Some(0xBCD)
-    );
+    assert_eq!(sig(3, 12, false, false).raw_bits(&[0xAB, 0xCD]), Some(0xBCD));
     // Start bit 13 = byte 1 bit 5: byte 1 bits 5..0, then byte 2 bits 7..4.
-    assert_eq!(
-        sig(13, 10, false, false).raw_bits(&[0, 0b0010_1101, 0b1001_0000]),
-        Some(0b10_1101_1001)
-    );
+    assert_eq!(sig(13, 10, false, false).raw_bits(&[0, 0b0010_1101, 0b1001_0000]), Some(0b10_1101_1001));
     // Single bit and a bit that runs off the end.
     assert_eq!(sig(0, 1, false, false).raw_bits(&[0x01]), Some(1));
     assert_eq!(sig(63, 16, false, false).raw_bits(&[0; 8]), None);
-    assert_eq!(
-        sig(63, 8, false, false).raw_bits(&[0, 0, 0, 0, 0, 0, 0, 0x81]),
-        Some(0x81)
-    );
+    assert_eq!(sig(63, 8, false, false).raw_bits(&[0, 0, 0, 0, 0, 0, 0, 0x81]), Some(0x81));
     // The same two bytes read in the two orders give byte-swapped values.
     let data = [0xCD, 0xAB];
     assert_eq!(sig(0, 16, true, false).raw_bits(&data), Some(0xABCD));
@@ -223,25 +169,13 @@ fn errors_carry_line_numbers() {
         other => panic!("expected syntax error, got {other:?}"),
     }
     let text = "BO_ 100 M: 8 X\n SG_ S : 0|8@1+ (x,0) [0|1] \"\" X\n";
-    assert!(matches!(
-        Dbc::parse(text),
-        Err(CanError::DbcSyntax { line: 2, .. })
-    ));
+    assert!(matches!(Dbc::parse(text), Err(CanError::DbcSyntax { line: 2, .. })));
     let text = "BO_ 100 M: 8 X\n SG_ S : 0|0@1+ (1,0) [0|1] \"\" X\n";
-    assert!(matches!(
-        Dbc::parse(text),
-        Err(CanError::DbcSyntax { line: 2, .. })
-    ));
+    assert!(matches!(Dbc::parse(text), Err(CanError::DbcSyntax { line: 2, .. })));
     let text = "BO_ abc M: 8 X\n";
-    assert!(matches!(
-        Dbc::parse(text),
-        Err(CanError::DbcSyntax { line: 1, .. })
-    ));
+    assert!(matches!(Dbc::parse(text), Err(CanError::DbcSyntax { line: 1, .. })));
     let text = "BO_ 100 M: 8 X\n SG_ S : 0|8@1+ (1,0) [0|1] \"unterminated\n";
-    assert!(matches!(
-        Dbc::parse(text),
-        Err(CanError::DbcSyntax { line: 2, .. })
-    ));
+    assert!(matches!(Dbc::parse(text), Err(CanError::DbcSyntax { line: 2, .. })));
     let text = "BU_: X\n SG_ S : 0|8@1+ (1,0) [0|1] \"\" X\n";
     match Dbc::parse(text) {
         Err(CanError::DbcSignalOutsideMessage { line, signal }) => {

@@ -17,9 +17,7 @@ pub enum CanError {
         what: String,
     },
     /// An `SG_` line appeared before any `BO_` message.
-    #[error(
-        "DBC line {line}: signal `{signal}` is not inside a BO_ message; move it below its BO_ line"
-    )]
+    #[error("DBC line {line}: signal `{signal}` is not inside a BO_ message; move it below its BO_ line")]
     DbcSignalOutsideMessage {
         /// 1-based line number.
         line: usize,
@@ -37,9 +35,7 @@ pub enum CanError {
         text: String,
     },
     /// A timestamp is not a finite, non-negative decimal number of seconds that fits into u64 nanoseconds.
-    #[error(
-        "CAN text line {line}: timestamp `{text}` is not a non-negative finite number of seconds"
-    )]
+    #[error("CAN text line {line}: timestamp `{text}` is not a non-negative finite number of seconds")]
     BadTimestamp {
         /// 1-based line number.
         line: usize,
@@ -47,9 +43,7 @@ pub enum CanError {
         text: String,
     },
     /// A CAN identifier is not hex, or too large for its frame type.
-    #[error(
-        "CAN text line {line}: CAN id `{text}` is not a valid 11-bit (3 hex digits) or 29-bit (8 hex digits) id"
-    )]
+    #[error("CAN text line {line}: CAN id `{text}` is not a valid 11-bit (3 hex digits) or 29-bit (8 hex digits) id")]
     BadId {
         /// 1-based line number.
         line: usize,
@@ -75,9 +69,7 @@ pub enum CanError {
         bytes: usize,
     },
     /// A CAN FD frame (`##` in candump format); classic [`crate::oc::CanFrame`] holds at most 8 bytes.
-    #[error(
-        "CAN text line {line}: CAN FD frames (`##`) are not supported; filter them out before converting"
-    )]
+    #[error("CAN text line {line}: CAN FD frames (`##`) are not supported; filter them out before converting")]
     CanFdUnsupported {
         /// 1-based line number.
         line: usize,

@@ -18,10 +18,10 @@ mod encode;
 mod ident;
 mod names;
 #[cfg(test)]
-mod tp_tests;
+mod tests;
 mod tp;
 #[cfg(test)]
-mod tests;
+mod tp_tests;
 
 pub use encode::*;
 pub use ident::*;
@@ -83,17 +83,8 @@ impl J1939Id {
         let pf = (id >> 16) & 0xFF;
         let ps = (id >> 8) & 0xFF;
         let source = (id & 0xFF) as u8;
-        let (pgn, destination) = if pf < 240 {
-            ((edp_dp << 16) | (pf << 8), Some(ps as u8))
-        } else {
-            ((edp_dp << 16) | (pf << 8) | ps, None)
-        };
-        J1939Id {
-            priority,
-            pgn,
-            source,
-            destination,
-        }
+        let (pgn, destination) = if pf < 240 { ((edp_dp << 16) | (pf << 8), Some(ps as u8)) } else { ((edp_dp << 16) | (pf << 8) | ps, None) };
+        J1939Id { priority, pgn, source, destination }
     }
 
     /// Encodes to a 29-bit identifier (inverse of [`J1939Id::from_raw`]).
@@ -103,11 +94,7 @@ impl J1939Id {
     pub fn to_raw(&self) -> u32 {
         let pgn = self.pgn & 0x3_FFFF;
         let pf = (pgn >> 8) & 0xFF;
-        let pgn_ps = if pf < 240 {
-            (pgn & 0x3_FF00) | u32::from(self.destination.unwrap_or(0xFF))
-        } else {
-            pgn
-        };
+        let pgn_ps = if pf < 240 { (pgn & 0x3_FF00) | u32::from(self.destination.unwrap_or(0xFF)) } else { pgn };
         (u32::from(self.priority & 0x7) << 26) | (pgn_ps << 8) | u32::from(self.source)
     }
 
@@ -208,12 +195,7 @@ fn le16(data: &[u8], n: usize) -> Option<u16> {
 
 /// Little-endian u32 starting at byte `n` (1-based).
 fn le32(data: &[u8], n: usize) -> Option<u32> {
-    Some(u32::from_le_bytes([
-        b1(data, n)?,
-        b1(data, n + 1)?,
-        b1(data, n + 2)?,
-        b1(data, n + 3)?,
-    ]))
+    Some(u32::from_le_bytes([b1(data, n)?, b1(data, n + 1)?, b1(data, n + 2)?, b1(data, n + 3)?]))
 }
 
 /// Raw value of SPN 523 (transmission current gear) meaning "park" (J1939DA: 251 indicates park).
@@ -259,51 +241,21 @@ pub fn decode_standard(pgn: u32, data: &[u8], out: &mut Vec<(Signal, SpnValue)>)
             put(Signal::WheelSpeedMps, v);
         }
         PGN_EEC1 => {
-            put(
-                Signal::DriverDemandTorquePct,
-                b1(data, 2).map(|r| scale_u8(r, 1.0, -125.0)),
-            ); // SPN 512
-            put(
-                Signal::EngineTorquePct,
-                b1(data, 3).map(|r| scale_u8(r, 1.0, -125.0)),
-            ); // SPN 513
-            put(
-                Signal::EngineSpeedRpm,
-                le16(data, 4).map(|r| scale_u16(r, 0.125, 0.0)),
-            ); // SPN 190
+            put(Signal::DriverDemandTorquePct, b1(data, 2).map(|r| scale_u8(r, 1.0, -125.0))); // SPN 512
+            put(Signal::EngineTorquePct, b1(data, 3).map(|r| scale_u8(r, 1.0, -125.0))); // SPN 513
+            put(Signal::EngineSpeedRpm, le16(data, 4).map(|r| scale_u16(r, 0.125, 0.0))); // SPN 190
         }
-        PGN_LFE1 => put(
-            Signal::FuelRateLph,
-            le16(data, 1).map(|r| scale_u16(r, 0.05, 0.0)),
-        ), // SPN 183
+        PGN_LFE1 => put(Signal::FuelRateLph, le16(data, 1).map(|r| scale_u16(r, 0.05, 0.0))), // SPN 183
         PGN_AMB => {
-            put(
-                Signal::BarometricPressureKpa,
-                b1(data, 1).map(|r| scale_u8(r, 0.5, 0.0)),
-            ); // SPN 108
-            put(
-                Signal::AmbientTempC,
-                le16(data, 4).map(|r| scale_u16(r, 0.03125, -273.0)),
-            ); // SPN 171
+            put(Signal::BarometricPressureKpa, b1(data, 1).map(|r| scale_u8(r, 0.5, 0.0))); // SPN 108
+            put(Signal::AmbientTempC, le16(data, 4).map(|r| scale_u16(r, 0.03125, -273.0))); // SPN 171
         }
         PGN_VP => {
-            put(
-                Signal::LatitudeDeg,
-                le32(data, 1).map(|r| scale_u32(r, 1e-7, -210.0)),
-            ); // SPN 584
-            put(
-                Signal::LongitudeDeg,
-                le32(data, 5).map(|r| scale_u32(r, 1e-7, -210.0)),
-            ); // SPN 585
+            put(Signal::LatitudeDeg, le32(data, 1).map(|r| scale_u32(r, 1e-7, -210.0))); // SPN 584
+            put(Signal::LongitudeDeg, le32(data, 5).map(|r| scale_u32(r, 1e-7, -210.0))); // SPN 585
         }
-        PGN_VDHR => put(
-            Signal::TotalDistanceM,
-            le32(data, 1).map(|r| scale_u32(r, 5.0, 0.0)),
-        ), // SPN 917
-        PGN_CVW => put(
-            Signal::CombinationWeightKg,
-            le16(data, 3).map(|r| scale_u16(r, 10.0, 0.0)),
-        ), // SPN 1760
+        PGN_VDHR => put(Signal::TotalDistanceM, le32(data, 1).map(|r| scale_u32(r, 5.0, 0.0))), // SPN 917
+        PGN_CVW => put(Signal::CombinationWeightKg, le16(data, 3).map(|r| scale_u16(r, 10.0, 0.0))), // SPN 1760
         PGN_ETC2 => {
             // SPN 523
             let v = b1(data, 4).map(|r| match r {
@@ -312,10 +264,7 @@ pub fn decode_standard(pgn: u32, data: &[u8], out: &mut Vec<(Signal, SpnValue)>)
             });
             put(Signal::CurrentGear, v);
         }
-        PGN_VDC2 => put(
-            Signal::YawRateRadps,
-            le16(data, 4).map(|r| scale_u16(r, 1.0 / 8192.0, -3.92)),
-        ), // SPN 1808
+        PGN_VDC2 => put(Signal::YawRateRadps, le16(data, 4).map(|r| scale_u16(r, 1.0 / 8192.0, -3.92))), // SPN 1808
         _ => return false,
     }
     true

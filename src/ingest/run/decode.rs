@@ -10,10 +10,10 @@
 
 use std::collections::HashMap;
 
-use crate::ingest::accumulate::{Collected, MapAttr, plausible, road_type_code};
-use crate::ingest::config::{IngestConfig, unit_factor};
 use crate::formats::can::dbc::DbcSignal;
 use crate::formats::can::j1939::{self, SpnValue};
+use crate::ingest::accumulate::{Collected, MapAttr, plausible, road_type_code};
+use crate::ingest::config::{IngestConfig, unit_factor};
 use crate::mcapio::read::Msg;
 use crate::mcapio::{protobuf, ros2};
 use crate::oc::{EventKind, GnssFix, Signal};
@@ -114,9 +114,10 @@ impl<'c> Decoder<'c> {
                 let mut v = Vec::new();
                 for d in json_fields {
                     let (s, f, o) = conv(d)?;
-                    let idx = d.field.parse::<usize>().map_err(|_| {
-                        err(format!("field {:?} must be an element index for {}", d.field, ros2::FLOAT64_MULTI_ARRAY))
-                    })?;
+                    let idx = d
+                        .field
+                        .parse::<usize>()
+                        .map_err(|_| err(format!("field {:?} must be an element index for {}", d.field, ros2::FLOAT64_MULTI_ARRAY)))?;
                     v.push((idx, s, f, o));
                 }
                 Ok(Handler::ArrayFields(v))
@@ -146,8 +147,7 @@ impl<'c> Decoder<'c> {
     /// Records the identity metadata record.
     pub fn metadata(&mut self, name: &str, map: &std::collections::BTreeMap<String, String>) {
         if name == crate::mcapio::IDENTITY_METADATA {
-            self.out.identity =
-                Some((map.get("customer").cloned(), map.get("vehicle").cloned(), map.get("log_id").cloned()));
+            self.out.identity = Some((map.get("customer").cloned(), map.get("vehicle").cloned(), map.get("log_id").cloned()));
         }
     }
 
@@ -335,4 +335,3 @@ impl<'c> Decoder<'c> {
 fn json_path<'v>(v: &'v serde_json::Value, path: &str) -> Option<&'v serde_json::Value> {
     path.split('.').try_fold(v, |acc, key| acc.get(key))
 }
-

@@ -256,11 +256,7 @@ pub fn fit_curviness(curvature_1pm: &[f64], spacing_m: f64, rules: &CurveRules) 
 pub fn fit_curves(curves: &[Curve], known_length_m: f64, rules: &CurveRules) -> Fit<Curviness> {
     let n = curves.len() as u64;
     if n < rules.min_curves.max(3) {
-        return Fit::not_fitted(format!(
-            "{n} curves in {:.1} km, need at least {}",
-            known_length_m / 1000.0,
-            rules.min_curves.max(3)
-        ));
+        return Fit::not_fitted(format!("{n} curves in {:.1} km, need at least {}", known_length_m / 1000.0, rules.min_curves.max(3)));
     }
     let curve_len: f64 = curves.iter().map(|c| c.length_m).sum();
     let straight = known_length_m - curve_len;

@@ -122,12 +122,7 @@ pub fn fit_uniform(x: &[f64], min_n: u64) -> Fit<UniformBounds> {
     let max = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let nf = n as f64;
     Fit::Fitted {
-        params: UniformBounds {
-            min,
-            max,
-            min_unbiased: (nf * min - max) / (nf - 1.0),
-            max_unbiased: (nf * max - min) / (nf - 1.0),
-        },
+        params: UniformBounds { min, max, min_unbiased: (nf * min - max) / (nf - 1.0), max_unbiased: (nf * max - min) / (nf - 1.0) },
         n_used: n,
         unit: UsedUnit::Events,
     }
@@ -138,13 +133,7 @@ fn check_events(events: &[PointEvent]) -> Result<(), RoadEstimateError> {
         let marks = [Some(e.dist_m), e.standstill_s, e.recommended_speed_mps];
         for v in marks.into_iter().flatten() {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(RoadEstimateError::InvalidValue {
-                    model: "point_events",
-                    signal: "events",
-                    index,
-                    dist_m: e.dist_m,
-                    value: v,
-                });
+                return Err(RoadEstimateError::InvalidValue { model: "point_events", signal: "events", index, dist_m: e.dist_m, value: v });
             }
         }
     }
@@ -211,11 +200,7 @@ pub fn attach_standstills(events: &[PointEvent], standstills: &[Standstill], rad
 
 /// Fallback without map events: non-mission standstills as one "unclassified stops" marked Poisson model
 /// (intensity + standstill bounds; no recommended speed).
-pub fn fit_unclassified_stops(
-    standstills: &[Standstill],
-    exposure_m: f64,
-    rules: &EventRules,
-) -> Result<Fit<PointEventModel>, RoadEstimateError> {
+pub fn fit_unclassified_stops(standstills: &[Standstill], exposure_m: f64, rules: &EventRules) -> Result<Fit<PointEventModel>, RoadEstimateError> {
     super::input::check_nonneg("unclassified_stops", "standstills", standstills.iter().map(|s| (s.dist_m, s.duration_s)))?;
     let road: Vec<&Standstill> = standstills.iter().filter(|s| !s.is_mission_stop).collect();
     let d: Vec<f64> = road.iter().map(|s| s.dist_m).collect();
@@ -244,12 +229,7 @@ fn draw_uniform<R: Rng + ?Sized>(b: &Fit<UniformBounds>, rng: &mut R) -> Option<
 
 /// Simulate a point-event model over `[0, length_m)`: Poisson locations, uniform marks (MLE bounds) where
 /// fitted.
-pub fn simulate_point_events<R: Rng + ?Sized>(
-    model: &PointEventModel,
-    kind: PointEventKind,
-    length_m: f64,
-    rng: &mut R,
-) -> Vec<PointEvent> {
+pub fn simulate_point_events<R: Rng + ?Sized>(model: &PointEventModel, kind: PointEventKind, length_m: f64, rng: &mut R) -> Vec<PointEvent> {
     simulate_poisson_locations(model.intensity.intensity_1pm, length_m, rng)
         .into_iter()
         .map(|dist_m| PointEvent {
@@ -291,9 +271,7 @@ mod tests {
         for seed in 10..15u64 {
             let mut rng = StdRng::seed_from_u64(seed);
             let ev = simulate_point_events(&truth, PointEventKind::TrafficLight, 2.0e6, &mut rng);
-            let Fit::Fitted { params: m, .. } =
-                fit_point_events(&ev, PointEventKind::TrafficLight, 2.0e6, &EventRules::default()).unwrap()
-            else {
+            let Fit::Fitted { params: m, .. } = fit_point_events(&ev, PointEventKind::TrafficLight, 2.0e6, &EventRules::default()).unwrap() else {
                 panic!("not fitted")
             };
             let i = m.intensity;
@@ -324,11 +302,14 @@ mod tests {
         let a = attach_standstills(&ev, &ss, 30.0);
         assert_eq!(a[0].standstill_s, Some(7.0));
         assert_eq!(a[1].standstill_s, None);
-        let Fit::Fitted { params, n_used, .. } = fit_unclassified_stops(&ss, 1000.0, &EventRules { min_marks: 2, ..Default::default() }).unwrap() else {
+        let Fit::Fitted { params, n_used, .. } = fit_unclassified_stops(&ss, 1000.0, &EventRules { min_marks: 2, ..Default::default() }).unwrap()
+        else {
             panic!()
         };
         assert_eq!(n_used, 2);
         assert_eq!(params.standstill_s.params().unwrap().max, 7.0);
-        assert!(fit_unclassified_stops(&[Standstill { dist_m: -1.0, duration_s: 1.0, is_mission_stop: false }], 1.0, &EventRules::default()).is_err());
+        assert!(
+            fit_unclassified_stops(&[Standstill { dist_m: -1.0, duration_s: 1.0, is_mission_stop: false }], 1.0, &EventRules::default()).is_err()
+        );
     }
 }

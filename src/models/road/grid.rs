@@ -32,11 +32,7 @@ fn check_profile(s_m: &[f64], values: &[f64]) -> Result<(), RoadEstimateError> {
         return Err(RoadEstimateError::LengthMismatch { model, signal: "values", expected: s_m.len(), got: values.len() });
     }
     if s_m.len() < 2 {
-        return Err(RoadEstimateError::InvalidArgument {
-            model,
-            what: "s_m",
-            detail: format!("need at least 2 profile points, got {}", s_m.len()),
-        });
+        return Err(RoadEstimateError::InvalidArgument { model, what: "s_m", detail: format!("need at least 2 profile points, got {}", s_m.len()) });
     }
     for i in 0..s_m.len() {
         let (s, v) = (s_m[i], values[i]);
@@ -100,11 +96,7 @@ pub fn distance_weighted_moments(s_m: &[f64], values: &[f64]) -> Result<(f64, f6
         m += d * values[i];
     }
     if w <= 0.0 {
-        return Err(RoadEstimateError::InvalidArgument {
-            model: "grid_resample",
-            what: "s_m",
-            detail: "profile has zero length".into(),
-        });
+        return Err(RoadEstimateError::InvalidArgument { model: "grid_resample", what: "s_m", detail: "profile has zero length".into() });
     }
     m /= w;
     let v = (0..s_m.len() - 1).map(|i| (s_m[i + 1] - s_m[i]) * (values[i] - m).powi(2)).sum::<f64>() / w;

@@ -74,24 +74,13 @@ impl<'a> RoadGrid<'a> {
         for (name, sig, is_code) in sigs {
             let Some(v) = sig else { continue };
             if v.len() != self.n_cells {
-                return Err(RoadEstimateError::LengthMismatch {
-                    model: "road_grid",
-                    signal: name,
-                    expected: self.n_cells,
-                    got: v.len(),
-                });
+                return Err(RoadEstimateError::LengthMismatch { model: "road_grid", signal: name, expected: self.n_cells, got: v.len() });
             }
             for (i, &x) in v.iter().enumerate() {
                 let bad = x.is_infinite() || (is_code && !x.is_nan() && (x < 0.0 || x.fract() != 0.0));
                 let bad = bad || (name == "speed_limit_mps" && x <= 0.0);
                 if bad {
-                    return Err(RoadEstimateError::InvalidValue {
-                        model: "road_grid",
-                        signal: name,
-                        index: i,
-                        dist_m: self.dist_m(i),
-                        value: x,
-                    });
+                    return Err(RoadEstimateError::InvalidValue { model: "road_grid", signal: name, index: i, dist_m: self.dist_m(i), value: x });
                 }
             }
         }
@@ -115,8 +104,7 @@ pub enum PointEventKind {
 
 impl PointEventKind {
     /// All kinds, in report order.
-    pub const ALL: [PointEventKind; 4] =
-        [PointEventKind::StopSign, PointEventKind::GiveWay, PointEventKind::TrafficLight, PointEventKind::SpeedBump];
+    pub const ALL: [PointEventKind; 4] = [PointEventKind::StopSign, PointEventKind::GiveWay, PointEventKind::TrafficLight, PointEventKind::SpeedBump];
 
     /// Kinds at which a vehicle may come to a standstill (used to attach logged standstills to map events).
     pub fn can_stop(self) -> bool {
@@ -149,11 +137,7 @@ pub struct Standstill {
 }
 
 /// Check that a list of distances/values is finite and non-negative.
-pub(crate) fn check_nonneg(
-    model: &'static str,
-    signal: &'static str,
-    items: impl Iterator<Item = (f64, f64)>,
-) -> Result<(), RoadEstimateError> {
+pub(crate) fn check_nonneg(model: &'static str, signal: &'static str, items: impl Iterator<Item = (f64, f64)>) -> Result<(), RoadEstimateError> {
     for (index, (dist_m, value)) in items.enumerate() {
         for v in [dist_m, value] {
             if !(v.is_finite() && v >= 0.0) {

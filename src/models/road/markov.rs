@@ -92,11 +92,7 @@ pub(crate) fn cell_runs<S: Copy + PartialEq>(cells: &[Option<S>]) -> Vec<(usize,
 
 /// Fit the chain from grid cells (None = missing). Generic over the state type (speed limit in m/s, ground
 /// type code, road-type class). `min_transitions`: fewer counted transitions gives `NotFitted`.
-pub fn fit_chain<S: Copy + PartialOrd>(
-    cells: &[Option<S>],
-    spacing_m: f64,
-    min_transitions: u64,
-) -> Fit<MarkovChain<S>> {
+pub fn fit_chain<S: Copy + PartialOrd>(cells: &[Option<S>], spacing_m: f64, min_transitions: u64) -> Fit<MarkovChain<S>> {
     let runs = cell_runs(cells);
     if runs.is_empty() {
         return Fit::not_fitted("no known cells");
@@ -161,8 +157,7 @@ pub fn quantise_speed_limit_mps(v_mps: f64) -> f64 {
 
 /// Fit the speed-sign chain (eq. 2.18-2.20) from a speed-limit grid signal, m/s (NaN = missing).
 pub fn fit_speed_signs(speed_limit_mps: &[f64], spacing_m: f64, min_transitions: u64) -> Fit<MarkovChain<f64>> {
-    let cells: Vec<Option<f64>> =
-        speed_limit_mps.iter().map(|&v| v.is_finite().then(|| quantise_speed_limit_mps(v))).collect();
+    let cells: Vec<Option<f64>> = speed_limit_mps.iter().map(|&v| v.is_finite().then(|| quantise_speed_limit_mps(v))).collect();
     fit_chain(&cells, spacing_m, min_transitions)
 }
 
@@ -193,11 +188,7 @@ pub fn simulate_chain<S: Copy, R: Rng + ?Sized>(
     while x < length_m {
         let len = match chain.intensity_1pm[i] {
             Some(l) if l > 0.0 => Exp::new(l)
-                .map_err(|e| RoadEstimateError::InvalidArgument {
-                    model: "markov_chain",
-                    what: "intensity_1pm",
-                    detail: e.to_string(),
-                })?
+                .map_err(|e| RoadEstimateError::InvalidArgument { model: "markov_chain", what: "intensity_1pm", detail: e.to_string() })?
                 .sample(rng),
             _ => f64::INFINITY,
         };

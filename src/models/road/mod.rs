@@ -20,7 +20,7 @@ pub mod soc;
 pub mod topography;
 pub mod topography_kalman;
 
-pub use error::RoadEstimateError;
 pub use crate::models::fit::{Fit, UsedUnit};
+pub use error::RoadEstimateError;
 pub use input::{PointEvent, PointEventKind, RoadGrid, Standstill};
-pub use soc::{fit_road_soc, RoadFitConfig, RoadSoc, RoadTypeSecondary};
+pub use soc::{RoadFitConfig, RoadSoc, RoadTypeSecondary, fit_road_soc};

@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::markov::{cell_runs, fit_chain, MarkovChain};
+use super::markov::{MarkovChain, cell_runs, fit_chain};
 use super::{Fit, RoadEstimateError, RoadGrid};
 
 /// Road-type classes and their characteristic speeds (eq. 2.21).
@@ -25,10 +25,7 @@ impl Default for RoadTypeClasses {
     /// (> 80 km/h). The thresholds follow the usual European limits (urban 50, rural roads 70-80 for trucks);
     /// they are a configurable choice, not a thesis value.
     fn default() -> Self {
-        RoadTypeClasses {
-            names: vec!["urban".into(), "rural".into(), "motorway".into()],
-            characteristic_speeds_mps: vec![50.0 / 3.6, 80.0 / 3.6],
-        }
+        RoadTypeClasses { names: vec!["urban".into(), "rural".into(), "motorway".into()], characteristic_speeds_mps: vec![50.0 / 3.6, 80.0 / 3.6] }
     }
 }
 
@@ -39,20 +36,14 @@ impl RoadTypeClasses {
     /// Check names/speeds consistency: `names.len() == speeds.len() + 1`, speeds finite, > 0, ascending.
     pub fn validate(&self) -> Result<(), RoadEstimateError> {
         let v = &self.characteristic_speeds_mps;
-        let ok = self.names.len() == v.len() + 1
-            && v.iter().all(|x| x.is_finite() && *x > 0.0)
-            && v.windows(2).all(|w| w[0] < w[1]);
+        let ok = self.names.len() == v.len() + 1 && v.iter().all(|x| x.is_finite() && *x > 0.0) && v.windows(2).all(|w| w[0] < w[1]);
         if ok {
             Ok(())
         } else {
             Err(RoadEstimateError::InvalidArgument {
                 model: "road_type",
                 what: "classes",
-                detail: format!(
-                    "need n names and n-1 ascending positive speeds, got {} names and speeds {:?}",
-                    self.names.len(),
-                    v
-                ),
+                detail: format!("need n names and n-1 ascending positive speeds, got {} names and speeds {:?}", self.names.len(), v),
             })
         }
     }
@@ -69,10 +60,7 @@ impl RoadTypeClasses {
 
     /// Class index of speed limit `v_mps` (eq. 2.21).
     pub fn classify(&self, v_mps: f64) -> usize {
-        self.characteristic_speeds_mps
-            .iter()
-            .position(|&c| v_mps <= c + SPEED_EPS_MPS)
-            .unwrap_or(self.characteristic_speeds_mps.len())
+        self.characteristic_speeds_mps.iter().position(|&c| v_mps <= c + SPEED_EPS_MPS).unwrap_or(self.characteristic_speeds_mps.len())
     }
 }
 
@@ -104,10 +92,7 @@ pub type RoadTypeCells = (Vec<Option<usize>>, RoadTypeSource);
 
 /// Road-type class of every grid cell (None = unknown), and the source used: the speed limit when present
 /// (eq. 2.21), else the map road-type code. None when neither signal exists.
-pub fn road_type_cells(
-    grid: &RoadGrid<'_>,
-    classes: &RoadTypeClasses,
-) -> Result<Option<RoadTypeCells>, RoadEstimateError> {
+pub fn road_type_cells(grid: &RoadGrid<'_>, classes: &RoadTypeClasses) -> Result<Option<RoadTypeCells>, RoadEstimateError> {
     classes.validate()?;
     if let Some(v) = grid.speed_limit_mps {
         let cells = v.iter().map(|&x| x.is_finite().then(|| classes.classify(x))).collect();
@@ -133,11 +118,7 @@ pub fn road_type_cells(
 }
 
 /// Fit the road-type model (eq. 2.21 then eq. 2.19-2.20 on the class signal).
-pub fn fit_road_type(
-    grid: &RoadGrid<'_>,
-    classes: &RoadTypeClasses,
-    min_transitions: u64,
-) -> Result<Fit<RoadTypeModel>, RoadEstimateError> {
+pub fn fit_road_type(grid: &RoadGrid<'_>, classes: &RoadTypeClasses, min_transitions: u64) -> Result<Fit<RoadTypeModel>, RoadEstimateError> {
     let Some((cells, source)) = road_type_cells(grid, classes)? else {
         return Ok(Fit::not_fitted("neither speed_limit_mps nor road_type_code on the grid"));
     };
@@ -146,11 +127,9 @@ pub fn fit_road_type(
         length_m[*c] += grid.spacing_m;
     }
     Ok(match fit_chain(&cells, grid.spacing_m, min_transitions) {
-        Fit::Fitted { params, n_used, unit } => Fit::Fitted {
-            params: RoadTypeModel { classes: classes.clone(), source, length_m, chain: params },
-            n_used,
-            unit,
-        },
+        Fit::Fitted { params, n_used, unit } => {
+            Fit::Fitted { params: RoadTypeModel { classes: classes.clone(), source, length_m, chain: params }, n_used, unit }
+        }
         Fit::NotFitted { reason } => Fit::NotFitted { reason: format!("road type chain: {reason}") },
     })
 }
@@ -174,10 +153,7 @@ pub fn road_type_runs(cells: &[Option<usize>]) -> Vec<RoadTypeRun> {
 /// The pieces of `values` lying in runs of `class` (to fit a secondary model per road type, Fig. 2.2). Each
 /// piece is one run; callers split further at NaN (e.g. `grid::finite_segments`).
 pub fn segments_of_class<'v>(values: &'v [f64], runs: &[RoadTypeRun], class: usize) -> Vec<&'v [f64]> {
-    runs.iter()
-        .filter(|r| r.class == class)
-        .filter_map(|r| values.get(r.start_cell..r.end_cell))
-        .collect()
+    runs.iter().filter(|r| r.class == class).filter_map(|r| values.get(r.start_cell..r.end_cell)).collect()
 }
 
 #[cfg(test)]
@@ -202,9 +178,7 @@ mod tests {
         let kmh = [30.0, 30.0, 50.0, 50.0, 70.0, 70.0, 90.0, 110.0, 70.0, 70.0];
         let v: Vec<f64> = kmh.iter().map(|k| k / 3.6).collect();
         let grid = RoadGrid { spacing_m: 100.0, n_cells: v.len(), speed_limit_mps: Some(&v), ..Default::default() };
-        let Fit::Fitted { params, .. } = fit_road_type(&grid, &RoadTypeClasses::default(), 1).unwrap() else {
-            panic!("not fitted")
-        };
+        let Fit::Fitted { params, .. } = fit_road_type(&grid, &RoadTypeClasses::default(), 1).unwrap() else { panic!("not fitted") };
         assert_eq!(params.source, RoadTypeSource::SpeedLimit);
         assert_eq!(params.chain.states, vec![0, 1, 2]);
         assert_eq!(params.chain.counts, vec![vec![0, 1, 0], vec![0, 0, 1], vec![0, 1, 0]]);

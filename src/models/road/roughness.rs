@@ -43,8 +43,7 @@ pub fn fit_roughness(x: &[f64], spacing_m: f64, min_samples: usize) -> Result<Fi
     if let Some(index) = x.iter().position(|v| v.is_infinite()) {
         return Err(EstimateError::NonFinite { model: "roughness", index }.into());
     }
-    let segs: Vec<&[f64]> =
-        finite_segments(x).into_iter().filter(|r| r.len() >= 2).filter_map(|r| x.get(r)).collect();
+    let segs: Vec<&[f64]> = finite_segments(x).into_iter().filter(|r| r.len() >= 2).filter_map(|r| x.get(r)).collect();
     let pairs: usize = segs.iter().map(|s| s.len() - 1).sum();
     if pairs < min_samples.max(3) {
         return Ok(Fit::not_fitted(format!("{pairs} roughness differences, need at least {}", min_samples.max(3))));

@@ -3,12 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::curviness::{detect_curves, fit_curves, CurveRules, Curviness};
-use super::events::{attach_standstills, fit_point_events, fit_unclassified_stops, EventRules, PointEventModel};
-use super::markov::{fit_chain, fit_code_chain, quantise_speed_limit_mps, MarkovChain};
-use super::road_type::{fit_road_type, road_type_cells, road_type_runs, segments_of_class, RoadTypeClasses, RoadTypeModel};
-use super::roughness::{fit_roughness, Roughness};
-use super::topography::{fit_topography, fit_topography_altitude, fit_topography_segments, Topography};
+use super::curviness::{CurveRules, Curviness, detect_curves, fit_curves};
+use super::events::{EventRules, PointEventModel, attach_standstills, fit_point_events, fit_unclassified_stops};
+use super::markov::{MarkovChain, fit_chain, fit_code_chain, quantise_speed_limit_mps};
+use super::road_type::{RoadTypeClasses, RoadTypeModel, fit_road_type, road_type_cells, road_type_runs, segments_of_class};
+use super::roughness::{Roughness, fit_roughness};
+use super::topography::{Topography, fit_topography, fit_topography_altitude, fit_topography_segments};
 use super::{Fit, PointEvent, PointEventKind, RoadEstimateError, RoadGrid, Standstill};
 
 /// Configuration and minimum-data rules of the road fit.
@@ -150,14 +150,9 @@ pub fn fit_road_soc(
     };
     // Topography from the altitude where the grid has one (GNSS: noisy), else from the grade (noise-free).
     let topography = match (grid.altitude_m, grid.grade_pct) {
-        (Some(h), g) => fit_topography_altitude(
-            &[h],
-            g.as_slice(),
-            ls,
-            cfg.altitude_obs_spacing_m,
-            cfg.altitude_smoothing_window_m,
-            cfg.min_ar1_samples,
-        )?,
+        (Some(h), g) => {
+            fit_topography_altitude(&[h], g.as_slice(), ls, cfg.altitude_obs_spacing_m, cfg.altitude_smoothing_window_m, cfg.min_ar1_samples)?
+        }
         (None, Some(g)) => fit_topography(g, ls, cfg.min_ar1_samples)?,
         (None, None) => absent("grade_pct"),
     };
@@ -216,16 +211,12 @@ fn per_road_type(
             continue;
         }
         let length_m = n_cells as f64 * ls;
-        let in_class: Vec<PointEvent> =
-            ev.iter().copied().filter(|e| grid.cell_of(e.dist_m).and_then(|k| cells[k]) == Some(class)).collect();
+        let in_class: Vec<PointEvent> = ev.iter().copied().filter(|e| grid.cell_of(e.dist_m).and_then(|k| cells[k]) == Some(class)).collect();
         let r = &cfg.events;
         let speed_signs = match grid.speed_limit_mps {
             Some(v) => {
-                let masked: Vec<Option<f64>> = v
-                    .iter()
-                    .zip(cells)
-                    .map(|(&x, c)| (x.is_finite() && *c == Some(class)).then(|| quantise_speed_limit_mps(x)))
-                    .collect();
+                let masked: Vec<Option<f64>> =
+                    v.iter().zip(cells).map(|(&x, c)| (x.is_finite() && *c == Some(class)).then(|| quantise_speed_limit_mps(x))).collect();
                 fit_chain(&masked, ls, cfg.min_transitions)
             }
             None => absent("speed_limit_mps"),

@@ -15,10 +15,10 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use super::grid::finite_segments;
+use super::topography_kalman::{derived_se, fit_altitude_topography};
 use super::{Fit, RoadEstimateError, UsedUnit};
 use crate::models::EstimateError;
 use crate::models::ar1::{self, Ar1};
-use super::topography_kalman::{derived_se, fit_altitude_topography};
 
 /// Fitted topography model (eq. 2.22-2.24). Grades in %.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -114,11 +114,7 @@ pub fn fit_topography(grade_pct: &[f64], spacing_m: f64, min_samples: usize) -> 
 }
 
 /// Fit from finite segments (e.g. the runs of one road type, each split at NaN).
-pub fn fit_topography_segments(
-    segments: &[&[f64]],
-    spacing_m: f64,
-    min_samples: usize,
-) -> Result<Fit<Topography>, RoadEstimateError> {
+pub fn fit_topography_segments(segments: &[&[f64]], spacing_m: f64, min_samples: usize) -> Result<Fit<Topography>, RoadEstimateError> {
     let mut segs: Vec<&[f64]> = Vec::new();
     for s in segments {
         if let Some(index) = s.iter().position(|x| x.is_infinite()) {
@@ -230,8 +226,7 @@ pub fn fit_topography_altitude(
             p.phi
         )));
     }
-    let gsegs: Vec<&[f64]> =
-        grade.iter().flat_map(|&s| finite_segments(s).into_iter().filter_map(move |r| s.get(r))).collect();
+    let gsegs: Vec<&[f64]> = grade.iter().flat_map(|&s| finite_segments(s).into_iter().filter_map(move |r| s.get(r))).collect();
     let sample_var = if gsegs.is_empty() { p.sigma2_e / (1.0 - p.phi * p.phi) } else { sample_variance(&gsegs) };
     Ok(Fit::Fitted {
         params: Topography {

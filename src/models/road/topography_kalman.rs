@@ -111,28 +111,16 @@ impl Design {
     /// with a fix every 20 m on 10 m cells a Riemann sum of the same kernel).
     fn new(spacing_m: f64, m: usize, window_m: f64) -> Design {
         let half = window_m / 2.0;
-        let kc = if half >= spacing_m {
-            (half / spacing_m).ceil() as usize - 1
-        } else {
-            0
-        };
+        let kc = if half >= spacing_m { (half / spacing_m).ceil() as usize - 1 } else { 0 };
         let mut kernel: Vec<f64> = (0..=2 * kc)
             .map(|i| {
                 let u = ((i as f64 - kc as f64) * spacing_m / half.max(spacing_m)).abs();
-                if u >= 1.0 {
-                    0.0
-                } else {
-                    (1.0 - u * u * u).powi(3)
-                }
+                if u >= 1.0 { 0.0 } else { (1.0 - u * u * u).powi(3) }
             })
             .collect();
         let sum: f64 = kernel.iter().sum();
         kernel.iter_mut().for_each(|w| *w /= sum);
-        Design {
-            a: spacing_m / 100.0,
-            m,
-            kernel,
-        }
+        Design { a: spacing_m / 100.0, m, kernel }
     }
 
     fn half(&self) -> usize {
@@ -237,13 +225,7 @@ fn mul3_t(x: &M3, y: &M3) -> M3 {
 /// of [h, u, S], S observed with noise. The first observation: the altitude is diffuse, so (exact diffuse
 /// limit, no likelihood term) with `S = h_{c-K} + S_rel` (the weights sum to 1) the walk is run from
 /// h_{c-K} = 0 and then `h_{c+K} = z_0 - n_0 + (h_rel - S_rel)`; u keeps its stationary law.
-fn sums(
-    obs: &[Vec<f64>],
-    phi: f64,
-    ratio: f64,
-    mean: f64,
-    d: &Design,
-) -> Option<(usize, f64, f64)> {
+fn sums(obs: &[Vec<f64>], phi: f64, ratio: f64, mean: f64, d: &Design) -> Option<(usize, f64, f64)> {
     if !(phi.abs() < 1.0 && ratio >= 0.0 && ratio.is_finite() && mean.is_finite()) {
         return None;
     }
@@ -272,10 +254,7 @@ fn sums(
         let mut p = p_first;
         for &zj in &z[1..] {
             // Gap: [h, u] from window end to the next window's start.
-            let x2 = [
-                tg[0][0] * x[0] + tg[0][1] * x[1] + drift_g * mean,
-                tg[1][1] * x[1],
-            ];
+            let x2 = [tg[0][0] * x[0] + tg[0][1] * x[1] + drift_g * mean, tg[1][1] * x[1]];
             let mut p2 = mul_t(&mul(&tg, &p), &tg);
             for i in 0..2 {
                 for j in 0..2 {
@@ -291,9 +270,7 @@ fn sums(
             let mut p3 = qw;
             for i in 0..3 {
                 for j in 0..3 {
-                    p3[i][j] += (0..2)
-                        .map(|k| (0..2).map(|l| aw[i][k] * p2[k][l] * aw[j][l]).sum::<f64>())
-                        .sum::<f64>();
+                    p3[i][j] += (0..2).map(|k| (0..2).map(|l| aw[i][k] * p2[k][l] * aw[j][l]).sum::<f64>()).sum::<f64>();
                 }
             }
             let f = p3[2][2] + ratio;
@@ -306,10 +283,7 @@ fn sums(
             sv2 += v * v / f;
             let k = [p3[0][2] / f, p3[1][2] / f];
             x = [y[0] + k[0] * v, y[1] + k[1] * v];
-            p = [
-                [p3[0][0] - k[0] * p3[2][0], p3[0][1] - k[0] * p3[2][1]],
-                [p3[1][0] - k[1] * p3[2][0], p3[1][1] - k[1] * p3[2][1]],
-            ];
+            p = [[p3[0][0] - k[0] * p3[2][0], p3[0][1] - k[0] * p3[2][1]], [p3[1][0] - k[1] * p3[2][0], p3[1][1] - k[1] * p3[2][1]]];
             // Symmetrise against rounding.
             let off = 0.5 * (p[0][1] + p[1][0]);
             p[0][1] = off;
@@ -326,25 +300,14 @@ fn loglike_obs(obs: &[Vec<f64>], p: &AltitudeParams, d: &Design) -> Option<f64> 
     }
     let (n, sln, sv2) = sums(obs, p.phi, p.sigma2_n / p.sigma2_e, p.mean, d)?;
     let n = n as f64;
-    Some(
-        -0.5 * (n * (2.0 * std::f64::consts::PI).ln()
-            + sln
-            + n * p.sigma2_e.ln()
-            + sv2 / p.sigma2_e),
-    )
+    Some(-0.5 * (n * (2.0 * std::f64::consts::PI).ln() + sln + n * p.sigma2_e.ln() + sv2 / p.sigma2_e))
 }
 
 /// Exact log-likelihood of the altitude segments (NaN = missing; each finite run restarts) at `p`, observed
 /// every `step_cells` cells on a grid of `spacing_m`, the grid altitude being a tricube smoother of full
 /// width `window_m` (0: the altitude itself). `None` outside the parameter space or when the windows of two
 /// used observations overlap.
-pub fn altitude_loglike(
-    segments: &[&[f64]],
-    spacing_m: f64,
-    step_cells: usize,
-    window_m: f64,
-    p: &AltitudeParams,
-) -> Option<f64> {
+pub fn altitude_loglike(segments: &[&[f64]], spacing_m: f64, step_cells: usize, window_m: f64, p: &AltitudeParams) -> Option<f64> {
     let d = Design::new(spacing_m, step_cells.max(1), window_m);
     let obs = thinned(segments, d.m);
     loglike_obs(&obs, p, &d)
@@ -421,74 +384,37 @@ pub fn fit_altitude_topography(
     };
     let res = bfgs(conc, &x0, 1e-9, 500);
     if !res.converged || !res.f.is_finite() {
-        return Err(format!(
-            "likelihood maximisation did not converge in {} iterations",
-            res.iterations
-        ));
+        return Err(format!("likelihood maximisation did not converge in {} iterations", res.iterations));
     }
     let phi = res.x[0].tanh();
     if phi >= 1.0 - 1e-12 {
-        return Err(format!(
-            "grade AR(1) not stationary: phi at the unit-root boundary ({phi})"
-        ));
+        return Err(format!("grade AR(1) not stationary: phi at the unit-root boundary ({phi})"));
     }
     let ratio = res.x[1].max(-40.0).exp();
     let mean = res.x[2];
-    let (n, _, sv2) =
-        sums(&obs, phi, ratio, mean, &d).ok_or("likelihood not finite at the optimum")?;
+    let (n, _, sv2) = sums(&obs, phi, ratio, mean, &d).ok_or("likelihood not finite at the optimum")?;
     let sigma2_e = sv2 / n as f64;
-    let params = AltitudeParams {
-        phi,
-        sigma2_e,
-        sigma2_n: ratio * sigma2_e,
-        mean,
-    };
+    let params = AltitudeParams { phi, sigma2_e, sigma2_n: ratio * sigma2_e, mean };
     let loglike = loglike_obs(&obs, &params, &d).ok_or("likelihood not finite at the optimum")?;
     let cov = observed_information_cov(&obs, &params, &d);
-    Ok(AltitudeFit {
-        params,
-        cov,
-        loglike,
-        n_obs,
-        n_segments: obs.len(),
-        step_cells: m,
-        iterations: res.iterations,
-    })
+    Ok(AltitudeFit { params, cov, loglike, n_obs, n_segments: obs.len(), step_cells: m, iterations: res.iterations })
 }
 
 /// Covariance of the natural parameters from the numerical Hessian of the log-likelihood in
 /// u = (atanh phi, ln sigma_e^2, ln sigma_n^2, mean) (central differences, step 1e-3; the likelihood is exactly
 /// quadratic in the mean), mapped by the delta method: Cov = D H_u^{-1} D, D = diag(1 - phi^2, sigma_e^2,
 /// sigma_n^2, 1).
-fn observed_information_cov(
-    obs: &[Vec<f64>],
-    p: &AltitudeParams,
-    d: &Design,
-) -> Option<[[f64; 4]; 4]> {
-    let u0 = [
-        p.phi.atanh(),
-        p.sigma2_e.ln(),
-        p.sigma2_n.max(1e-300).ln(),
-        p.mean,
-    ];
+fn observed_information_cov(obs: &[Vec<f64>], p: &AltitudeParams, d: &Design) -> Option<[[f64; 4]; 4]> {
+    let u0 = [p.phi.atanh(), p.sigma2_e.ln(), p.sigma2_n.max(1e-300).ln(), p.mean];
     let f = |u: &[f64; 4]| -> f64 {
-        let q = AltitudeParams {
-            phi: u[0].tanh(),
-            sigma2_e: u[1].exp(),
-            sigma2_n: u[2].exp(),
-            mean: u[3],
-        };
+        let q = AltitudeParams { phi: u[0].tanh(), sigma2_e: u[1].exp(), sigma2_n: u[2].exp(), mean: u[3] };
         loglike_obs(obs, &q, d).map_or(f64::NAN, |l| -l)
     };
     let h = [1e-3, 1e-3, 1e-3, 1e-2];
     // At the boundary sigma_n^2 -> 0 (a nearly noise-free altitude) the likelihood is flat in ln sigma_n^2:
     // the information of the other three is then taken with sigma_n^2 held at its estimate, and its own
     // standard error is NaN (reported as absent).
-    let free: Vec<usize> = if p.sigma2_n > 1e-8 * p.sigma2_e {
-        vec![0, 1, 2, 3]
-    } else {
-        vec![0, 1, 3]
-    };
+    let free: Vec<usize> = if p.sigma2_n > 1e-8 * p.sigma2_e { vec![0, 1, 2, 3] } else { vec![0, 1, 3] };
     let f0 = f(&u0);
     let mut hess = [[0.0; 4]; 4];
     for (ii, &i) in free.iter().enumerate() {
@@ -501,12 +427,7 @@ fn observed_information_cov(
                 (f(&up) - 2.0 * f0 + f(&um)) / (h[i] * h[i])
             } else {
                 let mut acc = 0.0;
-                for (si, sj, w) in [
-                    (1.0, 1.0, 1.0),
-                    (1.0, -1.0, -1.0),
-                    (-1.0, 1.0, -1.0),
-                    (-1.0, -1.0, 1.0),
-                ] {
+                for (si, sj, w) in [(1.0, 1.0, 1.0), (1.0, -1.0, -1.0), (-1.0, 1.0, -1.0), (-1.0, -1.0, 1.0)] {
                     let mut u = u0;
                     u[i] += si * h[i];
                     u[j] += sj * h[j];
@@ -591,14 +512,7 @@ pub fn derived_se(fit: &AltitudeFit, spacing_m: f64) -> Option<[f64; 6]> {
     let lh = hill_length_m(phi, spacing_m);
     let dl = lh * 2.0 / (one.sqrt() * (std::f64::consts::PI - 2.0 * phi.asin()));
     let se = |v: f64| if v >= 0.0 { v.sqrt() } else { f64::NAN };
-    Some([
-        se(c[0][0]),
-        se(c[1][1]),
-        se(c[2][2]),
-        se(c[3][3]),
-        se(var_v),
-        dl.abs() * se(c[0][0]),
-    ])
+    Some([se(c[0][0]), se(c[1][1]), se(c[2][2]), se(c[3][3]), se(var_v), dl.abs() * se(c[0][0])])
 }
 
 #[cfg(test)]
@@ -633,19 +547,7 @@ mod tests {
             }
             s
         };
-        let got = altitude_loglike(
-            &[seg.as_slice()],
-            a * 100.0,
-            m,
-            0.0,
-            &AltitudeParams {
-                phi,
-                sigma2_e: s2e,
-                sigma2_n: s2n,
-                mean: mu,
-            },
-        )
-        .unwrap();
+        let got = altitude_loglike(&[seg.as_slice()], a * 100.0, m, 0.0, &AltitudeParams { phi, sigma2_e: s2e, sigma2_n: s2n, mean: mu }).unwrap();
         assert!((got - want).abs() < 1e-12, "{got} vs {want}");
     }
 
@@ -658,33 +560,15 @@ mod tests {
         let (window, m, nobs) = (100.0, 11usize, 5usize);
         let d = Design::new(ls, m, window);
         let kh = d.half();
-        assert_eq!(
-            d.kernel.len(),
-            9,
-            "window 100 m on 10 m cells: k = -4..4 (tricube 0 at +-5)"
-        );
+        assert_eq!(d.kernel.len(), 9, "window 100 m on 10 m cells: k = -4..4 (tricube 0 at +-5)");
         assert!((d.kernel.iter().sum::<f64>() - 1.0).abs() < 1e-15);
         let a = ls / 100.0;
-        let z: Vec<f64> = (0..nobs)
-            .map(|j| 100.0 + 0.37 * j as f64 - 0.2 * ((j * j) % 3) as f64)
-            .collect();
+        let z: Vec<f64> = (0..nobs).map(|j| 100.0 + 0.37 * j as f64 - 0.2 * ((j * j) % 3) as f64).collect();
         let mut seg = vec![0.0; (nobs - 1) * m + 1];
         for (j, &zj) in z.iter().enumerate() {
             seg[j * m] = zj;
         }
-        let got = altitude_loglike(
-            &[seg.as_slice()],
-            ls,
-            m,
-            window,
-            &AltitudeParams {
-                phi,
-                sigma2_e: s2e,
-                sigma2_n: s2n,
-                mean: mu,
-            },
-        )
-        .unwrap();
+        let got = altitude_loglike(&[seg.as_slice()], ls, m, window, &AltitudeParams { phi, sigma2_e: s2e, sigma2_n: s2n, mean: mu }).unwrap();
         // Grade cells from the first window's start (global index 0 = cell -K of observation 0).
         let g = (nobs - 1) * m + 2 * kh + 1;
         let vu = s2e / (1.0 - phi * phi);
@@ -712,9 +596,7 @@ mod tests {
                 c[r][s] = acc + s2n * if r == s { 2.0 } else { 1.0 };
             }
         }
-        let resid: Vec<f64> = (1..nobs)
-            .map(|j| z[j] - z[0] - a * mu * (j * m) as f64)
-            .collect();
+        let resid: Vec<f64> = (1..nobs).map(|j| z[j] - z[0] - a * mu * (j * m) as f64).collect();
         // Cholesky.
         let mut l = vec![vec![0.0; jn]; jn];
         for i in 0..jn {
@@ -728,37 +610,15 @@ mod tests {
             y[i] = (resid[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
         }
         let logdet: f64 = (0..jn).map(|i| 2.0 * l[i][i].ln()).sum();
-        let want = -0.5
-            * (jn as f64 * (2.0 * std::f64::consts::PI).ln()
-                + logdet
-                + y.iter().map(|v| v * v).sum::<f64>());
+        let want = -0.5 * (jn as f64 * (2.0 * std::f64::consts::PI).ln() + logdet + y.iter().map(|v| v * v).sum::<f64>());
         assert!((got - want).abs() < 1e-9, "{got} vs {want}");
         // Overlapping windows are refused.
-        assert!(
-            altitude_loglike(
-                &[seg.as_slice()],
-                ls,
-                8,
-                window,
-                &AltitudeParams {
-                    phi,
-                    sigma2_e: s2e,
-                    sigma2_n: s2n,
-                    mean: mu
-                }
-            )
-            .is_none()
-        );
+        assert!(altitude_loglike(&[seg.as_slice()], ls, 8, window, &AltitudeParams { phi, sigma2_e: s2e, sigma2_n: s2n, mean: mu }).is_none());
     }
 
     #[test]
     fn spd_inverse() {
-        let a = [
-            [4.0, 1.0, 0.5, 0.0],
-            [1.0, 3.0, 0.2, 0.1],
-            [0.5, 0.2, 2.0, 0.3],
-            [0.0, 0.1, 0.3, 1.0],
-        ];
+        let a = [[4.0, 1.0, 0.5, 0.0], [1.0, 3.0, 0.2, 0.1], [0.5, 0.2, 2.0, 0.3], [0.0, 0.1, 0.3, 1.0]];
         let inv = invert_spd4(&a).unwrap();
         for i in 0..4 {
             for j in 0..4 {
@@ -766,14 +626,6 @@ mod tests {
                 assert!((s - if i == j { 1.0 } else { 0.0 }).abs() < 1e-12);
             }
         }
-        assert!(
-            invert_spd4(&[
-                [1.0, 2.0, 0.0, 0.0],
-                [2.0, 1.0, 0.0, 0.0],
-                [0.0, 0.0, 1.0, 0.0],
-                [0.0, 0.0, 0.0, 1.0]
-            ])
-            .is_none()
-        );
+        assert!(invert_spd4(&[[1.0, 2.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]).is_none());
     }
 }

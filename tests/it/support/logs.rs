@@ -105,7 +105,13 @@ pub fn records(s: &Script) -> Vec<Rec> {
                         break;
                     }
                     let brake = v * v / (2.0 * rem.max(0.01));
-                    let a = if brake >= 0.9 { -brake.min(3.0) } else if v < v_mps { 1.0 } else { 0.0 };
+                    let a = if brake >= 0.9 {
+                        -brake.min(3.0)
+                    } else if v < v_mps {
+                        1.0
+                    } else {
+                        0.0
+                    };
                     v = (v + a * dt).clamp(0.0, v_mps.max(v));
                     d += v * dt;
                 }
@@ -182,4 +188,3 @@ pub fn write_log(path: &Path, s: &Script, recs: &[Rec]) {
 pub fn tmpdir(name: &str) -> PathBuf {
     super::tmpdir(name)
 }
-

@@ -5,13 +5,12 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use opcycle::models::road::curviness::{curves_to_grid, simulate_curves, CurveRules, Curviness};
-use opcycle::models::road::events::{simulate_point_events, PointEventModel, PoissonIntensity, UniformBounds};
-use opcycle::models::road::markov::{runs_to_grid, simulate_chain, MarkovChain};
+use opcycle::models::road::curviness::{CurveRules, Curviness, curves_to_grid, simulate_curves};
+use opcycle::models::road::events::{PointEventModel, PoissonIntensity, UniformBounds, simulate_point_events};
+use opcycle::models::road::markov::{MarkovChain, runs_to_grid, simulate_chain};
 use opcycle::models::road::topography::{simulate_topography, topography_from_hill};
 use opcycle::models::road::{Fit, PointEvent, PointEventKind, Standstill, UsedUnit};
 use rand::Rng;
-
 
 /// `$OPCYCLE_PYTHON`, default `python3`.
 pub fn python() -> String {
@@ -22,17 +21,8 @@ pub fn python() -> String {
 pub fn run_python(script: &str, args: &[&str]) -> String {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/").to_string() + script;
     let py = python();
-    let out = Command::new(&py)
-        .arg(&path)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run python `{py}` (set OPCYCLE_PYTHON): {e}"));
-    assert!(
-        out.status.success(),
-        "python reference {script} failed ({}); stderr:\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = Command::new(&py).arg(&path).args(args).output().unwrap_or_else(|e| panic!("cannot run python `{py}` (set OPCYCLE_PYTHON): {e}"));
+    assert!(out.status.success(), "python reference {script} failed ({}); stderr:\n{}", out.status, String::from_utf8_lossy(&out.stderr));
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 

@@ -27,9 +27,9 @@ pub fn check_viewer(mcap: &Path, expect: &[(&str, &str)]) -> String {
     for (t, c) in expect {
         cmd.arg(format!("{t}={c}"));
     }
-    let out = cmd.output().unwrap_or_else(|e| {
-        panic!("cannot run {} ({e}): run the tests through scripts/test.sh, which sets OPCYCLE_PYTHON", python().display())
-    });
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {} ({e}): run the tests through scripts/test.sh, which sets OPCYCLE_PYTHON", python().display()));
     assert!(
         out.status.success(),
         "viewer check failed for {}:\n{}\n{}\n(if a module is missing, run scripts/test.sh, which installs tests/python/requirements.txt)",

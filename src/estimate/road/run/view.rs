@@ -8,14 +8,14 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde_json::Value;
 
-use crate::estimate::road::doc::{RoadSocDocument, FORMAT};
+use crate::estimate::road::doc::{FORMAT, RoadSocDocument};
 use crate::estimate::road::inputs::RoadInputs;
+use crate::mcapio::road_soc::{self as layout, LogLine, ScalarSeries, SocMcap};
+use crate::mcapio::ros2::LogLevel;
+use crate::mcapio::soc::{flatten_json, scalar_text};
 use crate::models::road::curviness::{curves_to_grid, detect_curves, simulate_curves};
 use crate::models::road::markov::{quantise_speed_limit_mps, runs_to_grid, simulate_chain};
 use crate::models::road::topography::simulate_topography;
-use crate::mcapio::road_soc::{self as layout, LogLine, ScalarSeries, SocMcap};
-use crate::mcapio::soc::{flatten_json, scalar_text};
-use crate::mcapio::ros2::LogLevel;
 
 /// Seed of the draws: FNV-1a of the name, mixed with the configured seed.
 pub fn draw_seed(seed: u64, name: &str) -> u64 {
@@ -79,7 +79,9 @@ fn status_log(doc: &RoadSocDocument, t0: u64) -> Vec<LogLine> {
             name: m.model.clone(),
             text: match (&m.reason, m.n_used, m.unit) {
                 (Some(r), _, _) => format!("{}: not fitted: {r}", m.model),
-                (None, Some(n), Some(u)) => format!("{}: fitted from {n} {}", m.model, serde_json::to_value(u).map(|v| scalar_text(&v)).unwrap_or_default()),
+                (None, Some(n), Some(u)) => {
+                    format!("{}: fitted from {n} {}", m.model, serde_json::to_value(u).map(|v| scalar_text(&v)).unwrap_or_default())
+                }
                 _ => format!("{}: fitted", m.model),
             },
         })

@@ -5,11 +5,11 @@
 use std::collections::BTreeMap;
 
 use super::{RoadRecord, TrafficSocFile};
+use crate::mcapio::ros2::LogLevel;
+use crate::mcapio::soc::{LogLine, ScalarSeries, SocMcap, flatten_json};
 use crate::models::fit::Fit;
 use crate::models::season::Season;
 use crate::models::traffic::TrafficSoc;
-use crate::mcapio::ros2::LogLevel;
-use crate::mcapio::soc::{LogLine, ScalarSeries, SocMcap, flatten_json};
 
 /// Topic prefix of the traffic sOC file.
 pub const PREFIX: &str = "/traffic";
@@ -56,14 +56,12 @@ pub fn mcap_contents(recs: &[&RoadRecord], file: &TrafficSocFile) -> SocMcap {
     for (rec, rt) in recs.iter().zip(&file.soc.road_types) {
         let t_ns: Vec<u64> = rec.t_s.iter().map(|&t| (t.max(0.0) * 1e9).round() as u64).collect();
         let base = format!("{PREFIX}/{}", topic_name(&rt.road_type));
-        let mut push = |name: &str, values: Vec<f64>| series.push(ScalarSeries { topic: format!("{base}/{name}"), points: t_ns.iter().copied().zip(values).collect() });
+        let mut push = |name: &str, values: Vec<f64>| {
+            series.push(ScalarSeries { topic: format!("{base}/{name}"), points: t_ns.iter().copied().zip(values).collect() })
+        };
         push("density/observed", rec.cols[0].clone());
-        let det: Vec<f64> = rec
-            .t_h
-            .iter()
-            .zip(&rec.seasons)
-            .map(|(&t, &s)| rt.density.get(s).params().map_or(f64::NAN, |m| m.deterministic.eval(t)))
-            .collect();
+        let det: Vec<f64> =
+            rec.t_h.iter().zip(&rec.seasons).map(|(&t, &s)| rt.density.get(s).params().map_or(f64::NAN, |m| m.deterministic.eval(t))).collect();
         let resid: Vec<f64> = rec.cols[0].iter().zip(&det).map(|(x, d)| x - d).collect();
         push("density/deterministic", det);
         push("density/residual", resid);

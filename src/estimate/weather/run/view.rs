@@ -4,11 +4,11 @@
 use std::collections::BTreeMap;
 
 use super::{HourlyRecord, WeatherSocFile, WeatherStageConfig};
+use crate::mcapio::ros2::LogLevel;
+use crate::mcapio::soc::{LogLine, ScalarSeries, SocMcap, flatten_json};
 use crate::models::fit::{Fit, PerSeason};
 use crate::models::season::Season;
 use crate::models::weather::{SinusoidAr1, WeatherSoc};
-use crate::mcapio::ros2::LogLevel;
-use crate::mcapio::soc::{LogLine, ScalarSeries, SocMcap, flatten_json};
 
 /// Topic prefix of the weather sOC file.
 pub const PREFIX: &str = "/weather";
@@ -31,8 +31,13 @@ fn sinusoid_lines(f: &Fit<SinusoidAr1>, what: &str, unit: &str, ok: &mut Vec<Str
         Fit::Fitted { params, n_used, .. } => {
             let d = &params.deterministic;
             let annual = d.annual.map(|a| format!(", annual amplitude {:.3} {unit}", a.amplitude)).unwrap_or_default();
-            ok.push(format!("{what}: mean {:.3} {unit}, daily amplitude {:.3} {unit}{annual} from {n_used} hours (eq. 2.27)", d.mean, d.daily.amplitude));
-            per_season(&params.residual, &format!("{what} residual AR(1)"), "eq. 2.29", ok, no, |a| format!("phi {:.4}, sigma2_e {:.4} {unit}^2", a.phi, a.sigma2_e));
+            ok.push(format!(
+                "{what}: mean {:.3} {unit}, daily amplitude {:.3} {unit}{annual} from {n_used} hours (eq. 2.27)",
+                d.mean, d.daily.amplitude
+            ));
+            per_season(&params.residual, &format!("{what} residual AR(1)"), "eq. 2.29", ok, no, |a| {
+                format!("phi {:.4}, sigma2_e {:.4} {unit}^2", a.phi, a.sigma2_e)
+            });
         }
         Fit::NotFitted { reason } => no.push(format!("{what}: {reason}")),
     }
@@ -86,7 +91,10 @@ pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
         }
     }
     per_season(&soc.wind, "wind VAR", "eq. 2.35-2.36", &mut ok, &mut no, |w| {
-        format!("order {} by AIC, mean direction {:.1} deg (R {:.3}), spectral radius {:.4}", w.var.p, w.mean_direction_deg, w.mean_resultant_length, w.var.spectral_radius)
+        format!(
+            "order {} by AIC, mean direction {:.1} deg (R {:.3}), spectral radius {:.4}",
+            w.var.p, w.mean_direction_deg, w.mean_resultant_length, w.var.spectral_radius
+        )
     });
     (ok, no)
 }

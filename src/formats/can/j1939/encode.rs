@@ -7,11 +7,7 @@
 /// Raw value for an `n`-byte parameter (`n` in 1, 2, 4): see the module doc.
 fn raw(value: Option<f64>, factor: f64, offset: f64, bytes: u32) -> u32 {
     let top_shift = 8 * (bytes - 1);
-    let all_ones = if bytes >= 4 {
-        u32::MAX
-    } else {
-        (1u32 << (8 * bytes)) - 1
-    };
+    let all_ones = if bytes >= 4 { u32::MAX } else { (1u32 << (8 * bytes)) - 1 };
     let max_valid = (0xFAu32 << top_shift) | ((1u32 << top_shift) - 1);
     match value {
         None => all_ones,
@@ -42,22 +38,13 @@ fn put(frame: &mut [u8; 8], n: usize, v: u32, bytes: usize) {
 /// CCVS1 (PGN 65265): SPN 84 wheel-based vehicle speed, given in m/s, sent as 1/256 km/h in bytes 2-3.
 pub fn encode_ccvs1(speed_mps: Option<f64>) -> [u8; 8] {
     let mut f = [0xFF; 8];
-    put(
-        &mut f,
-        2,
-        raw(speed_mps.map(|v| v * 3.6), 1.0 / 256.0, 0.0, 2),
-        2,
-    );
+    put(&mut f, 2, raw(speed_mps.map(|v| v * 3.6), 1.0 / 256.0, 0.0, 2), 2);
     f
 }
 
 /// EEC1 (PGN 61444): SPN 512 driver's demand torque % (byte 2), SPN 513 actual engine torque % (byte 3),
 /// both 1 %/bit offset -125; SPN 190 engine speed, 0.125 rpm/bit (bytes 4-5).
-pub fn encode_eec1(
-    engine_speed_rpm: Option<f64>,
-    actual_torque_pct: Option<f64>,
-    driver_demand_torque_pct: Option<f64>,
-) -> [u8; 8] {
+pub fn encode_eec1(engine_speed_rpm: Option<f64>, actual_torque_pct: Option<f64>, driver_demand_torque_pct: Option<f64>) -> [u8; 8] {
     let mut f = [0xFF; 8];
     put(&mut f, 2, raw(driver_demand_torque_pct, 1.0, -125.0, 1), 1);
     put(&mut f, 3, raw(actual_torque_pct, 1.0, -125.0, 1), 1);

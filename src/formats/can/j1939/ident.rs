@@ -26,10 +26,7 @@ pub const MAX_VINS: usize = 16;
 
 /// The bytes of a field: up to `*`, cut at the first control or non-ASCII byte, padding trimmed.
 fn field(bytes: &[u8]) -> String {
-    let end = bytes
-        .iter()
-        .position(|&b| b == b'*' || !(0x20..0x7F).contains(&b))
-        .unwrap_or(bytes.len());
+    let end = bytes.iter().position(|&b| b == b'*' || !(0x20..0x7F).contains(&b)).unwrap_or(bytes.len());
     String::from_utf8_lossy(&bytes[..end]).trim().to_string()
 }
 
@@ -46,11 +43,7 @@ pub fn parse_vin(data: &[u8]) -> Option<String> {
         let f = field(raw);
         let ok = (1..=MAX_VIN_LEN).contains(&f.len())
             && f.bytes().all(|c| c.is_ascii_alphanumeric())
-            && f.len()
-                == raw
-                    .iter()
-                    .filter(|&&b| !matches!(b, b' ' | 0 | 0xFF))
-                    .count();
+            && f.len() == raw.iter().filter(|&&b| !matches!(b, b' ' | 0 | 0xFF)).count();
         if !ok {
             return None;
         }
@@ -75,16 +68,9 @@ pub struct ComponentId {
 
 /// The fields of a PGN 65259 payload (`make*model*serial*unit*`); `None` when no field has text.
 pub fn parse_component_id(data: &[u8]) -> Option<ComponentId> {
-    let mut parts = data
-        .split(|&b| b == b'*')
-        .map(|p| Some(field(p)).filter(|s| !s.is_empty() && s.len() <= 200));
+    let mut parts = data.split(|&b| b == b'*').map(|p| Some(field(p)).filter(|s| !s.is_empty() && s.len() <= 200));
     let mut next = || parts.next().flatten();
-    let c = ComponentId {
-        make: next(),
-        model: next(),
-        serial: next(),
-        unit: next(),
-    };
+    let c = ComponentId { make: next(), model: next(), serial: next(), unit: next() };
     (c != ComponentId::default()).then_some(c)
 }
 
@@ -113,10 +99,7 @@ impl VehicleIdentification {
                 }
             }
             super::PGN_TP_CM | super::PGN_TP_DT => {
-                if let Some(TpMessage {
-                    pgn, source, data, ..
-                }) = self.tp.push(frame)
-                {
+                if let Some(TpMessage { pgn, source, data, .. }) = self.tp.push(frame) {
                     self.message(pgn, source, &data);
                 }
             }
@@ -147,10 +130,7 @@ impl VehicleIdentification {
 
     /// The VIN sent most often (ties: the first seen), `None` if no valid VIN was seen.
     pub fn vin(&self) -> Option<&str> {
-        self.vins
-            .iter()
-            .max_by_key(|(_, (n, order))| (*n, std::cmp::Reverse(*order)))
-            .map(|(v, _)| v.as_str())
+        self.vins.iter().max_by_key(|(_, (n, order))| (*n, std::cmp::Reverse(*order))).map(|(v, _)| v.as_str())
     }
 
     /// All distinct VINs seen, in order of first sighting (more than one hints at merged logs or a gateway).

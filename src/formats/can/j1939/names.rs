@@ -41,11 +41,7 @@ pub const KNOWN_PGNS: &[PgnInfo] = &[
     p(65089, "LD", "Lighting Data"),
     p(65102, "DC1", "Door Control 1"),
     p(65103, "VDC1", "Vehicle Dynamic Stability Control 1"),
-    p(
-        65110,
-        "AT1T1I",
-        "Aftertreatment 1 Diesel Exhaust Fluid Tank 1 Information",
-    ),
+    p(65110, "AT1T1I", "Aftertreatment 1 Diesel Exhaust Fluid Tank 1 Information"),
     p(65129, "ET3", "Engine Temperature 3"),
     p(65132, "TCO1", "Tachograph"),
     p(65136, "CVW", "Combination Vehicle Weight"),
@@ -79,10 +75,7 @@ pub const KNOWN_PGNS: &[PgnInfo] = &[
 
 /// The table entry of `pgn`, if known. Proprietary B (65280..=65535) is not in the table; see [`pgn_name`].
 pub fn pgn_info(pgn: u32) -> Option<&'static PgnInfo> {
-    KNOWN_PGNS
-        .binary_search_by_key(&pgn, |i| i.pgn)
-        .ok()
-        .and_then(|i| KNOWN_PGNS.get(i))
+    KNOWN_PGNS.binary_search_by_key(&pgn, |i| i.pgn).ok().and_then(|i| KNOWN_PGNS.get(i))
 }
 
 /// Parameter group label of `pgn` (e.g. 61444 -> "Electronic Engine Controller 1"); PGNs 65280..=65535 are

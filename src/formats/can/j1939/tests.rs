@@ -3,18 +3,12 @@ use crate::oc::{CanFrame, Signal};
 
 fn decode(pgn: u32, data: &[u8]) -> Vec<(Signal, SpnValue)> {
     let mut out = Vec::new();
-    assert!(
-        decode_standard(pgn, data, &mut out),
-        "PGN {pgn} should be known"
-    );
+    assert!(decode_standard(pgn, data, &mut out), "PGN {pgn} should be known");
     out
 }
 
 fn get(v: &[(Signal, SpnValue)], s: Signal) -> SpnValue {
-    v.iter()
-        .find(|(x, _)| *x == s)
-        .map(|(_, v)| *v)
-        .unwrap_or_else(|| panic!("{s:?} missing in {v:?}"))
+    v.iter().find(|(x, _)| *x == s).map(|(_, v)| *v).unwrap_or_else(|| panic!("{s:?} missing in {v:?}"))
 }
 
 fn approx(v: SpnValue, want: f64, tol: f64) {
@@ -27,25 +21,9 @@ fn approx(v: SpnValue, want: f64, tol: f64) {
 #[test]
 fn id_pdu2_priority_and_source() {
     let id = J1939Id::from_raw(0x0CF0_0400);
-    assert_eq!(
-        id,
-        J1939Id {
-            priority: 3,
-            pgn: 61444,
-            source: 0x00,
-            destination: None
-        }
-    );
+    assert_eq!(id, J1939Id { priority: 3, pgn: 61444, source: 0x00, destination: None });
     let id = J1939Id::from_raw(0x18FE_F147);
-    assert_eq!(
-        id,
-        J1939Id {
-            priority: 6,
-            pgn: 65265,
-            source: 0x47,
-            destination: None
-        }
-    );
+    assert_eq!(id, J1939Id { priority: 6, pgn: 65265, source: 0x47, destination: None });
     assert!(!id.is_pdu1());
     // DBC ids carry bit 31 (extended flag): ignored. 2364540158 = 0x8CF004FE.
     let id = J1939Id::from_raw(2_364_540_158);
@@ -56,27 +34,11 @@ fn id_pdu2_priority_and_source() {
 fn id_pdu1_destination() {
     // Request (PF 0xEA = 234 < 240) to global 0xFF from SA 0x00.
     let id = J1939Id::from_raw(0x18EA_FF00);
-    assert_eq!(
-        id,
-        J1939Id {
-            priority: 6,
-            pgn: 59904,
-            source: 0,
-            destination: Some(0xFF)
-        }
-    );
+    assert_eq!(id, J1939Id { priority: 6, pgn: 59904, source: 0, destination: Some(0xFF) });
     assert!(id.is_pdu1());
     // TSC1 (PGN 0) from 0x03 to the engine 0x00.
     let id = J1939Id::from_raw(0x0C00_0003);
-    assert_eq!(
-        id,
-        J1939Id {
-            priority: 3,
-            pgn: 0,
-            source: 3,
-            destination: Some(0)
-        }
-    );
+    assert_eq!(id, J1939Id { priority: 3, pgn: 0, source: 3, destination: Some(0) });
     // TP.DT from 0x00 to global: PF 0xEB.
     assert_eq!(J1939Id::from_raw(0x1CEB_FF00).pgn, PGN_TP_DT);
     // PF 239 is still PDU1, PF 240 is PDU2.
@@ -96,31 +58,13 @@ fn id_data_pages() {
 
 #[test]
 fn id_round_trip() {
-    for raw in [
-        0x0CF0_0400u32,
-        0x18FE_F147,
-        0x18EA_FF00,
-        0x0C00_0003,
-        0x1BFE_F1AB,
-        0x1DEB_21FE,
-        0x0000_0000,
-    ] {
+    for raw in [0x0CF0_0400u32, 0x18FE_F147, 0x18EA_FF00, 0x0C00_0003, 0x1BFE_F1AB, 0x1DEB_21FE, 0x0000_0000] {
         assert_eq!(J1939Id::from_raw(raw).to_raw(), raw, "{raw:08X}");
     }
-    let broadcast = J1939Id {
-        priority: 6,
-        pgn: 59904,
-        source: 0x21,
-        destination: None,
-    };
+    let broadcast = J1939Id { priority: 6, pgn: 59904, source: 0x21, destination: None };
     assert_eq!(broadcast.to_raw(), 0x18EA_FF21);
     // PDU2 ignores a destination.
-    let pdu2 = J1939Id {
-        priority: 3,
-        pgn: 61444,
-        source: 0,
-        destination: Some(9),
-    };
+    let pdu2 = J1939Id { priority: 3, pgn: 61444, source: 0, destination: Some(9) };
     assert_eq!(pdu2.to_raw(), 0x0CF0_0400);
 }
 
@@ -137,10 +81,7 @@ fn spn_ranges() {
     assert_eq!(scale_u16(0xFEFF, 1.0, 0.0), SpnValue::Error);
     assert_eq!(scale_u16(0xFF00, 1.0, 0.0), SpnValue::NotAvailable);
     assert_eq!(scale_u16(0xFFFF, 1.0, 0.0), SpnValue::NotAvailable);
-    assert_eq!(
-        scale_u32(0xFAFF_FFFF, 1.0, 0.0),
-        SpnValue::Value(4_211_081_215.0)
-    );
+    assert_eq!(scale_u32(0xFAFF_FFFF, 1.0, 0.0), SpnValue::Value(4_211_081_215.0));
     assert_eq!(scale_u32(0xFB00_0000, 1.0, 0.0), SpnValue::Error);
     assert_eq!(scale_u32(0xFE12_3456, 1.0, 0.0), SpnValue::Error);
     assert_eq!(scale_u32(0xFF00_0000, 1.0, 0.0), SpnValue::NotAvailable);
@@ -168,10 +109,7 @@ fn eec1() {
     approx(get(&v, Signal::EngineSpeedRpm), 840.0, 0.0);
     // Real frame from the CSS log: driver demand n/a, 0 % torque, 0 rpm.
     let v = decode(PGN_EEC1, &[0xF0, 0xFF, 0x7D, 0x00, 0x00, 0xFF, 0xFF, 0xFF]);
-    assert_eq!(
-        get(&v, Signal::DriverDemandTorquePct),
-        SpnValue::NotAvailable
-    );
+    assert_eq!(get(&v, Signal::DriverDemandTorquePct), SpnValue::NotAvailable);
     approx(get(&v, Signal::EngineTorquePct), 0.0, 0.0);
     approx(get(&v, Signal::EngineSpeedRpm), 0.0, 0.0);
     // Offset -125: raw 0 is -125 %.
@@ -213,12 +151,7 @@ fn vp_vdhr_cvw() {
 
 #[test]
 fn etc2_gears() {
-    let gear = |b4: u8| {
-        get(
-            &decode(PGN_ETC2, &[0xFF, 0xFF, 0xFF, b4, 0xFF, 0xFF, 0xFF, 0xFF]),
-            Signal::CurrentGear,
-        )
-    };
+    let gear = |b4: u8| get(&decode(PGN_ETC2, &[0xFF, 0xFF, 0xFF, b4, 0xFF, 0xFF, 0xFF, 0xFF]), Signal::CurrentGear);
     approx(gear(0x80), 3.0, 0.0);
     approx(gear(0x7A), -3.0, 0.0);
     approx(gear(0x7D), 0.0, 0.0);
@@ -245,13 +178,7 @@ fn unknown_pgn() {
 #[test]
 fn decode_frame_checks_extended_and_len() {
     let mut out = Vec::new();
-    let mut f = CanFrame {
-        t_ns: 0,
-        id: 0x0CF0_0400,
-        extended: true,
-        len: 8,
-        data: encode_eec1(Some(600.0), None, None),
-    };
+    let mut f = CanFrame { t_ns: 0, id: 0x0CF0_0400, extended: true, len: 8, data: encode_eec1(Some(600.0), None, None) };
     let id = decode_frame(&f, &mut out).expect("EEC1 is known");
     assert_eq!(id.pgn, PGN_EEC1);
     approx(get(&out, Signal::EngineSpeedRpm), 600.0, 0.0);
@@ -268,104 +195,20 @@ fn decode_frame_checks_extended_and_len() {
 #[test]
 fn encode_round_trips() {
     let cases: Vec<(u32, [u8; 8], Signal, f64, f64)> = vec![
-        (
-            PGN_CCVS1,
-            encode_ccvs1(Some(22.2)),
-            Signal::WheelSpeedMps,
-            22.2,
-            0.5 / 256.0 / 3.6,
-        ),
-        (
-            PGN_EEC1,
-            encode_eec1(Some(1234.4), Some(-17.0), Some(42.0)),
-            Signal::EngineSpeedRpm,
-            1234.4,
-            0.0625,
-        ),
-        (
-            PGN_EEC1,
-            encode_eec1(Some(1234.4), Some(-17.0), Some(42.0)),
-            Signal::EngineTorquePct,
-            -17.0,
-            0.0,
-        ),
-        (
-            PGN_EEC1,
-            encode_eec1(Some(1234.4), Some(-17.0), Some(42.0)),
-            Signal::DriverDemandTorquePct,
-            42.0,
-            0.0,
-        ),
-        (
-            PGN_LFE1,
-            encode_lfe1(Some(31.27)),
-            Signal::FuelRateLph,
-            31.27,
-            0.025,
-        ),
-        (
-            PGN_AMB,
-            encode_amb(Some(101.3), Some(-12.34)),
-            Signal::BarometricPressureKpa,
-            101.3,
-            0.25,
-        ),
-        (
-            PGN_AMB,
-            encode_amb(Some(101.3), Some(-12.34)),
-            Signal::AmbientTempC,
-            -12.34,
-            0.015625,
-        ),
-        (
-            PGN_VP,
-            encode_vp(Some(57.705), Some(-11.9746)),
-            Signal::LatitudeDeg,
-            57.705,
-            5e-8,
-        ),
-        (
-            PGN_VP,
-            encode_vp(Some(57.705), Some(-11.9746)),
-            Signal::LongitudeDeg,
-            -11.9746,
-            5e-8,
-        ),
-        (
-            PGN_VDHR,
-            encode_vdhr(Some(1_234_567.0)),
-            Signal::TotalDistanceM,
-            1_234_567.0,
-            2.5,
-        ),
-        (
-            PGN_CVW,
-            encode_cvw(Some(38_765.0)),
-            Signal::CombinationWeightKg,
-            38_765.0,
-            5.0,
-        ),
-        (
-            PGN_ETC2,
-            encode_etc2(Some(-2.0)),
-            Signal::CurrentGear,
-            -2.0,
-            0.0,
-        ),
-        (
-            PGN_ETC2,
-            encode_etc2(Some(12.0)),
-            Signal::CurrentGear,
-            12.0,
-            0.0,
-        ),
-        (
-            PGN_VDC2,
-            encode_vdc2(Some(-0.31)),
-            Signal::YawRateRadps,
-            -0.31,
-            0.5 / 8192.0,
-        ),
+        (PGN_CCVS1, encode_ccvs1(Some(22.2)), Signal::WheelSpeedMps, 22.2, 0.5 / 256.0 / 3.6),
+        (PGN_EEC1, encode_eec1(Some(1234.4), Some(-17.0), Some(42.0)), Signal::EngineSpeedRpm, 1234.4, 0.0625),
+        (PGN_EEC1, encode_eec1(Some(1234.4), Some(-17.0), Some(42.0)), Signal::EngineTorquePct, -17.0, 0.0),
+        (PGN_EEC1, encode_eec1(Some(1234.4), Some(-17.0), Some(42.0)), Signal::DriverDemandTorquePct, 42.0, 0.0),
+        (PGN_LFE1, encode_lfe1(Some(31.27)), Signal::FuelRateLph, 31.27, 0.025),
+        (PGN_AMB, encode_amb(Some(101.3), Some(-12.34)), Signal::BarometricPressureKpa, 101.3, 0.25),
+        (PGN_AMB, encode_amb(Some(101.3), Some(-12.34)), Signal::AmbientTempC, -12.34, 0.015625),
+        (PGN_VP, encode_vp(Some(57.705), Some(-11.9746)), Signal::LatitudeDeg, 57.705, 5e-8),
+        (PGN_VP, encode_vp(Some(57.705), Some(-11.9746)), Signal::LongitudeDeg, -11.9746, 5e-8),
+        (PGN_VDHR, encode_vdhr(Some(1_234_567.0)), Signal::TotalDistanceM, 1_234_567.0, 2.5),
+        (PGN_CVW, encode_cvw(Some(38_765.0)), Signal::CombinationWeightKg, 38_765.0, 5.0),
+        (PGN_ETC2, encode_etc2(Some(-2.0)), Signal::CurrentGear, -2.0, 0.0),
+        (PGN_ETC2, encode_etc2(Some(12.0)), Signal::CurrentGear, 12.0, 0.0),
+        (PGN_VDC2, encode_vdc2(Some(-0.31)), Signal::YawRateRadps, -0.31, 0.5 / 8192.0),
     ];
     for (pgn, frame, sig, want, tol) in cases {
         approx(get(&decode(pgn, &frame), sig), want, tol + 1e-9);
@@ -376,17 +219,10 @@ fn encode_round_trips() {
 fn encode_special_values() {
     assert_eq!(encode_ccvs1(None), [0xFF; 8]);
     let f = encode_ccvs1(Some(f64::NAN));
-    assert_eq!(
-        get(&decode(PGN_CCVS1, &f), Signal::WheelSpeedMps),
-        SpnValue::Error
-    );
+    assert_eq!(get(&decode(PGN_CCVS1, &f), Signal::WheelSpeedMps), SpnValue::Error);
     // Clamped into the valid range.
     let f = encode_ccvs1(Some(1e9));
-    approx(
-        get(&decode(PGN_CCVS1, &f), Signal::WheelSpeedMps),
-        64255.0 / 256.0 / 3.6,
-        1e-12,
-    );
+    approx(get(&decode(PGN_CCVS1, &f), Signal::WheelSpeedMps), 64255.0 / 256.0 / 3.6, 1e-12);
     let f = encode_ccvs1(Some(-5.0));
     approx(get(&decode(PGN_CCVS1, &f), Signal::WheelSpeedMps), 0.0, 0.0);
     let f = encode_vp(None, Some(f64::INFINITY));
@@ -407,22 +243,12 @@ fn names_and_sources() {
     assert_eq!(pgn_acronym(0), Some("TSC1"));
     assert_eq!(pgn_name(65300), Some("Proprietary B"));
     assert_eq!(pgn_name(12345), None);
-    assert!(
-        KNOWN_PGNS.windows(2).all(|w| w[0].pgn < w[1].pgn),
-        "table must stay sorted"
-    );
+    assert!(KNOWN_PGNS.windows(2).all(|w| w[0].pgn < w[1].pgn), "table must stay sorted");
     for s in Signal::ALL {
         if let Some(src) = signal_source(s) {
-            assert!(
-                pgn_info(src.pgn).is_some(),
-                "{s:?} PGN {} has no name",
-                src.pgn
-            );
+            assert!(pgn_info(src.pgn).is_some(), "{s:?} PGN {} has no name", src.pgn);
             // Each source PGN decodes to the signal (from an all-zero payload, which is valid everywhere).
-            assert!(
-                decode(src.pgn, &[0; 8]).iter().any(|(x, _)| *x == s),
-                "{s:?}"
-            );
+            assert!(decode(src.pgn, &[0; 8]).iter().any(|(x, _)| *x == s), "{s:?}");
         }
     }
 }

@@ -148,26 +148,13 @@ impl TpReassembler {
                     return;
                 }
                 if self.sessions.len() >= MAX_SESSIONS {
-                    let oldest = self
-                        .sessions
-                        .iter()
-                        .min_by_key(|(k, s)| (s.last_ns, **k))
-                        .map(|(k, _)| *k);
+                    let oldest = self.sessions.iter().min_by_key(|(k, s)| (s.last_ns, **k)).map(|(k, _)| *k);
                     if let Some(k) = oldest {
                         self.drop_session(k);
                     }
                 }
-                self.sessions.insert(
-                    (source, dest),
-                    Session {
-                        pgn,
-                        size,
-                        packets: n,
-                        have: [0; 4],
-                        data: vec![0xFF; usize::from(n) * 7],
-                        last_ns: t_ns,
-                    },
-                );
+                self.sessions
+                    .insert((source, dest), Session { pgn, size, packets: n, have: [0; 4], data: vec![0xFF; usize::from(n) * 7], last_ns: t_ns });
             }
             CM_ABORT => {
                 // Either side may abort an RTS/CTS transfer.
@@ -198,13 +185,7 @@ impl TpReassembler {
                 self.stats.completed += 1;
                 let mut data = s.data;
                 data.truncate(s.size);
-                return Some(TpMessage {
-                    t_ns: s.last_ns,
-                    source,
-                    destination: dest,
-                    pgn: s.pgn,
-                    data,
-                });
+                return Some(TpMessage { t_ns: s.last_ns, source, destination: dest, pgn: s.pgn, data });
             }
         }
         None
@@ -236,59 +217,29 @@ fn place(s: &mut Session, t_ns: u64, d: &[u8]) -> Packet {
     };
     let (word, bit) = (usize::from(k / 64), k % 64);
     if s.have[word] >> bit & 1 == 1 {
-        return if slot == payload {
-            Packet::Stored
-        } else {
-            Packet::Mixed
-        };
+        return if slot == payload { Packet::Stored } else { Packet::Mixed };
     }
     slot.copy_from_slice(payload);
     s.have[word] |= 1 << bit;
     s.last_ns = s.last_ns.max(t_ns);
-    if s.complete() {
-        Packet::Complete
-    } else {
-        Packet::Stored
-    }
+    if s.complete() { Packet::Complete } else { Packet::Stored }
 }
 
 /// Encodes `data` (1..=1785 bytes) of parameter group `pgn` as a BAM from `source`: the TP.CM frame, then the
 /// TP.DT frames, each `dt_ns` apart starting at `t_ns` (for tests and synthetic logs).
 pub fn encode_bam(pgn: u32, source: u8, data: &[u8], t_ns: u64, dt_ns: u64) -> Vec<CanFrame> {
-    assert!(
-        !data.is_empty() && data.len() <= TP_MAX_SIZE,
-        "BAM carries 1..=1785 bytes"
-    );
+    assert!(!data.is_empty() && data.len() <= TP_MAX_SIZE, "BAM carries 1..=1785 bytes");
     let n = data.len().div_ceil(7);
-    let id = |pgn: u32| {
-        J1939Id {
-            priority: 7,
-            pgn,
-            source,
-            destination: Some(0xFF),
-        }
-        .to_raw()
-    };
+    let id = |pgn: u32| J1939Id { priority: 7, pgn, source, destination: Some(0xFF) }.to_raw();
     let size = (data.len() as u16).to_le_bytes();
     let p = pgn.to_le_bytes();
-    let mut out = vec![CanFrame {
-        t_ns,
-        id: id(PGN_TP_CM),
-        extended: true,
-        len: 8,
-        data: [CM_BAM, size[0], size[1], n as u8, 0xFF, p[0], p[1], p[2]],
-    }];
+    let mut out =
+        vec![CanFrame { t_ns, id: id(PGN_TP_CM), extended: true, len: 8, data: [CM_BAM, size[0], size[1], n as u8, 0xFF, p[0], p[1], p[2]] }];
     for (k, chunk) in data.chunks(7).enumerate() {
         let mut d = [0xFF; 8];
         d[0] = (k + 1) as u8;
         d[1..=chunk.len()].copy_from_slice(chunk);
-        out.push(CanFrame {
-            t_ns: t_ns + (k as u64 + 1) * dt_ns,
-            id: id(PGN_TP_DT),
-            extended: true,
-            len: 8,
-            data: d,
-        });
+        out.push(CanFrame { t_ns: t_ns + (k as u64 + 1) * dt_ns, id: id(PGN_TP_DT), extended: true, len: 8, data: d });
     }
     out
 }
