@@ -9,7 +9,7 @@
 //! - NREL FASTSim 3.1 (`scripts/bench_fastsim.py`, when `OPCYCLE_PYTHON` has `fastsim`) on its class-8
 //!   truck over HHDDT: ns per step and simulated s per wall s.
 //!
-//! Run: `cargo run --release --example bench_sim` (env `OPCYCLE_SHARED`, `OPCYCLE_PYTHON`).
+//! Run: `cargo run --release --example bench_sim` (env `OPCYCLE_PYTHON`: a venv with `fastsim==3.1.0`).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -549,8 +549,8 @@ fn ks_two_sample(a: &[f64], b: &[f64]) -> (f64, f64) {
 /// the speed-limit shares are printed for the report.
 #[test]
 fn vecto_cycle_resynthesised_keeps_its_class() {
-    let shared = std::env::var_os("OPCYCLE_SHARED").map(std::path::PathBuf::from).unwrap_or_else(|| std::path::PathBuf::from("/work/shared"));
-    let text = std::fs::read_to_string(shared.join("data/vecto/cycles/RegionalDelivery.vdri")).expect("VECTO cycle (set OPCYCLE_SHARED)");
+    let text =
+        std::fs::read_to_string(crate::io::data::data_dir().join("vecto/cycles/RegionalDelivery.vdri")).expect("VECTO cycle (set OPCYCLE_DATA)");
     let pts = crate::formats::vecto::parse_vdri(&text).unwrap();
     let imp = crate::import_vecto::VectoImport {
         id: crate::oc::MissionId { customer: "vecto".into(), vehicle: "cycle".into(), log: "RegionalDelivery".into(), index: 0 },
