@@ -6,14 +6,14 @@
 # Needs a nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`). Not part of CI. Each target runs with
 # a per-input time limit (-timeout=10 s) and a memory limit (-rss_limit_mb=2048); the seed corpus in
 # fuzz/corpus/<target>/ is read but never written: new inputs go to $FUZZ_WORK/corpus/<target>/
-# (FUZZ_WORK defaults to the build folder, CARGO_TARGET_DIR or /work/target-fuzz). Crashes are written to
+# (FUZZ_WORK defaults to the build folder, CARGO_TARGET_DIR or $HOME/.cache/opcycle-fuzz-target). Crashes are written to
 # fuzz/artifacts/<target>/; the script ends with status 1 if any target failed, and prints one summary line
 # per target (executions, corpus size, status).
 set -u
 cd "$(dirname "$0")/.."
 SECONDS_EACH="${1:-120}"
 shift || true
-export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-/work/target-fuzz}"
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/opcycle-fuzz-target}"
 WORK="${FUZZ_WORK:-$CARGO_TARGET_DIR}"
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then

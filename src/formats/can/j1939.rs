@@ -7,7 +7,7 @@
 //! (`0xFF` in the top byte).
 //!
 //! Scalings, offsets and byte positions were checked against the J1939DA digital annex (public 2018 CSV export),
-//! the CSS Electronics J1939 demo DBC (`/work/shared/data/can/css/`, MIT) for SPN 84 and SPN 190, and public
+//! the CSS Electronics J1939 demo DBC (`data/can/css/`, MIT) for SPN 84 and SPN 190, and public
 //! J1939 decoders (per-PGN field models of EEC1, CCVS1, LFE1, AMB, VP, VDHR, CVW, ETC2, VDC2).
 //!
 //! The multi-packet transport protocol (TP.CM PGN 60416 / TP.DT PGN 60160, J1939-21 5.10) is reassembled by
