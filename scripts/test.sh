@@ -13,8 +13,8 @@ fi
 export OPCYCLE_PYTHON="$VENV/bin/python"
 export OPCYCLE_RERUN="$VENV/bin/rerun"
 export CI=1   # turns Rerun's analytics off
-# Format, lints and the allowed dependency arrows first: they fail in seconds.
+# Format and lints first: they fail in seconds. (The allowed dependency arrows are checked by
+# tests/it/arrows.rs inside the test run.)
 cargo fmt --check
 cargo clippy --release --all-targets --quiet -- -D warnings
-python3 scripts/check_arrows.py
 cargo test --release --no-fail-fast "$@"
