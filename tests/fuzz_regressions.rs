@@ -41,3 +41,15 @@ fn vdri_with_an_absurd_stop_is_refused() {
     let oc = vecto_mission(&parse_vdri(ok).unwrap(), &import()).unwrap();
     assert_eq!(oc.grid.len(), 10_000);
 }
+
+/// fuzz target `vecto_vdri`, crash-7e7556a4 (found by the binary built before the fix above): a nominal time
+/// beyond the u64 ns time base overflowed `start_ns + t * 1e9` ("attempt to add with overflow").
+#[test]
+fn vdri_whose_time_overflows_is_refused() {
+    let text = include_str!("fuzz_regressions/vecto_vdri-time-overflow.vdri");
+    let pts = parse_vdri(text).expect("the rows themselves are valid");
+    match vecto_mission(&pts, &import()) {
+        Err(VectoMissionError::TooLongInTime { .. } | VectoMissionError::TooLong { .. }) => {}
+        other => panic!("expected a clear refusal, got {other:?}"),
+    }
+}
