@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 
 use crate::ingest;
-use crate::io::report::{ERROR_EXIT, Outcome, write_json_atomic};
+use crate::io::report::{ERROR_EXIT, Outcome};
 use crate::pipeline::load_pipeline;
 use crate::samplegen::run::{load_library, sample_gnss_encoding, write_generated};
 
@@ -125,40 +125,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
     match cli.command {
         Command::Ingest { inputs, out, pipeline } => {
             let (p, base) = load_pipeline(pipeline.as_deref())?;
-            let dbc = ingest::load_dbc(&p.ingest, &base)?;
-            let files = ingest::discover(&inputs)?;
-            if files.is_empty() {
-                bail!("no .mcap files found under {}", inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
-            }
-            let rep = ingest::ingest_all(&files, &p.ingest, &dbc, &out);
-            for f in &rep.ingested {
-                let km: f64 = f.missions.iter().map(|m| m.distance_m).sum::<f64>() / 1000.0;
-                crate::io::report::ok_line(format_args!(
-                    "{}: {}/{}/{}: {} mission(s), {km:.1} km, {} messages",
-                    f.input.display(),
-                    f.customer,
-                    f.vehicle,
-                    f.log,
-                    f.missions.len(),
-                    f.messages
-                ));
-                for w in &f.warnings {
-                    println!("     warning: {w}");
-                }
-            }
-            for (p, e) in &rep.failed {
-                crate::io::report::fail_line(p.display(), e);
-            }
-            let missions: usize = rep.ingested.iter().map(|f| f.missions.len()).sum();
-            println!(
-                "ingested {} of {} file(s): {missions} mission(s) written under {}; {} failed",
-                rep.ingested.len(),
-                files.len(),
-                out.display(),
-                rep.failed.len()
-            );
-            write_json_atomic(&out.join("ingest-report.json"), &rep)?;
-            Ok(if rep.failed.is_empty() { Outcome::Success } else { Outcome::Partial })
+            ingest::run::run_cli(&inputs, &p.ingest, &base, &out)
         }
         Command::Convert { input, out, customer, vehicle, log_id, start, format } => {
             use crate::convert::{CanTextFormat, Identity, convert, parse_start};

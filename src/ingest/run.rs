@@ -414,3 +414,44 @@ pub fn ingest_all(files: &[(PathBuf, Option<PathBuf>)], cfg: &IngestConfig, dbc:
     }
     rep
 }
+
+/// Runs `opcycle ingest`: discovers the logs, ingests them in parallel, prints one line per file and
+/// a summary, and writes `<out>/ingest-report.json`.
+pub fn run_cli(inputs: &[PathBuf], cfg: &IngestConfig, base: &Path, out: &Path) -> anyhow::Result<crate::io::report::Outcome> {
+    use crate::io::report::{Outcome, write_json_atomic};
+    use anyhow::bail;
+    let dbc = load_dbc(cfg, base)?;
+    let files = discover(inputs)?;
+    if files.is_empty() {
+        bail!("no .mcap files found under {}", inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
+    }
+    let rep = ingest_all(&files, cfg, &dbc, out);
+    for f in &rep.ingested {
+        let km: f64 = f.missions.iter().map(|m| m.distance_m).sum::<f64>() / 1000.0;
+        crate::io::report::ok_line(format_args!(
+            "{}: {}/{}/{}: {} mission(s), {km:.1} km, {} messages",
+            f.input.display(),
+            f.customer,
+            f.vehicle,
+            f.log,
+            f.missions.len(),
+            f.messages
+        ));
+        for w in &f.warnings {
+            println!("     warning: {w}");
+        }
+    }
+    for (p, e) in &rep.failed {
+        crate::io::report::fail_line(p.display(), e);
+    }
+    let missions: usize = rep.ingested.iter().map(|f| f.missions.len()).sum();
+    println!(
+        "ingested {} of {} file(s): {missions} mission(s) written under {}; {} failed",
+        rep.ingested.len(),
+        files.len(),
+        out.display(),
+        rep.failed.len()
+    );
+    write_json_atomic(&out.join("ingest-report.json"), &rep)?;
+    Ok(if rep.failed.is_empty() { Outcome::Success } else { Outcome::Partial })
+}
