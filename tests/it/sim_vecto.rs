@@ -65,8 +65,14 @@ fn trucks_from_vecto_files() {
 fn fuel_consumption_is_plausible_on_real_cycles() {
     let acc = AccelLimits::parse(&read("vehicles/Truck.vacc")).unwrap();
     for (name, cycle, from, to, payload, lo, hi) in [
-        ("40t_Long_Haul_Truck", "LongHaul", 0.0, 30_000.0, 19_300.0, 28.0, 42.0),
-        ("12t_Delivery_Truck", "UrbanDelivery", 10_000.0, 25_000.0, 2_000.0, 15.0, 35.0),
+        // Reference: VECTO's own declaration-mode result for this truck on LongHaul at the 19.3 t reference
+        // load, 37.02 l/100 km (CLIMA-VECTO/vecto-sim, VectoCoreTest/TestData/Integration/DeclarationMode/
+        // 40t Truck/40t_Long_Haul_Truck.vsum; docs/sim.md). This simple model (no WHTC factor, no
+        // crosswind correction, first 30 km only) must be within 10 % of it: [33.3, 40.7].
+        ("40t_Long_Haul_Truck", "LongHaul", 0.0, 30_000.0, 19_300.0, 33.3, 40.7),
+        // No published reference for this segment: a regression value (32.0 l/100 km when written), +-3 %.
+        // The sample logs are made with this model, so a change here also changes them.
+        ("12t_Delivery_Truck", "UrbanDelivery", 10_000.0, 25_000.0, 2_000.0, 31.0, 33.0),
     ] {
         let t = truck(name);
         let pts = parse_vdri(&read(&format!("cycles/{cycle}.vdri"))).unwrap();

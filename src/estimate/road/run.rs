@@ -243,7 +243,8 @@ fn pool_and_write(name: &str, members: Vec<(RoadInputs, &PathBuf)>, out: &Path, 
 /// Runs the command: discovers inputs, runs, prints one line per file and a summary, writes
 /// `<out>/estimate-road-report.json`. Returns whether every file succeeded.
 pub fn run_cli(args: &RoadArgs, cfg: &EstimateRoadConfig) -> Result<bool, RoadStageError> {
-    cfg.validate()?;
+    // `cfg` was validated with the pipeline (`pipeline::load_pipeline`); `run` checks it again for
+    // library callers, before any file is read.
     let files = discover(&args.inputs)?;
     if files.is_empty() {
         return Err(RoadStageError::Usage(format!(
