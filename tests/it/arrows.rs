@@ -177,3 +177,38 @@ fn the_parser_sees_grouped_and_inline_paths() {
     assert_eq!(component_of(Path::new("estimate/road/doc.rs")), "estimate");
     assert_eq!(component_of(Path::new("models/ar1.rs")), "models");
 }
+
+#[test]
+fn cores_models_oc_and_formats_touch_no_files_threads_or_clock() {
+    // ARCHITECTURE.md, Invariants: the pure layers name none of these. Runners (`run.rs`, `run/`,
+    // the estimate group's files) and in-crate test modules may.
+    let forbidden = ["std::fs", "File::", "rayon", "SystemTime", "Instant::now", "thread::spawn", "std::env::var"];
+    let src = manifest().join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let mut bad = Vec::new();
+    let mut checked = 0;
+    for f in &files {
+        let rel = f.strip_prefix(&src).unwrap();
+        let name = rel.file_name().unwrap().to_string_lossy();
+        if name == "tests.rs" || name.ends_with("_tests.rs") {
+            continue;
+        }
+        let comp = component_of(rel);
+        let pure = ["oc", "models", "formats"].contains(&comp.as_str()) || STAGES.contains(&comp.as_str());
+        if !pure {
+            continue;
+        }
+        checked += 1;
+        let text = strip_comments(&std::fs::read_to_string(f).unwrap());
+        // `#[cfg(test)] mod tests { .. }` at the end of a file may make temporary folders.
+        let body = text.split("#[cfg(test)]").next().unwrap_or("");
+        for word in forbidden {
+            if body.contains(word) {
+                bad.push(format!("{}: `{word}` in `{comp}`", rel.display()));
+            }
+        }
+    }
+    assert!(checked > 60, "only {checked} pure files checked");
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
