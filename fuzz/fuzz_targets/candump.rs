@@ -3,7 +3,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use opcycle::ingest::candump_long::{CandumpLongParser, CandumpTimestamps, sniff_long};
+use opcycle::formats::can::candump_long::{CandumpLongParser, CandumpTimestamps, sniff_long};
 use opcycle::formats::can::cantext;
 use opcycle::convert::CanTextFormat;
 
