@@ -121,6 +121,11 @@ pub fn for_each<E>(path: &Path, mut f: impl FnMut(Item<'_>) -> Result<(), E>) ->
                 reader.notify_read(n);
             }
             LinearReadEvent::Record { data, opcode } => {
+                // Attachments are never used, and mcap 0.26's `parse_record` panics on an attachment
+                // record too short for its CRC (found by the `mcap_bytes` fuzz target): skip them unparsed.
+                if opcode == mcap::records::op::ATTACHMENT {
+                    continue;
+                }
                 let record = mcap::parse_record(opcode, data).map_err(|e| corrupt(path, &stats, last_time, e))?;
                 match record {
                     Record::Schema { header, .. } => {

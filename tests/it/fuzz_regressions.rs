@@ -53,3 +53,19 @@ fn vdri_whose_time_overflows_is_refused() {
         other => panic!("expected a clear refusal, got {other:?}"),
     }
 }
+
+/// fuzz target `mcap_bytes`, crash-1d686a63 (found by `scripts/fuzz.sh 20` after the merges): an
+/// attachment record too short for its CRC made mcap 0.26's `parse_record` panic (slice index 37..35),
+/// first in the identity pre-pass, and in the ingest pass as well. Attachments are now skipped unparsed.
+#[test]
+fn mcap_with_a_short_attachment_record_does_not_panic() {
+    let dir = crate::support::tmpdir("fuzz-attachment");
+    let p = dir.join("crash.mcap");
+    std::fs::write(&p, include_bytes!("fuzz_regressions/mcap_bytes-short-attachment.mcap")).unwrap();
+    let r = std::panic::catch_unwind(|| opcycle::ingest::ingest_file(&p, None, &opcycle::ingest::IngestConfig::default(), &[], &dir.join("out")));
+    let r = r.expect("no panic");
+    // Nothing usable in it: an error naming the file (what it says depends on the first bad record).
+    let e = r.expect_err("not a usable log");
+    assert!(e.to_string().contains("crash.mcap"), "{e}");
+    assert!(!dir.join("out").exists() || std::fs::read_dir(dir.join("out")).unwrap().next().is_none());
+}
