@@ -397,7 +397,10 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
                     line.distance_km = Some(s.distance_m / 1000.0);
                     line.summary = Some(s.clone());
                     if cfg.write_run_mcap {
-                        let dest = args.out.join(&truck.spec.name).join(format!("{}.sim.mcap", stems[d]));
+                        let dest = args
+                            .out
+                            .join(crate::io::paths::component(&truck.spec.name))
+                            .join(format!("{}.sim.mcap", crate::io::paths::component(&stems[d])));
                         match write_run_mcap(&dest, doc, oc, &route, truck, &res, &route.notes) {
                             Ok(()) => line.mcap = Some(dest.display().to_string()),
                             Err(e) => line.error = Some(format!("{}: {e}", dest.display())),

@@ -222,11 +222,6 @@ pub fn load(args: &SynthArgs) -> Result<Loaded, SynthStageError> {
     Ok(Loaded { road, weather, traffic, reference })
 }
 
-fn component(s: &str) -> String {
-    let c: String = s.chars().map(|ch| if ch.is_ascii_alphanumeric() || "._-".contains(ch) { ch } else { '_' }).collect();
-    if c.is_empty() || c.starts_with('.') { format!("_{c}") } else { c }
-}
-
 /// The dOC as a VECTO distance-based cycle: one row per grid cell (`<s>` its start, `<v>` the target
 /// speed in km/h, `<grad>` its grade, 0 where absent, `<stop>` the standstill time of the stops in it) and a
 /// closing row at the grid's end, so `import-vecto` resamples it to the same cells.
@@ -259,7 +254,7 @@ pub fn vdri_text(oc: &MissionOc) -> String {
 
 fn write_one(doc: &SynthDoc, out: &Path, vdri: bool, prov: &BTreeMap<String, String>) -> Result<Vec<PathBuf>, String> {
     let stem = doc.oc.summary.id.stem();
-    let dest = out.join(format!("{}.oc.mcap", component(&stem)));
+    let dest = out.join(format!("{}.oc.mcap", crate::io::paths::component(&stem)));
     let series: Vec<Series<'_>> = doc.series.iter().map(|s| Series { topic: &s.topic, t_ns: &s.t_ns, values: &s.values }).collect();
     let mut p = prov.clone();
     p.insert("index".into(), doc.index.to_string());
@@ -268,7 +263,7 @@ fn write_one(doc: &SynthDoc, out: &Path, vdri: bool, prov: &BTreeMap<String, Str
     write_doc(&dest, &doc.oc, &doc.grid_extra, &series, p).map_err(|e| e.to_string())?;
     let mut outs = vec![dest];
     if vdri {
-        let v = out.join(format!("{}.vdri", component(&stem)));
+        let v = out.join(format!("{}.vdri", crate::io::paths::component(&stem)));
         crate::io::atomic::write_atomic(&v, |mut f| {
             use std::io::Write as _;
             f.write_all(vdri_text(&doc.oc).as_bytes())?;
@@ -285,7 +280,7 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
     cfg.validate()?;
     let doc = &loaded.road;
     let customer = doc.sources.first().map_or("synth".to_string(), |s| s.customer.clone());
-    let log = format!("{}-synth", component(&doc.name));
+    let log = format!("{}-synth", crate::io::paths::component(&doc.name));
     let set = cfg.settings(&customer, "synth", &log);
     let inp = SynthInputs {
         road: &doc.road,
