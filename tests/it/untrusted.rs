@@ -50,7 +50,14 @@ fn hostile_identities_stay_inside_out_through_every_command() {
     run_ok(opcycle().arg("ingest").arg(&logs).arg("--out").arg(&oc));
     run_ok(opcycle().arg("classify").arg(&oc).arg("--out").arg(&bev));
     run_ok(opcycle().arg("estimate").arg("road").arg(&oc).arg("--out").arg(&soc).arg("--pooled").arg("fleet"));
-    let files = walk(&root);
+    // synth names its dOCs after the sOC's mission name (here the hostile log id "a/b").
+    let doc = base.join("doc");
+    let soc_a = soc.join("nul%00c").join("%2E").join("a%2Fb.m0.road.soc.json");
+    run_ok(opcycle().arg("synth").arg("--road").arg(&soc_a).arg("-n").arg("1").arg("--seed").arg("1").arg("--out").arg(&doc));
+    let synth_files = walk(&doc);
+    assert!(synth_files.iter().any(|f| f.to_string_lossy().ends_with(".oc.mcap")), "{synth_files:#?}");
+    assert!(synth_files.iter().all(|f| opcycle::io::paths::is_within(&doc, f)), "{synth_files:#?}");
+    let files: Vec<PathBuf> = walk(&root).into_iter().filter(|f| !f.starts_with(&doc)).collect();
     let mut per_out = [0usize; 3];
     for f in &files {
         let inside = [&oc, &bev, &soc].iter().position(|o| opcycle::io::paths::is_within(o, f));
