@@ -24,6 +24,9 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// The fleet run: logs -> missions -> bird's-eye view -> reference missions -> sOCs -> synthetic
+    /// dOCs -> simulation of the candidate vehicles -> fuel distributions, resumable and shardable.
+    Run(crate::fleet::run::RunArgs),
     /// Extract mission OCs (road signals over distance and time, events, summary) from truck logs.
     Ingest {
         /// Log files (.mcap) or folders searched recursively (layout <customer>/<vehicle>/...).
@@ -123,6 +126,7 @@ pub fn main() -> ExitCode {
 /// Runs a parsed command.
 pub fn run(cli: Cli) -> Result<Outcome> {
     match cli.command {
+        Command::Run(a) => crate::fleet::run::run(&a),
         Command::Ingest { inputs, out, pipeline } => {
             let (p, base) = load_pipeline(pipeline.as_deref())?;
             ingest::run::run_cli(&inputs, &p.ingest, &base, &out)

@@ -15,6 +15,7 @@ pub mod oc;
 pub mod classify;
 pub mod convert;
 pub mod estimate;
+pub mod fleet;
 pub mod import_vecto;
 pub mod ingest;
 pub mod sim;

@@ -26,6 +26,9 @@ pub struct Pipeline {
     /// Simulation settings.
     #[serde(default)]
     pub sim: crate::sim::config::SimConfig,
+    /// The fleet run (`opcycle run`).
+    #[serde(default)]
+    pub run: crate::fleet::config::RunConfig,
 }
 
 /// Reads and validates a pipeline TOML.
@@ -46,6 +49,7 @@ pub fn parse_pipeline(text: &str) -> Result<Pipeline> {
     p.classify.validate()?;
     p.synth.validate()?;
     p.sim.validate().map_err(anyhow::Error::msg)?;
+    p.run.validate(false).map_err(anyhow::Error::msg)?;
     Ok(p)
 }
 

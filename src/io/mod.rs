@@ -4,6 +4,7 @@
 
 pub mod atomic;
 pub mod data;
+pub mod hash;
 pub mod inputs;
 pub mod paths;
 pub mod report;

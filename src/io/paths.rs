@@ -35,15 +35,7 @@ fn reserved(s: &str) -> bool {
         || ((stem.starts_with("COM") || stem.starts_with("LPT")) && stem.len() == 4 && matches!(stem.as_bytes()[3], b'1'..=b'9'))
 }
 
-/// 64-bit FNV-1a of `bytes` (stable across platforms and versions).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
+pub use crate::oc::hash::fnv1a64;
 
 /// The path component for identity text `s` (see the module documentation for the rule).
 pub fn component(s: &str) -> String {

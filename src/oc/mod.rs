@@ -6,6 +6,7 @@
 //! and the mission's identity and summary.
 
 mod events;
+pub mod hash;
 mod mission;
 pub mod rawlog;
 mod series;

@@ -315,6 +315,57 @@ fn stem(p: &Path) -> String {
     n.strip_suffix(".oc.mcap").map(str::to_string).unwrap_or(n)
 }
 
+impl RunLine {
+    /// A run that could not start.
+    pub fn failed(doc: &Path, truck: &Truck, error: String) -> RunLine {
+        RunLine {
+            doc: doc.display().to_string(),
+            vehicle: truck.spec.name.clone(),
+            mcap: None,
+            l_per_100km: None,
+            kg_co2: None,
+            trip_time_s: None,
+            distance_km: None,
+            summary: None,
+            notes: vec![],
+            error: Some(error),
+        }
+    }
+}
+
+/// Drives one dOC (`oc`, read from `doc`) with one truck; writes the run's MCAP to `mcap` when
+/// given. Deterministic: the same inputs give the same line and the same bytes.
+pub fn run_one(doc: &Path, oc: &MissionOc, truck: &Truck, opts: &SimOptions, mcap: Option<&Path>) -> RunLine {
+    let mut line = RunLine::failed(doc, truck, String::new());
+    line.error = None;
+    let route = match SimRoute::from_mission(oc, truck.spec.mass.empty_kg()) {
+        Ok(r) => r,
+        Err(e) => {
+            line.error = Some(format!("{}: {e}", doc.display()));
+            return line;
+        }
+    };
+    line.notes = route.notes.clone();
+    match simulate(truck, &route, opts) {
+        Ok(res) => {
+            let s = &res.summary;
+            line.l_per_100km = Some(s.l_per_100km);
+            line.kg_co2 = Some(s.kg_co2);
+            line.trip_time_s = Some(s.trip_time_s);
+            line.distance_km = Some(s.distance_m / 1000.0);
+            line.summary = Some(s.clone());
+            if let Some(dest) = mcap {
+                match write_run_mcap(dest, doc, oc, &route, truck, &res, &route.notes) {
+                    Ok(()) => line.mcap = Some(dest.display().to_string()),
+                    Err(e) => line.error = Some(format!("{}: {e}", dest.display())),
+                }
+            }
+        }
+        Err(e) => line.error = Some(format!("{}: {e}", doc.display())),
+    }
+    line
+}
+
 /// Runs `opcycle sim`.
 pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
     cfg.validate().map_err(SimRunError::Argument)?;
@@ -360,56 +411,12 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
         .par_iter()
         .map(|&(d, v)| {
             let truck = &trucks[v];
-            let doc = &docs[d];
-            let mut line = RunLine {
-                doc: doc.display().to_string(),
-                vehicle: truck.spec.name.clone(),
-                mcap: None,
-                l_per_100km: None,
-                kg_co2: None,
-                trip_time_s: None,
-                distance_km: None,
-                summary: None,
-                notes: vec![],
-                error: None,
-            };
-            let oc = match &read[d] {
-                Ok(oc) => oc,
-                Err(e) => {
-                    line.error = Some(e.clone());
-                    return line;
-                }
-            };
-            let route = match SimRoute::from_mission(oc, truck.spec.mass.empty_kg()) {
-                Ok(r) => r,
-                Err(e) => {
-                    line.error = Some(format!("{}: {e}", doc.display()));
-                    return line;
-                }
-            };
-            line.notes = route.notes.clone();
-            match simulate(truck, &route, &opts) {
-                Ok(res) => {
-                    let s = &res.summary;
-                    line.l_per_100km = Some(s.l_per_100km);
-                    line.kg_co2 = Some(s.kg_co2);
-                    line.trip_time_s = Some(s.trip_time_s);
-                    line.distance_km = Some(s.distance_m / 1000.0);
-                    line.summary = Some(s.clone());
-                    if cfg.write_run_mcap {
-                        let dest = args
-                            .out
-                            .join(crate::io::paths::component(&truck.spec.name))
-                            .join(format!("{}.sim.mcap", crate::io::paths::component(&stems[d])));
-                        match write_run_mcap(&dest, doc, oc, &route, truck, &res, &route.notes) {
-                            Ok(()) => line.mcap = Some(dest.display().to_string()),
-                            Err(e) => line.error = Some(format!("{}: {e}", dest.display())),
-                        }
-                    }
-                }
-                Err(e) => line.error = Some(format!("{}: {e}", doc.display())),
+            let dest =
+                args.out.join(crate::io::paths::component(&truck.spec.name)).join(format!("{}.sim.mcap", crate::io::paths::component(&stems[d])));
+            match &read[d] {
+                Ok(oc) => run_one(&docs[d], oc, truck, &opts, cfg.write_run_mcap.then_some(dest.as_path())),
+                Err(e) => RunLine::failed(&docs[d], truck, e.clone()),
             }
-            line
         })
         .collect();
     for l in &lines {

@@ -252,7 +252,8 @@ pub fn vdri_text(oc: &MissionOc) -> String {
     s
 }
 
-fn write_one(doc: &SynthDoc, out: &Path, vdri: bool, prov: &BTreeMap<String, String>) -> Result<Vec<PathBuf>, String> {
+/// Writes one dOC (and its `.vdri` when asked) into `out` with the provenance metadata `prov`.
+pub fn write_one(doc: &SynthDoc, out: &Path, vdri: bool, prov: &BTreeMap<String, String>) -> Result<Vec<PathBuf>, String> {
     let stem = doc.oc.summary.id.stem();
     let dest = out.join(format!("{}.oc.mcap", crate::io::paths::component(&stem)));
     let series: Vec<Series<'_>> = doc.series.iter().map(|s| Series { topic: &s.topic, t_ns: &s.t_ns, values: &s.values }).collect();

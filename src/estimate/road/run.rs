@@ -139,7 +139,7 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), Roa
 }
 
 /// Fits and writes one input (a mission or the pool) to `<base>.json` and `<base>.mcap`.
-fn fit_and_write(inp: &RoadInputs, pooled: bool, base: &Path, label: &str, cfg: &EstimateRoadConfig) -> Result<FileOutcome, RoadStageError> {
+pub fn fit_and_write(inp: &RoadInputs, pooled: bool, base: &Path, label: &str, cfg: &EstimateRoadConfig) -> Result<FileOutcome, RoadStageError> {
     let doc = fit_document(inp, pooled, cfg).map_err(|source| RoadStageError::Estimate { path: label.to_string(), source })?;
     let stem = base.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let json = base.with_file_name(format!("{stem}.json"));
