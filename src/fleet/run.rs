@@ -9,7 +9,8 @@
 //! - `weather:`, `traffic:`: the weather and traffic sOCs (`estimate/`);
 //! - `synth:<set>/<i>`: dOC `i` of a reference mission's synthetic set (`synth/<customer>/...`);
 //! - `sim:<dOC>@<vehicle>`: one simulation (`sim/<customer>/...`);
-//! then the report (`report/<customer>.json`, `run-report.json`).
+//!
+//! Then the report (`report/<customer>.json`, `run-report.json`).
 //!
 //! Sharding (`--shard k/n --step ingest|simulate`) runs only the per-file units whose key hashes
 //! to `k`; seeds derive from (seed, key), so shards plus `--aggregate` give the same files as one
@@ -264,7 +265,7 @@ impl Progress {
         let d = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         if self.tty {
             let w = 30;
-            let filled = if self.total == 0 { w } else { d * w / self.total };
+            let filled = (d * w).checked_div(self.total).unwrap_or(w);
             eprint!("\r{:>9} [{}{}] {d}/{}", self.stage, "#".repeat(filled), ".".repeat(w - filled), self.total);
             if d == self.total {
                 eprintln!();

@@ -11,7 +11,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const STAGES: [&str; 7] = ["ingest", "classify", "estimate", "synth", "sim", "convert", "import_vecto"];
+const STAGES: [&str; 8] = ["ingest", "classify", "estimate", "synth", "sim", "convert", "import_vecto", "fleet"];
 
 fn manifest() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

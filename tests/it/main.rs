@@ -13,6 +13,7 @@ mod estimate_reference;
 mod estimate_road;
 mod estimate_road_truth;
 mod estimate_stage;
+mod fleet;
 mod fuzz_regressions;
 mod ingest_bad_input;
 mod ingest_e2e;

@@ -44,6 +44,9 @@ pub struct IngestDone {
     pub warnings: Vec<String>,
 }
 
+/// A unit's outcome: its result and whether it was reused from the manifest, or why it failed.
+type Unit<T> = Result<(T, bool), String>;
+
 fn result_of<T: serde::de::DeserializeOwned>(e: &Entry) -> Option<T> {
     serde_json::from_value(e.result.clone()).ok()
 }
@@ -94,7 +97,7 @@ pub fn ingest(s: &Setup, m: &Manifest, failures: &mut Vec<Failure>) -> Vec<Inges
     let cfg_hash = json_hash(&(&s.pipeline.ingest, s.dbc_hash));
     let owned: Vec<usize> = (0..s.logs.len()).filter(|&i| s.owns(&format!("ingest:{}", s.logs[i].key))).collect();
     let progress = Progress::new("ingest", owned.len());
-    let results: Vec<(usize, Result<(IngestDone, bool), String>)> = owned
+    let results: Vec<(usize, Unit<IngestDone>)> = owned
         .par_iter()
         .map(|&i| {
             let l = &s.logs[i];
@@ -258,7 +261,7 @@ pub fn plan(s: &Setup, m: &Manifest, ingested: &[IngestDone], failures: &mut Vec
     let cfg_hash =
         json_hash(&(&s.pipeline.classify, &s.pipeline.estimate.road, s.run().references, s.run().pool_missing_models, s.pipeline.synth.seed));
     let progress = Progress::new("plan", by_customer.len());
-    let results: Vec<(String, Result<(CustomerPlan, bool), String>)> = by_customer
+    let results: Vec<(String, Unit<CustomerPlan>)> = by_customer
         .par_iter()
         .map(|(c, ms)| {
             let mut ms: Vec<&MissionDone> = ms.clone();
@@ -606,6 +609,9 @@ pub struct SimDone {
     pub error: Option<String>,
 }
 
+/// A dOC unit's simulations and counts (synth ran, synth reused, sim ran, sim reused), or why it failed.
+type SetUnit = Result<(Vec<SimDone>, [usize; 4]), String>;
+
 struct SetInputs {
     doc: crate::estimate::road::doc::RoadSocDocument,
     reference: crate::oc::MissionOc,
@@ -644,7 +650,7 @@ pub fn simulate(s: &Setup, m: &Manifest, plans: &[CustomerPlan], env: &Environme
     let env_hash = json_hash(env);
     let opts = crate::sim::docsim::SimOptions { dt_s: s.pipeline.sim.dt_s, payload_kg: None, profile_step_m: s.pipeline.sim.profile_step_m };
     let progress = Progress::new("simulate", units.len());
-    let results: Vec<(String, Result<(Vec<SimDone>, [usize; 4]), String>)> = units
+    let results: Vec<(String, SetUnit)> = units
         .par_iter()
         .map(|&(k, i)| {
             let (plan, set) = sets[k];
@@ -701,7 +707,7 @@ fn simulate_one(
     env: (&Option<crate::estimate::weather::run::WeatherSocFile>, &Option<crate::estimate::traffic::run::TrafficSocFile>),
     hashes: (u64, u64, u64),
     opts: &crate::sim::docsim::SimOptions,
-) -> Result<(Vec<SimDone>, [usize; 4]), String> {
+) -> SetUnit {
     let (synth_cfg_hash, sim_cfg_hash, env_hash) = hashes;
     let mut counts = [0usize; 4];
     let key = format!("synth:{}/{i}", set.key);
