@@ -47,6 +47,9 @@ pub struct RunConfig {
     /// The customers' logs: folders searched recursively for `*.mcap`
     /// (layout `<customer>/<vehicle>/<log>.mcap` unless the logs carry identity metadata), or files.
     pub logs: Vec<PathBuf>,
+    /// Mission OC files already made (by `opcycle ingest`, `import-vecto` or `synth`), folders
+    /// searched for `*.oc.mcap`, or files: used in place, identity from each file's summary.
+    pub missions: Vec<PathBuf>,
     /// Which reference missions get a synthetic set.
     pub references: ReferenceRule,
     /// Where a reference mission's own sOC lacks a model, take it from the pool of the customer's
@@ -66,6 +69,7 @@ impl Default for RunConfig {
         RunConfig {
             out: None,
             logs: Vec::new(),
+            missions: Vec::new(),
             references: ReferenceRule::All,
             pool_missing_models: true,
             vehicles: Vec::new(),
@@ -90,8 +94,8 @@ impl RunConfig {
         if !used {
             return Ok(());
         }
-        if self.logs.is_empty() {
-            return Err("[run] logs: name at least one log folder or file".into());
+        if self.logs.is_empty() && self.missions.is_empty() {
+            return Err("[run] logs: name at least one log folder or file (or mission OC files in [run] missions)".into());
         }
         if self.vehicles.is_empty() {
             return Err("[run] vehicles: name at least one vehicle TOML (two to compare)".into());

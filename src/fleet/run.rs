@@ -113,6 +113,8 @@ pub struct Setup {
     pub out: PathBuf,
     /// Logs, sorted by key.
     pub logs: Vec<LogInput>,
+    /// Mission OC files used in place (absolute path, key), sorted by key.
+    pub missions: Vec<(PathBuf, String)>,
     /// Vehicles, in the pipeline's order.
     pub vehicles: Vec<VehicleInput>,
     /// Extra DBC signals of `[ingest]`.
@@ -179,7 +181,17 @@ pub fn setup(args: &RunArgs) -> Result<Setup> {
     }
     let log_inputs: Vec<PathBuf> = cfg.logs.iter().map(|p| base.join(p)).collect();
     let found = crate::ingest::run::discover(&log_inputs).with_context(|| format!("{name}: [run] logs"))?;
-    if found.is_empty() {
+    let mission_inputs: Vec<PathBuf> = cfg.missions.iter().map(|p| base.join(p)).collect();
+    let found_missions = crate::io::inputs::discover(&mission_inputs, ".oc.mcap").with_context(|| format!("{name}: [run] missions"))?;
+    let mut missions: Vec<(PathBuf, String)> = found_missions.into_iter().map(|(p, _)| (key_of(&p, &base), p)).map(|(k, p)| (p, k)).collect();
+    missions.sort_by(|a, b| a.1.cmp(&b.1));
+    if !cfg.missions.is_empty() && missions.is_empty() {
+        bail!(
+            "{name}: [run] missions: no *.oc.mcap files under {}",
+            mission_inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        );
+    }
+    if found.is_empty() && !cfg.logs.is_empty() {
         bail!("{name}: [run] logs: no .mcap files under {}", log_inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
     }
     let mut logs: Vec<LogInput> = found
@@ -210,7 +222,7 @@ pub fn setup(args: &RunArgs) -> Result<Setup> {
     let weather = resolve_source("weather", &cfg.weather, &base, pipeline.estimate.weather.is_some(), &name.to_string())?;
     let traffic = resolve_source("traffic", &cfg.traffic, &base, pipeline.estimate.traffic.is_some(), &name.to_string())?;
     let pipeline_key = key_of(&args.pipeline, &base.join(".."));
-    Ok(Setup { pipeline, base, pipeline_key, out, logs, vehicles, dbc, dbc_hash, weather, traffic, shard, step: args.step })
+    Ok(Setup { pipeline, base, pipeline_key, out, logs, missions, vehicles, dbc, dbc_hash, weather, traffic, shard, step: args.step })
 }
 
 fn resolve_source(what: &str, s: &super::config::SourceConfig, base: &Path, has_table: bool, name: &str) -> Result<Source> {
@@ -286,8 +298,8 @@ pub struct StageCount {
 }
 
 impl StageCount {
-    fn line(&self, stage: &str) {
-        println!("{stage}: {} run, {} reused from the manifest, {} failed", self.ran, self.reused, self.failed);
+    fn line(&self, stage: &str, t0: std::time::Instant) {
+        println!("{stage}: {} run, {} reused from the manifest, {} failed ({:.2} s)", self.ran, self.reused, self.failed, t0.elapsed().as_secs_f64());
     }
 }
 

@@ -54,3 +54,36 @@ pub fn write_doc(
         out.metadata(SYNTH_METADATA, provenance)
     })
 }
+
+/// The series over time a synthetic dOC carries beyond the mission OC contract: every
+/// `/weather/<name>`, `/traffic/<road type>/density_veh_per_km` and `/mission/pto_power_kw` topic,
+/// by topic, as (log times in ns, first value of each message), in log-time order. An ingested
+/// mission has none (an empty map).
+pub fn read_series(path: &Path) -> Result<crate::oc::DocSeries, McapIoError> {
+    let mut out = crate::oc::DocSeries::new();
+    let res = super::read::for_each(path, |item| -> Result<(), String> {
+        if let super::read::Item::Message(m) = item
+            && (m.topic.starts_with("/weather/") || m.topic.starts_with("/traffic/") || m.topic == "/mission/pto_power_kw")
+        {
+            let v = ros2::decode_f64_array(m.data).map_err(|e| format!("{}: {e}", m.topic))?;
+            let e = out.entry(m.topic.to_string()).or_default();
+            e.0.push(m.log_time);
+            e.1.push(v.first().copied().unwrap_or(f64::NAN));
+        }
+        Ok(())
+    });
+    match res {
+        Ok(_) => {}
+        Err(super::read::ReadError::Mcap(e)) => return Err(e),
+        Err(super::read::ReadError::Callback(d)) => {
+            return Err(McapIoError::Io { path: path.to_path_buf(), source: std::io::Error::new(std::io::ErrorKind::InvalidData, d) });
+        }
+    }
+    for (t, v) in out.values_mut() {
+        let mut idx: Vec<usize> = (0..t.len()).collect();
+        idx.sort_by_key(|&i| t[i]);
+        *t = idx.iter().map(|&i| t[i]).collect();
+        *v = idx.iter().map(|&i| v[i]).collect();
+    }
+    Ok(out)
+}

@@ -131,3 +131,7 @@ impl DistanceGrid {
         self.signals.iter().find(|(s, _)| *s == signal).map(|(_, v)| v.as_slice())
     }
 }
+
+/// Series over time by topic, as a dOC carries them beyond the grid and time tables (a synthetic
+/// dOC's weather, traffic and PTO): (log times in ns, ascending; values).
+pub type DocSeries = std::collections::BTreeMap<String, (Vec<u64>, Vec<f64>)>;

@@ -310,3 +310,35 @@ fn validation_names_the_field() {
     assert_eq!(e.field, "engine.full_load[2]");
     assert!(e.msg.contains("2700"), "{}", e.msg);
 }
+
+#[test]
+fn a_docs_wind_rain_and_pto_series_reach_the_route_and_cost_fuel() {
+    use crate::sim::route::DocSeries;
+    let t = truck();
+    let base = SimRoute::uniform(5000.0, 10.0, 22.0, 0.0);
+    let n = base.grade_pct.len();
+    // Passing times 0.5 s per grid point; a head wind (heading 0 = north, air moving south) from
+    // grid point 100 on, rain from point 200, 20 kW PTO throughout.
+    let grid_t: Vec<u64> = (0..n as u64).map(|k| k * 500_000_000).collect();
+    let mut s = DocSeries::new();
+    s.insert("/weather/wind_east_mps".into(), (vec![0, grid_t[100]], vec![0.0, 0.0]));
+    s.insert("/weather/wind_north_mps".into(), (vec![0, grid_t[100]], vec![0.0, -8.0]));
+    s.insert("/weather/precipitation_mm_per_h".into(), (vec![grid_t[200]], vec![2.0]));
+    s.insert("/mission/pto_power_kw".into(), (vec![0], vec![20.0]));
+    let mut r = base.clone();
+    r.apply_series(&grid_t, &s);
+    let w = r.wind_en_mps.as_ref().expect("wind applied");
+    assert_eq!(w[99], [0.0, 0.0]);
+    assert_eq!(w[100], [0.0, -8.0], "a sample applies from its time on");
+    let p = r.precip_mm_h.as_ref().expect("rain applied");
+    assert_eq!((p[199], p[200]), (2.0, 2.0), "before its first sample a series holds its first value");
+    assert_eq!(r.pto_w.as_ref().unwrap()[0], 20_000.0);
+    assert_eq!(r.notes.len(), 3, "{:?}", r.notes);
+    let calm = run(&t, &base, 0.5, None).summary.fuel_l;
+    let windy = run(&t, &r, 0.5, None).summary.fuel_l;
+    assert!(windy > calm * 1.05, "head wind, wet road and PTO cost fuel: {calm} -> {windy}");
+    // Mismatched lengths: nothing applied, and the route says so.
+    let mut r2 = base.clone();
+    r2.apply_series(&grid_t[..10], &s);
+    assert!(r2.wind_en_mps.is_none() && r2.notes[0].contains("not applied"));
+}

@@ -85,6 +85,8 @@ pub struct SimRoute {
     pub notes: Vec<String>,
 }
 
+pub use crate::oc::DocSeries;
+
 /// ISA sea-level pressure, kPa: the default where the dOC has no pressure.
 pub const DEFAULT_PRESSURE_KPA: f64 = 101.325;
 /// ISA sea-level temperature, deg C: the default where the dOC has no temperature.
@@ -290,6 +292,51 @@ impl SimRoute {
             latlon,
             notes,
         })
+    }
+
+    /// Applies the series over time a dOC carries beyond the mission OC contract (a synthetic dOC's
+    /// `/weather/wind_east_mps`, `/weather/wind_north_mps`, `/weather/precipitation_mm_per_h`,
+    /// `/mission/pto_power_kw`; see `mcapio::synth`), each sampled at every grid point's passing
+    /// time `grid_t_ns` (the last sample at or before it: the series are piecewise constant over
+    /// their step). A series that is absent leaves its field as it was (calm, dry, no PTO). Adds a
+    /// note per series applied. Traffic density is not applied: the dOC does not carry the
+    /// fundamental diagram it needs.
+    pub fn apply_series(&mut self, grid_t_ns: &[u64], series: &DocSeries) {
+        let n = self.grade_pct.len();
+        if grid_t_ns.len() != n {
+            self.notes.push(format!("dOC series not applied: {} grid times for {n} grid points", grid_t_ns.len()));
+            return;
+        }
+        let sample = |name: &str| -> Option<Vec<f64>> {
+            let (t, v) = series.get(name)?;
+            if t.is_empty() || t.len() != v.len() {
+                return None;
+            }
+            Some(
+                grid_t_ns
+                    .iter()
+                    .map(|&tk| {
+                        let i = t.partition_point(|&x| x <= tk);
+                        let x = v[i.saturating_sub(1)];
+                        if x.is_finite() { x } else { 0.0 }
+                    })
+                    .collect(),
+            )
+        };
+        if let (Some(e), Some(nn)) = (sample("/weather/wind_east_mps"), sample("/weather/wind_north_mps")) {
+            let mean = e.iter().zip(&nn).map(|(a, b)| a.hypot(*b)).sum::<f64>() / n.max(1) as f64;
+            self.wind_en_mps = Some(e.into_iter().zip(nn).map(|(a, b)| [a, b]).collect());
+            self.notes.push(format!("wind from the dOC's /weather/wind_*_mps (mean {mean:.1} m/s)"));
+        }
+        if let Some(p) = sample("/weather/precipitation_mm_per_h") {
+            let wet = p.iter().filter(|x| **x > 0.1).count();
+            self.precip_mm_h = Some(p);
+            self.notes.push(format!("precipitation from the dOC's /weather/precipitation_mm_per_h ({wet} of {n} grid points wet)"));
+        }
+        if let Some(p) = sample("/mission/pto_power_kw") {
+            self.pto_w = Some(p.into_iter().map(|kw| kw * 1000.0).collect());
+            self.notes.push("PTO power from the dOC's /mission/pto_power_kw".into());
+        }
     }
 
     /// A flat, straight, calm route at ISA conditions with a constant speed limit (tests, benchmarks).

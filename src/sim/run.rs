@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 use super::config::SimConfig;
 use super::docsim::{Limit, SimOptions, SimResult, Truck, simulate};
-use super::route::SimRoute;
+use super::route::{DocSeries, SimRoute};
 use super::vehspec::VehicleSpec;
 use crate::io::report::Outcome;
 use crate::mcapio::ros2::{self, LogLevel};
@@ -335,11 +335,16 @@ impl RunLine {
 
 /// Drives one dOC (`oc`, read from `doc`) with one truck; writes the run's MCAP to `mcap` when
 /// given. Deterministic: the same inputs give the same line and the same bytes.
-pub fn run_one(doc: &Path, oc: &MissionOc, truck: &Truck, opts: &SimOptions, mcap: Option<&Path>) -> RunLine {
+/// `series` are the dOC's series over time beyond the mission OC contract
+/// (`mcapio::synth::read_series`; wind, precipitation, PTO), applied to the route.
+pub fn run_one(doc: &Path, oc: &MissionOc, series: &DocSeries, truck: &Truck, opts: &SimOptions, mcap: Option<&Path>) -> RunLine {
     let mut line = RunLine::failed(doc, truck, String::new());
     line.error = None;
     let route = match SimRoute::from_mission(oc, truck.spec.mass.empty_kg()) {
-        Ok(r) => r,
+        Ok(mut r) => {
+            r.apply_series(&oc.grid.t_ns, series);
+            r
+        }
         Err(e) => {
             line.error = Some(format!("{}: {e}", doc.display()));
             return line;
@@ -392,7 +397,14 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
     if docs.is_empty() {
         return Err(SimRunError::Input { path: args.inputs.first().cloned().unwrap_or_default(), detail: "no *.oc.mcap files".into() });
     }
-    let read: Vec<Result<MissionOc, String>> = docs.par_iter().map(|p| contract::read_mission(p).map_err(|e| e.to_string())).collect();
+    let read: Vec<Result<(MissionOc, DocSeries), String>> = docs
+        .par_iter()
+        .map(|p| {
+            let oc = contract::read_mission(p).map_err(|e| e.to_string())?;
+            let series = crate::mcapio::synth::read_series(p).map_err(|e| e.to_string())?;
+            Ok((oc, series))
+        })
+        .collect();
     let opts = SimOptions { dt_s: cfg.dt_s, payload_kg: args.payload_kg, profile_step_m: cfg.profile_step_m };
     // Run MCAP names: <vehicle>/<stem>.sim.mcap; a repeated stem (two folders) gets its index.
     let mut seen: BTreeMap<String, usize> = BTreeMap::new();
@@ -414,7 +426,7 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
             let dest =
                 args.out.join(crate::io::paths::component(&truck.spec.name)).join(format!("{}.sim.mcap", crate::io::paths::component(&stems[d])));
             match &read[d] {
-                Ok(oc) => run_one(&docs[d], oc, truck, &opts, cfg.write_run_mcap.then_some(dest.as_path())),
+                Ok((oc, series)) => run_one(&docs[d], oc, series, truck, &opts, cfg.write_run_mcap.then_some(dest.as_path())),
                 Err(e) => RunLine::failed(&docs[d], truck, e.clone()),
             }
         })

@@ -92,6 +92,7 @@ pub fn print_plan(s: &Setup) {
 
 /// Runs (or reuses) every ingest unit; returns the ingested logs (sorted by key).
 pub fn ingest(s: &Setup, m: &Manifest, failures: &mut Vec<Failure>) -> Vec<IngestDone> {
+    let t0 = std::time::Instant::now();
     let files: Vec<(PathBuf, Option<PathBuf>)> = s.logs.iter().map(|l| (l.path.clone(), l.root.clone())).collect();
     let idents = crate::ingest::run::plan_identities(&files);
     let cfg_hash = json_hash(&(&s.pipeline.ingest, s.dbc_hash));
@@ -144,8 +145,37 @@ pub fn ingest(s: &Setup, m: &Manifest, failures: &mut Vec<Failure>) -> Vec<Inges
             }
         }
     }
+    // Mission OC files used in place: identity from each file's summary (no manifest record:
+    // reading them is all there is to do).
+    let read: Vec<Result<IngestDone, String>> = s
+        .missions
+        .par_iter()
+        .map(|(p, key)| {
+            let oc = crate::mcapio::contract::read_mission(p).map_err(|e| e.to_string())?;
+            let h = file_hash(p).map_err(|e| e.to_string())?;
+            Ok(IngestDone {
+                log: format!("mission:{key}"),
+                customer: oc.summary.id.customer.clone(),
+                vehicle: oc.summary.id.vehicle.clone(),
+                identity_source: "mission file".into(),
+                missions: vec![MissionDone {
+                    path: p.display().to_string(),
+                    hash: super::manifest::hex(h),
+                    distance_m: oc.summary.distance_m,
+                    duration_s: oc.summary.duration_s(),
+                }],
+                warnings: vec![],
+            })
+        })
+        .collect();
+    for (r, (_, key)) in read.into_iter().zip(&s.missions) {
+        match r {
+            Ok(d) => out.push(d),
+            Err(e) => failures.push(Failure { stage: "missions".into(), input: key.clone(), reason: e }),
+        }
+    }
     out.sort_by(|a, b| a.log.cmp(&b.log));
-    count.line("ingest");
+    count.line("ingest", t0);
     out
 }
 
@@ -252,6 +282,7 @@ pub struct CustomerPlan {
 
 /// Runs (or reuses) the plan unit of every customer.
 pub fn plan(s: &Setup, m: &Manifest, ingested: &[IngestDone], failures: &mut Vec<Failure>) -> Vec<CustomerPlan> {
+    let t0 = std::time::Instant::now();
     let mut by_customer: BTreeMap<String, Vec<&MissionDone>> = BTreeMap::new();
     for d in ingested {
         for mi in &d.missions {
@@ -308,7 +339,7 @@ pub fn plan(s: &Setup, m: &Manifest, ingested: &[IngestDone], failures: &mut Vec
             }
         }
     }
-    count.line("plan");
+    count.line("plan", t0);
     out
 }
 
@@ -498,9 +529,15 @@ pub fn environment(s: &Setup, m: &Manifest, failures: &mut Vec<Failure>) -> Envi
             println!("{what}: no source in [run.{what}]: the {what} models are absent in every dOC");
             continue;
         }
+        let t0 = std::time::Instant::now();
         match env_one(s, m, what, src) {
             Ok((file, reused)) => {
-                crate::io::report::ok_line(format_args!("{what}: {}{}", file.0, if reused { " (reused)" } else { "" }));
+                crate::io::report::ok_line(format_args!(
+                    "{what}: {}{} ({:.2} s)",
+                    file.0,
+                    if reused { " (reused)" } else { "" },
+                    t0.elapsed().as_secs_f64()
+                ));
                 if what == "weather" {
                     env.weather = Some(file);
                 } else {
@@ -619,6 +656,7 @@ struct SetInputs {
 
 /// Synthesises and simulates every owned dOC unit; returns every finished simulation (sorted).
 pub fn simulate(s: &Setup, m: &Manifest, plans: &[CustomerPlan], env: &Environment, failures: &mut Vec<Failure>) -> Vec<SimDone> {
+    let t0 = std::time::Instant::now();
     let read_json = |p: &str| -> Result<String, String> { std::fs::read_to_string(p).map_err(|e| format!("{p}: {e}")) };
     let weather: Option<crate::estimate::weather::run::WeatherSocFile> =
         env.weather.as_ref().and_then(|(p, _)| read_json(p).ok().and_then(|t| serde_json::from_str(&t).ok()));
@@ -650,13 +688,16 @@ pub fn simulate(s: &Setup, m: &Manifest, plans: &[CustomerPlan], env: &Environme
     let env_hash = json_hash(env);
     let opts = crate::sim::docsim::SimOptions { dt_s: s.pipeline.sim.dt_s, payload_kg: None, profile_step_m: s.pipeline.sim.profile_step_m };
     let progress = Progress::new("simulate", units.len());
+    let busy = [std::sync::atomic::AtomicU64::new(0), std::sync::atomic::AtomicU64::new(0)];
     let results: Vec<(String, SetUnit)> = units
         .par_iter()
         .map(|&(k, i)| {
             let (plan, set) = sets[k];
             let key = format!("synth:{}/{i}", set.key);
             let r = match &loaded[k] {
-                Some(Ok(inp)) => simulate_one(s, m, plan, set, inp, i, env, (&weather, &traffic), (synth_cfg_hash, sim_cfg_hash, env_hash), &opts),
+                Some(Ok(inp)) => {
+                    simulate_one(s, m, plan, set, inp, i, env, (&weather, &traffic), (synth_cfg_hash, sim_cfg_hash, env_hash), &opts, &busy)
+                }
                 Some(Err(e)) => Err(e.clone()),
                 None => Err("set not loaded".into()),
             };
@@ -690,8 +731,10 @@ pub fn simulate(s: &Setup, m: &Manifest, plans: &[CustomerPlan], env: &Environme
     }
     // A sharded step leaves the other shards' runs to the aggregate; the report reads them all.
     runs.sort_by(|a, b| (&a.set, &a.doc, &a.vehicle).cmp(&(&b.set, &b.doc, &b.vehicle)));
-    synth_count.line("synth");
-    sim_count.line("sim");
+    let thread_s = |k: usize| busy[k].load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9;
+    println!("simulate: {:.2} s wall; {:.2} thread-s in synth, {:.2} thread-s in sim", t0.elapsed().as_secs_f64(), thread_s(0), thread_s(1));
+    synth_count.line("synth", t0);
+    sim_count.line("sim", t0);
     runs
 }
 
@@ -707,7 +750,10 @@ fn simulate_one(
     env: (&Option<crate::estimate::weather::run::WeatherSocFile>, &Option<crate::estimate::traffic::run::TrafficSocFile>),
     hashes: (u64, u64, u64),
     opts: &crate::sim::docsim::SimOptions,
+    busy: &[std::sync::atomic::AtomicU64; 2],
 ) -> SetUnit {
+    let add = |k: usize, t: std::time::Instant| busy[k].fetch_add(t.elapsed().as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
+    let t_synth = std::time::Instant::now();
     let (synth_cfg_hash, sim_cfg_hash, env_hash) = hashes;
     let mut counts = [0usize; 4];
     let key = format!("synth:{}/{i}", set.key);
@@ -761,6 +807,8 @@ fn simulate_one(
             docs
         }
     };
+    add(0, t_synth);
+    let t_sim = std::time::Instant::now();
     let mut lines = Vec::new();
     for d in &docs {
         let mut oc = None;
@@ -775,13 +823,17 @@ fn simulate_one(
             }
             m.clear(&skey);
             if oc.is_none() {
-                oc = Some(crate::mcapio::contract::read_mission(Path::new(&d.path)).map_err(|e| e.to_string())?);
+                let p = Path::new(&d.path);
+                let mission = crate::mcapio::contract::read_mission(p).map_err(|e| e.to_string())?;
+                let series = crate::mcapio::synth::read_series(p).map_err(|e| e.to_string())?;
+                oc = Some((mission, series));
             }
-            let Some(oc) = oc.as_ref() else { continue };
+            let Some((oc, series)) = oc.as_ref() else { continue };
             let stem = Path::new(&d.path).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let stem = stem.strip_suffix(".oc.mcap").unwrap_or(&stem).to_string();
             let dest = Path::new("sim").join(&set.key).join(component(name)).join(format!("{stem}.sim.mcap"));
-            let line = crate::sim::run::run_one(Path::new(&d.path), oc, &v.truck, opts, s.pipeline.sim.write_run_mcap.then_some(dest.as_path()));
+            let line =
+                crate::sim::run::run_one(Path::new(&d.path), oc, series, &v.truck, opts, s.pipeline.sim.write_run_mcap.then_some(dest.as_path()));
             let done = SimDone {
                 set: set.key.clone(),
                 doc: d.path.clone(),
@@ -801,5 +853,6 @@ fn simulate_one(
             lines.push(done);
         }
     }
+    add(1, t_sim);
     Ok((lines, counts))
 }
