@@ -346,8 +346,10 @@ pub fn run(args: &RunArgs) -> Result<Outcome> {
     if s.step == Step::Ingest {
         return Ok(finish(failures));
     }
-    let plans = units::plan(&s, &m, &ingested, &mut failures);
-    let env = units::environment(&s, &m, &mut failures);
+    // The weather and traffic fits need nothing from the plan: side by side with it.
+    let mut env_failures = Vec::new();
+    let (plans, env) = rayon::join(|| units::plan(&s, &m, &ingested, &mut failures), || units::environment(&s, &m, &mut env_failures));
+    failures.extend(env_failures);
     if s.step == Step::Plan {
         return Ok(finish(failures));
     }

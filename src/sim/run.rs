@@ -499,6 +499,25 @@ fn write_distribution_mcap(dest: &Path, lines: &[RunLine], dists: &[Distribution
     Ok(())
 }
 
+/// Writes the fuel distributions of a set of runs into `out`: `fuel-summary.{csv,parquet}`,
+/// `fuel-histogram.{csv,parquet}` and `fuel-distribution.mcap` (the fleet run writes one per
+/// synthetic set). Returns the files.
+pub fn write_fuel_outputs(
+    out: &Path,
+    lines: &[RunLine],
+    dists: &[Distribution],
+    edges: &[f64],
+    cfg: &SimConfig,
+) -> Result<Vec<PathBuf>, SimRunError> {
+    write_tables(out, dists, edges, cfg)?;
+    let dm = out.join("fuel-distribution.mcap");
+    write_distribution_mcap(&dm, lines, dists, edges).map_err(|e| SimRunError::Write { path: dm.clone(), detail: e.to_string() })?;
+    let mut files: Vec<PathBuf> =
+        ["fuel-summary", "fuel-histogram"].iter().flat_map(|b| [out.join(format!("{b}.csv")), out.join(format!("{b}.parquet"))]).collect();
+    files.push(dm);
+    Ok(files)
+}
+
 fn write_tables(out: &Path, dists: &[Distribution], edges: &[f64], cfg: &SimConfig) -> Result<(), SimRunError> {
     let werr = |p: &Path, e: String| SimRunError::Write { path: p.to_path_buf(), detail: e };
     let opt = |x: f64| if x.is_finite() { Some(x) } else { None };

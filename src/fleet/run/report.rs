@@ -1,4 +1,6 @@
-//! The report of a fleet run: per customer `report/<customer>.json` and the run's
+//! The report of a fleet run: per customer `report/<customer>.json`, per synthetic set
+//! `report/<set>/fuel-{summary,histogram}.{csv,parquet}` and `fuel-distribution.mcap` (and the same
+//! over all the customer's sets in `report/<customer>/all/`), and the run's
 //! `run-report.json` (missions, classes, the matrix, the reference missions and where their sOC
 //! models came from, each vehicle's fuel distribution per synthetic set and over the customer,
 //! the winner and by how much, the failures). Nothing in it depends on timing, thread count or
@@ -93,7 +95,7 @@ pub struct RunReport {
     pub failures: Vec<Failure>,
 }
 
-fn fuel(s: &Setup, runs: &[&SimDone]) -> FuelSummary {
+fn fuel(s: &Setup, runs: &[&SimDone], dir: &Path) -> Result<FuelSummary> {
     let names: Vec<String> = s.vehicles.iter().map(|v| v.truck.spec.name.clone()).collect();
     let lines: Vec<RunLine> = runs
         .iter()
@@ -114,7 +116,8 @@ fn fuel(s: &Setup, runs: &[&SimDone]) -> FuelSummary {
     let (dists, edges) = distributions(&lines, &names, &s.pipeline.sim);
     let per: Vec<Vec<(String, f64)>> =
         names.iter().map(|n| lines.iter().filter(|l| &l.vehicle == n).filter_map(|l| l.l_per_100km.map(|x| (l.doc.clone(), x))).collect()).collect();
-    FuelSummary { runs: lines.len(), distributions: dists, bin_edges_l_per_100km: edges, comparison: compare(&names, &per) }
+    crate::sim::run::write_fuel_outputs(dir, &lines, &dists, &edges, &s.pipeline.sim)?;
+    Ok(FuelSummary { runs: lines.len(), distributions: dists, bin_edges_l_per_100km: edges, comparison: compare(&names, &per) })
 }
 
 fn cell_name(p: &CustomerPlan, c: &crate::classify::matrix::Cell) -> (String, String, String) {
@@ -184,7 +187,7 @@ pub fn write(s: &Setup, ingested: &[IngestDone], plans: &[CustomerPlan], env: &E
                 model_sources,
                 completed: set.sources.iter().filter(|m| m.source != "own").cloned().collect(),
                 pools: set.pools.iter().map(|x| (x.name.clone(), x.missions.clone())).collect(),
-                fuel: fuel(s, &mine),
+                fuel: fuel(s, &mine, &Path::new("report").join(&set.key))?,
             });
         }
         customers.push(CustomerReport {
@@ -196,7 +199,7 @@ pub fn write(s: &Setup, ingested: &[IngestDone], plans: &[CustomerPlan], env: &E
             matrix,
             mode_cell: p.matrix.overall_mode.as_ref().map(|c| cell_name(p, c)),
             sets,
-            fuel: fuel(s, &all_runs),
+            fuel: fuel(s, &all_runs, &Path::new("report").join(crate::io::paths::component(&p.customer)).join("all"))?,
         });
     }
     let mut failures = failures.to_vec();
