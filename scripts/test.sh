@@ -18,3 +18,5 @@ export CI=1   # turns Rerun's analytics off
 cargo fmt --check
 cargo clippy --release --all-targets --quiet -- -D warnings
 cargo test --release --no-fail-fast "$@"
+# The Slurm scale-out chain on a real one-node cluster, with the binary cargo has just built.
+./scripts/slurm-test.sh
