@@ -9,6 +9,7 @@ mod classify_viewer;
 mod convert_candump_long;
 mod convert_css;
 mod css_real;
+mod deploy;
 mod estimate_reference;
 mod estimate_road;
 mod estimate_road_truth;
