@@ -106,11 +106,17 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 
 host=$(hostname)
-# Ports of their own (a real Slurm uses 6817 and 6818); refused if taken.
-ctld_port=16817 d_port=16818
-if command -v ss >/dev/null && ss -ltn | grep -qE ":($ctld_port|$d_port)\b"; then
-    fail "port $ctld_port or $d_port is taken (another test cluster running?)"
-fi
+# Ports of their own (a real Slurm uses 6817 and 6818): the first free pair from 16817 on, so two
+# of these tests (or a real cluster) can run on one machine at once.
+listening() { (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
+ctld_port=
+for p in $(seq 16817 2 16897); do
+    if ! listening "$p" && ! listening $((p + 1)); then
+        ctld_port=$p d_port=$((p + 1))
+        break
+    fi
+done
+[ -n "$ctld_port" ] || fail "no free port pair in 16817..16898 for slurmctld and slurmd"
 
 dd if=/dev/urandom of="$tmp/munge/munge.key" bs=1024 count=1 status=none
 chmod 600 "$tmp/munge/munge.key"
@@ -155,7 +161,7 @@ for i in $(seq 60); do
     }
     sleep 0.5
 done
-say "one-node cluster up on $host (Slurm $(sinfo -V | cut -d' ' -f2), $(nproc) CPUs)"
+say "one-node cluster up on $host (Slurm $(sinfo -V | cut -d' ' -f2), $(nproc) CPUs, ports $ctld_port/$d_port)"
 
 # --- A: the unsharded run ----------------------------------------------------------------------
 say "A: $bin run $pipeline --out $tmp/A"
