@@ -57,7 +57,7 @@ submit() {
     done
     local step=$2
     local id
-    id=$("$sbatch" --parsable --job-name="opcycle-$name" --chdir="$PWD" "${extra[@]}" "${opts[@]}" \
+    id=$("$sbatch" --parsable --job-name="opcycle-$name" "${extra[@]}" "${opts[@]}" \
         "$script" "$step" "$pipeline" "$n" "$out" "$bin") || {
         echo "submit.sh: sbatch refused the $name job" >&2
         exit 1
