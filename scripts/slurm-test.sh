@@ -220,6 +220,31 @@ if [ "$good" != $((2 * n + 2)) ]; then
 fi
 say "B: the chain ($((2 * n + 2)) tasks, N=$n) finished in $(($(date +%s) - start)) s"
 
+# --- the shards did the work ------------------------------------------------------------------
+# A diff alone would also pass if the shards did nothing and the aggregate ran everything: the
+# per-stage lines `STAGE: N run, M reused from the manifest, K failed` that opcycle prints must show
+# the sharded stages' work done by the shards (summing to the unsharded run's) and none left to the
+# aggregate.
+ran() { # ran STAGE FILE...: the sum of N over the `STAGE: N run,` lines of the files
+    cat "${@:2}" | sed -nE "s/^$1: ([0-9]+) run, [0-9]+ reused.*/\1/p" | awk '{s += $1} END {print s + 0}'
+}
+logs=$tmp/B.slurm-logs
+for stage in ingest plan synth sim; do
+    grep -qE "^$stage: [0-9]+ run, [0-9]+ reused" "$tmp/A.log" ||
+        fail "the unsharded run printed no '$stage: N run, M reused ...' line (the check below reads it; log: $tmp/A.log)"
+done
+for pair in "ingest opcycle-ingest-*_*" "plan opcycle-plan-*" "synth opcycle-simulate-*_*" "sim opcycle-simulate-*_*"; do
+    read -r stage pattern <<<"$pair"
+    # shellcheck disable=SC2086 # the pattern is a glob
+    in_a=$(ran "$stage" "$tmp/A.log") in_b=$(ran "$stage" $logs/$pattern.log) in_agg=$(ran "$stage" "$logs"/opcycle-aggregate-*.log)
+    in_all=$(ran "$stage" "$logs"/*.log)
+    [ "$in_a" -gt 0 ] || fail "the unsharded run ran no $stage unit: nothing to compare"
+    [ "$in_b" = "$in_a" ] || fail "$stage: its Slurm step ran $in_b units, the unsharded run $in_a (job logs: $logs)"
+    [ "$in_all" = "$in_a" ] || fail "$stage: the Slurm jobs ran $in_all units in all, the unsharded run $in_a: work done twice (job logs: $logs)"
+    [ "$in_agg" = 0 ] || fail "$stage: the aggregate ran $in_agg units that the shards should have finished"
+    say "$stage: $in_a units unsharded, $in_b in the Slurm steps, 0 left to the aggregate"
+done
+
 # --- compare ---------------------------------------------------------------------------------
 files_a=$(find "$tmp/A" -type f | wc -l)
 files_b=$(find "$tmp/B" -type f | wc -l)
