@@ -465,3 +465,55 @@ fn the_deploy_shell_scripts_parse() {
     let slurm = test_sh.find("./scripts/slurm-test.sh").expect("scripts/test.sh runs scripts/slurm-test.sh");
     assert!(slurm > cargo, "the Slurm test runs after cargo test (it uses the binary cargo built)");
 }
+
+/// The container command line of Job `name` in `docs`.
+fn job_argv(docs: &[Value], name: &str) -> Vec<String> {
+    let (jobs, _) = by_kind(docs);
+    let job = jobs.get(name).unwrap_or_else(|| panic!("no Job {name}"));
+    seq(job, "spec.template.spec.containers.0.command", name).iter().map(|a| a.as_str().expect("a string argument").to_string()).collect()
+}
+
+#[test]
+fn opcycle_run_accepts_every_shipped_command_line() {
+    // Each pod's command line, with the index and the pipeline expanded and --out moved to a
+    // temporary folder, run as `--dry-run` by the real binary: the flags, the K/N and the step
+    // names must be what `opcycle run` takes. --dry-run writes nothing.
+    let dir = crate::support::tmpdir("deploy-dry-run");
+    let exe = env!("CARGO_BIN_EXE_opcycle");
+    let pipeline = repo().join("pipelines/demo.toml");
+    let text = String::from_utf8(run_sh(&["--render", "3"], None).stdout).unwrap();
+    let docs = yaml_docs(&text, "run.sh --render 3");
+    let mut runs = 0;
+    for (step, sharded) in STEPS {
+        let argv = job_argv(&docs, &format!("opcycle-{step}"));
+        for index in 0..if sharded { 4 } else { 1 } {
+            let out = dir.join(format!("{step}-{index}"));
+            let args: Vec<String> = argv[1..]
+                .iter()
+                .map(|a| a.replace(INDEX_REF, &index.to_string()).replace("$(OPCYCLE_PIPELINE)", pipeline.to_str().unwrap()))
+                .map(|a| if a.starts_with("/shared/") { out.display().to_string() } else { a })
+                .chain(["--dry-run".to_string()])
+                .collect();
+            let o = Command::new(exe).args(&args).output().unwrap();
+            // Index 3 is one past the last pod: opcycle must refuse shard 3/3 as a usage error.
+            let want = if sharded && index == 3 { 2 } else { 0 };
+            assert_eq!(o.status.code(), Some(want), "opcycle {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(!out.exists(), "opcycle {args:?} --dry-run wrote {}", out.display());
+            runs += 1;
+        }
+    }
+    assert_eq!(runs, 4 + 1 + 4 + 1);
+    // The Slurm job script's command lines, through a wrapper that adds --dry-run.
+    let wrapper = dir.join("opcycle-dry");
+    script(&wrapper, &format!("exec {exe:?} \"$@\" --dry-run\n"));
+    for (step, sharded) in STEPS {
+        let idx = [0u64, 1, 2];
+        for &k in if sharded { &idx[..] } else { &idx[..1] } {
+            let out = dir.join(format!("slurm-{step}-{k}"));
+            let args = [step, pipeline.to_str().unwrap(), "3", out.to_str().unwrap(), wrapper.to_str().unwrap()];
+            let o = step_script(&dir, &args, sharded.then_some((&idx[..], k)));
+            assert!(o.status.success(), "opcycle-step.sbatch {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(!out.exists(), "--dry-run wrote {}", out.display());
+        }
+    }
+}
