@@ -2,8 +2,9 @@
 # The Slurm scale-out test (issue 12; deploy/README.md): starts a real one-node Slurm cluster on this
 # machine, runs `opcycle run PIPELINE --out A` unsharded, submits deploy/slurm/submit.sh's chain
 # (ingest array -> plan -> simulate array -> aggregate, afterok) with N shards to --out B, waits, and
-# requires A and B to be identical file for file (`diff -r`, nothing excluded). The daemons it
-# started are stopped on every exit (trap).
+# requires A and B to be identical file for file (`diff -r`, nothing excluded), with the sharded
+# work done by the shards (opcycle's per-stage counts in the job logs); then submits the chain again
+# and requires it to rerun nothing. The daemons it started are stopped on every exit (trap).
 #
 # The cluster follows ../shared/design/notes.md section 10 (slurm-wlm + munge from Debian, root,
 # localhost), with every piece of state under one temporary folder: slurm.conf is read through
@@ -98,7 +99,7 @@ cleanup() {
     if [ "$ok" = 1 ] && [ "${OPCYCLE_SLURM_KEEP:-}" != 1 ]; then
         rm -rf "$tmp"
     else
-        say "kept $tmp (logs in $tmp/log, job logs in $tmp/B.slurm-logs)"
+        say "kept $tmp (daemon logs in $tmp/log, job logs in $tmp/B.slurm-logs and $tmp/B2.slurm-logs)"
     fi
     exit "$rc"
 }
@@ -175,50 +176,55 @@ fi
 say "A: done in $(($(date +%s) - start)) s"
 
 # --- B: the chain under Slurm ------------------------------------------------------------------
-start=$(date +%s)
-ids=$(cd "$tmp" && OPCYCLE_BIN=$bin "$repo/deploy/slurm/submit.sh" "$pipeline" "$n" "$tmp/B") ||
-    fail "submit.sh failed"
-echo "$ids" | sed 's/^/slurm-test: submitted /' >&2
-jobs_all=$(echo "$ids" | awk '{print $2}' | paste -sd, -)
-[ "$(echo "$ids" | wc -l)" = 4 ] || fail "submit.sh printed $(echo "$ids" | wc -l) job lines, not 4"
-
-job_report() { # every task's state and exit code, then every job log
-    local j
+job_report() { # every task's state and exit code, then every job log of $chain_logs
+    local j f
     for j in ${jobs_all//,/ }; do
         scontrol -o show job "$j" 2>/dev/null | while read -r line; do
             echo "$line" | grep -oE '^JobId=[0-9]+|ArrayTaskId=[0-9]+|JobName=[^ ]+|JobState=[A-Z_]+|Reason=[^ ]+|ExitCode=[0-9:]+' |
                 paste -sd' ' - >&2
         done
     done
-    for f in "$tmp"/B.slurm-logs/*.log; do
+    for f in "$chain_logs"/*.log; do
         [ -e "$f" ] || continue
         echo "----- $f" >&2
         tail -40 "$f" >&2
     done
 }
-while :; do
-    left=$(squeue -h -j "$jobs_all" -o '%i %T %r' 2>/dev/null || true)
-    [ -z "$left" ] && break
-    if echo "$left" | grep -q DependencyNeverSatisfied; then
+# run_chain LOGDIR: submits the chain to --out $tmp/B with its job logs in LOGDIR, waits, and
+# requires every task (N + 1 + N + 1) to have COMPLETED with exit code 0.
+run_chain() {
+    chain_logs=$1
+    local start ids left states good
+    start=$(date +%s)
+    ids=$(cd "$tmp" && OPCYCLE_BIN=$bin OPCYCLE_SLURM_LOGS=$chain_logs "$repo/deploy/slurm/submit.sh" "$pipeline" "$n" "$tmp/B") ||
+        fail "submit.sh failed"
+    echo "$ids" | sed 's/^/slurm-test: submitted /' >&2
+    jobs_all=$(echo "$ids" | awk '{print $2}' | paste -sd, -)
+    [ "$(echo "$ids" | wc -l)" = 4 ] || fail "submit.sh printed $(echo "$ids" | wc -l) job lines, not 4"
+    while :; do
+        left=$(squeue -h -j "$jobs_all" -o '%i %T %r' 2>/dev/null || true)
+        [ -z "$left" ] && break
+        if echo "$left" | grep -q DependencyNeverSatisfied; then
+            job_report
+            fail "a step failed, so the later jobs can never start: $left"
+        fi
+        if [ $(($(date +%s) - start)) -gt "$timeout_s" ]; then
+            echo "$left" >&2
+            job_report
+            fail "the chain had not finished after $timeout_s s (OPCYCLE_SLURM_TIMEOUT_S)"
+        fi
+        sleep 2
+    done
+    states=$(for j in ${jobs_all//,/ }; do scontrol -o show job "$j"; done |
+        grep -oE 'JobState=[A-Z_]+ .*ExitCode=[0-9:]+' | sed -E 's/^JobState=([A-Z_]+) .*ExitCode=([0-9:]+)$/\1 \2/')
+    good=$(echo "$states" | grep -c '^COMPLETED 0:0$' || true)
+    if [ "$good" != $((2 * n + 2)) ]; then
         job_report
-        fail "a step failed, so the later jobs can never start: $left"
+        fail "$good of $((2 * n + 2)) tasks completed with exit code 0"
     fi
-    if [ $(($(date +%s) - start)) -gt "$timeout_s" ]; then
-        echo "$left" >&2
-        job_report
-        fail "the chain had not finished after $timeout_s s (OPCYCLE_SLURM_TIMEOUT_S)"
-    fi
-    sleep 2
-done
-# Every task of the four jobs must have COMPLETED with exit code 0: N + 1 + N + 1 of them.
-states=$(for j in ${jobs_all//,/ }; do scontrol -o show job "$j"; done |
-    grep -oE 'JobState=[A-Z_]+ .*ExitCode=[0-9:]+' | sed -E 's/^JobState=([A-Z_]+) .*ExitCode=([0-9:]+)$/\1 \2/')
-good=$(echo "$states" | grep -c '^COMPLETED 0:0$' || true)
-if [ "$good" != $((2 * n + 2)) ]; then
-    job_report
-    fail "$good of $((2 * n + 2)) tasks completed with exit code 0"
-fi
-say "B: the chain ($((2 * n + 2)) tasks, N=$n) finished in $(($(date +%s) - start)) s"
+    say "B: the chain ($((2 * n + 2)) tasks, N=$n) finished in $(($(date +%s) - start)) s"
+}
+run_chain "$tmp/B.slurm-logs"
 
 # --- the shards did the work ------------------------------------------------------------------
 # A diff alone would also pass if the shards did nothing and the aggregate ran everything: the
@@ -254,5 +260,19 @@ if ! diff -r "$tmp/A" "$tmp/B" >"$tmp/diff.txt" 2>&1; then
     head -40 "$tmp/diff.txt" >&2
     fail "A (unsharded, $files_a files) and B (Slurm, $files_b files) differ: $(wc -l <"$tmp/diff.txt") diff lines (full diff: $tmp/diff.txt)"
 fi
+say "the Slurm chain with N=$n equals the unsharded run file for file ($files_a files, $(du -sb "$tmp/A" | cut -f1) bytes)"
+
+# --- resume: the same chain again runs nothing and changes nothing -----------------------------
+run_chain "$tmp/B2.slurm-logs"
+for stage in ingest plan synth sim; do
+    cat "$tmp"/B2.slurm-logs/*.log | grep -qE "^$stage: 0 run, [1-9][0-9]* reused" ||
+        fail "$stage: the resubmitted chain printed no '$stage: 0 run, M reused' line (job logs: $tmp/B2.slurm-logs)"
+    again=$(ran "$stage" "$tmp"/B2.slurm-logs/*.log)
+    [ "$again" = 0 ] || fail "$stage: the resubmitted chain ran $again units again (job logs: $tmp/B2.slurm-logs)"
+done
+if ! diff -r "$tmp/A" "$tmp/B" >"$tmp/diff.txt" 2>&1; then
+    head -40 "$tmp/diff.txt" >&2
+    fail "after the resubmitted chain, A and B differ (full diff: $tmp/diff.txt)"
+fi
 ok=1
-say "PASS: the Slurm chain with N=$n equals the unsharded run file for file ($files_a files, $(du -sb "$tmp/A" | cut -f1) bytes)"
+say "PASS: the Slurm chain with N=$n equals the unsharded run file for file ($files_a files); resubmitted, it reran nothing"
