@@ -204,7 +204,7 @@ run_chain() {
     while :; do
         left=$(squeue -h -j "$jobs_all" -o '%i %T %r' 2>/dev/null || true)
         [ -z "$left" ] && break
-        if echo "$left" | grep -q DependencyNeverSatisfied; then
+        if grep -q DependencyNeverSatisfied <<<"$left"; then
             job_report
             fail "a step failed, so the later jobs can never start: $left"
         fi
@@ -216,7 +216,7 @@ run_chain() {
         sleep 2
     done
     states=$(for j in ${jobs_all//,/ }; do scontrol -o show job "$j"; done |
-        grep -oE 'JobState=[A-Z_]+ .*ExitCode=[0-9:]+' | sed -E 's/^JobState=([A-Z_]+) .*ExitCode=([0-9:]+)$/\1 \2/')
+        grep -oE 'JobState=[A-Z_]+ .*ExitCode=[0-9:]+' | sed -E 's/^JobState=([A-Z_]+) .*ExitCode=([0-9:]+)$/\1 \2/' || true)
     good=$(echo "$states" | grep -c '^COMPLETED 0:0$' || true)
     if [ "$good" != $((2 * n + 2)) ]; then
         job_report
@@ -232,7 +232,9 @@ run_chain "$tmp/B.slurm-logs"
 # the sharded stages' work done by the shards (summing to the unsharded run's) and none left to the
 # aggregate.
 ran() { # ran STAGE FILE...: the sum of N over the `STAGE: N run,` lines of the files
-    cat "${@:2}" | sed -nE "s/^$1: ([0-9]+) run, [0-9]+ reused.*/\1/p" | awk '{s += $1} END {print s + 0}'
+    local f
+    for f in "${@:2}"; do [ -f "$f" ] || fail "$f: no such log (an unmatched glob?)"; done
+    sed -nE "s/^$1: ([0-9]+) run, [0-9]+ reused.*/\1/p" "${@:2}" | awk '{s += $1} END {print s + 0}'
 }
 logs=$tmp/B.slurm-logs
 for stage in ingest plan synth sim; do
@@ -265,7 +267,9 @@ say "the Slurm chain with N=$n equals the unsharded run file for file ($files_a 
 # --- resume: the same chain again runs nothing and changes nothing -----------------------------
 run_chain "$tmp/B2.slurm-logs"
 for stage in ingest plan synth sim; do
-    cat "$tmp"/B2.slurm-logs/*.log | grep -qE "^$stage: 0 run, [1-9][0-9]* reused" ||
+    # grep on the files, not `cat | grep -q`: grep -q stops at the first match, and with pipefail
+    # the cat it leaves writing into a closed pipe would fail the check.
+    grep -qhE "^$stage: 0 run, [1-9][0-9]* reused" "$tmp"/B2.slurm-logs/*.log ||
         fail "$stage: the resubmitted chain printed no '$stage: 0 run, M reused' line (job logs: $tmp/B2.slurm-logs)"
     again=$(ran "$stage" "$tmp"/B2.slurm-logs/*.log)
     [ "$again" = 0 ] || fail "$stage: the resubmitted chain ran $again units again (job logs: $tmp/B2.slurm-logs)"
