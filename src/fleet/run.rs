@@ -147,8 +147,13 @@ fn absolute(p: &Path) -> Result<PathBuf> {
     std::path::absolute(p).with_context(|| format!("{}: cannot make the path absolute", p.display()))
 }
 
-/// The key of a path: relative to `base` where it lies inside it, else absolute.
+/// The key of a path: as the pipeline names it relative to its folder (`../sample_logs/c/v/x.mcap`,
+/// lexically, so it does not change when the tree moves or is mounted elsewhere), else relative to
+/// `base` after resolving links, else absolute.
 fn key_of(path: &Path, base: &Path) -> String {
+    if let Ok(rel) = path.strip_prefix(base) {
+        return rel.display().to_string();
+    }
     let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     let cbase = std::fs::canonicalize(base).unwrap_or_else(|_| base.to_path_buf());
     match canon.strip_prefix(&cbase) {

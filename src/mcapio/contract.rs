@@ -101,6 +101,14 @@ fn summary_map(s: &MissionSummary) -> BTreeMap<String, String> {
     m
 }
 
+/// The summary of a mission OC file (identity, distance, times) from its metadata alone, without
+/// reading the messages (the summary section's metadata index where the file has one).
+pub fn read_summary(path: &Path) -> Result<MissionSummary, ContractError> {
+    let bad = |detail: String| ContractError::Contract { path: path.to_path_buf(), detail };
+    let m = read::metadata_named(path, MISSION_METADATA)?.ok_or_else(|| bad(format!("no {MISSION_METADATA} metadata")))?;
+    parse_summary(&m).ok_or_else(|| bad(format!("incomplete {MISSION_METADATA} metadata")))
+}
+
 fn parse_summary(m: &BTreeMap<String, String>) -> Option<MissionSummary> {
     let g = |k: &str| m.get(k).cloned();
     let n = |k: &str| m.get(k).and_then(|v| v.parse::<f64>().ok());

@@ -205,7 +205,10 @@ fn a_killed_and_an_interrupted_run_resume_to_the_same_files() {
     assert!(o.status.success(), "{}", text(&o));
     let b = d.join("b");
     let done = b.join(".opcycle/done/synth");
-    let count = |dir: &Path| std::fs::read_dir(dir).map(|r| r.count()).unwrap_or(0);
+    // Finished records only (a killed run may leave a hidden temporary record behind).
+    let count = |dir: &Path| {
+        std::fs::read_dir(dir).map(|r| r.flatten().filter(|e| !e.file_name().to_string_lossy().starts_with('.')).count()).unwrap_or(0)
+    };
     for signal in ["KILL", "INT"] {
         let already = count(&done);
         let mut child = Command::new(env!("CARGO_BIN_EXE_opcycle"))

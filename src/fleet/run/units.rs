@@ -151,18 +151,18 @@ pub fn ingest(s: &Setup, m: &Manifest, failures: &mut Vec<Failure>) -> Vec<Inges
         .missions
         .par_iter()
         .map(|(p, key)| {
-            let oc = crate::mcapio::contract::read_mission(p).map_err(|e| e.to_string())?;
+            let summary = crate::mcapio::contract::read_summary(p).map_err(|e| e.to_string())?;
             let h = file_hash(p).map_err(|e| e.to_string())?;
             Ok(IngestDone {
                 log: format!("mission:{key}"),
-                customer: oc.summary.id.customer.clone(),
-                vehicle: oc.summary.id.vehicle.clone(),
+                customer: summary.id.customer.clone(),
+                vehicle: summary.id.vehicle.clone(),
                 identity_source: "mission file".into(),
                 missions: vec![MissionDone {
                     path: p.display().to_string(),
                     hash: super::manifest::hex(h),
-                    distance_m: oc.summary.distance_m,
-                    duration_s: oc.summary.duration_s(),
+                    distance_m: summary.distance_m,
+                    duration_s: summary.duration_s(),
                 }],
                 warnings: vec![],
             })
