@@ -51,6 +51,9 @@ pub enum Command {
     ImportVecto(crate::import_vecto::run::ImportVectoArgs),
     /// Drive dOCs (mission OC files) with vehicle models: fuel and CO2 per run and per vehicle.
     Sim(crate::sim::run::SimArgs),
+    /// Show any opcycle output in the Rerun viewer (or save it as .rrd): distance timeline, overlays,
+    /// bar charts and a layout per kind of file (`docs/view.md`; needs the cargo feature `view`).
+    View(crate::view::run::ViewArgs),
     /// Convert a CAN text export (candump -L or -ta/-tA/-td/-tz console output, or CSS CSV timestamp_s,can_id,dlc,data_hex) to MCAP.
     Convert {
         /// Input text file.
@@ -156,6 +159,7 @@ pub fn run(cli: Cli) -> Result<Outcome> {
             Ok(Outcome::Success)
         }
         Command::Classify(a) => Ok(crate::classify::run::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.classify)?),
+        Command::View(a) => Ok(crate::view::run::run(&a)?),
         Command::ImportVecto(a) => Ok(crate::import_vecto::run::run(&a)?),
         Command::Sim(a) => Ok(crate::sim::run::run(&a, &load_pipeline(a.pipeline.as_deref())?.0.sim)?),
         Command::Synth(a) => Ok(Outcome::from_all_ok(crate::synth::run::run_cli(&a, &load_pipeline(a.pipeline.as_deref())?.0.synth)?)),

@@ -19,6 +19,7 @@ pub mod import_vecto;
 pub mod ingest;
 pub mod sim;
 pub mod synth;
+pub mod view;
 
 // Tools and glue.
 pub mod cli;

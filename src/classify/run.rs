@@ -184,14 +184,45 @@ fn matrix_lines(m: &MissionMatrix, missions: &[&Classified]) -> Vec<String> {
     lines
 }
 
-fn matrix_meta(m: &MissionMatrix, lines: &[String]) -> BTreeMap<String, String> {
+fn matrix_meta(m: &MissionMatrix, lines: &[String], as_of_ns: u64) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
     meta.insert("customer".into(), m.customer.clone());
     meta.insert("classified".into(), m.cells.iter().map(|c| c.count).sum::<usize>().to_string());
     meta.insert("unclassified".into(), m.unclassified.to_string());
     meta.insert("distance_labels".into(), m.distance_labels.join("|"));
     meta.insert("duration_labels".into(), m.duration_labels.join("|"));
-    meta.insert("cell_index".into(), "distance_bin * n_duration_bins + duration_bin (the log time, s, of /matrix/count/*)".into());
+    meta.insert("cell_order".into(), "distance_bin * n_duration_bins + duration_bin (the values of /matrix/count/<class>)".into());
+    meta.insert("as_of_ns".into(), as_of_ns.to_string());
+    // Machine-readable marks (one `CLASS<TAB>distance_bin<TAB>duration_bin<TAB>text` row each) for
+    // `opcycle view`, which draws them on the bar charts.
+    let row = |c: &crate::classify::Cell, text: String| format!("{}\t{}\t{}\t{text}", c.class, c.distance_bin, c.duration_bin);
+    meta.insert("mode_cells".into(), m.mode_cells.iter().map(|c| row(c, format!("{} mission(s)", c.count))).collect::<Vec<_>>().join("\n"));
+    meta.insert("overall_mode".into(), m.overall_mode.iter().map(|c| row(c, format!("{} mission(s)", c.count))).collect::<Vec<_>>().join("\n"));
+    meta.insert(
+        "references".into(),
+        m.references
+            .iter()
+            .map(|r| {
+                let role = match r.role {
+                    ReferenceRole::Class => "class reference",
+                    ReferenceRole::ModeCell => "mode-cell reference",
+                };
+                row(
+                    &r.cell,
+                    format!(
+                        "{role} {}/{}/{}: {:.1} km, {:.2} h, sigma_Y^2 {:.2} %^2",
+                        r.id.customer,
+                        r.id.vehicle,
+                        r.id.stem(),
+                        r.distance_km,
+                        r.duration_h,
+                        r.variance_pct2
+                    ),
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
     meta.insert("summary".into(), lines.join("\n"));
     meta
 }
@@ -254,7 +285,9 @@ pub fn classify_files(files: &[PathBuf], cfg: &ClassifyConfig, out: &Path) -> Re
         let members: Vec<&Classified> = idx.iter().map(|&i| &classified[i]).collect();
         let lines = matrix_lines(&matrix, &members);
         let mcap = dir.join("mission-matrix.mcap");
-        view::write_matrix(&mcap, &matrix, matrix_meta(&matrix, &lines), &lines)?;
+        // The matrix's "as of" time: the end of the customer's last mission.
+        let as_of_ns = ms.iter().map(|m| m.start_ns.saturating_add((m.duration_h.max(0.0) * 3.6e12) as u64)).max().unwrap_or(0);
+        view::write_matrix(&mcap, &matrix, matrix_meta(&matrix, &lines, as_of_ns), &lines, as_of_ns)?;
         files.push(mcap);
         customers.insert(name.clone(), CustomerOutput { matrix, files });
     }

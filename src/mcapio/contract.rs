@@ -57,7 +57,8 @@ pub fn event_text(e: &Event) -> String {
     )
 }
 
-fn parse_event(text: &str) -> Option<Event> {
+/// Inverse of [`event_text`]: `None` when the text is not an opcycle event line.
+pub fn parse_event(text: &str) -> Option<Event> {
     let (_, kv) = text.split_once(" | ")?;
     let mut m = BTreeMap::new();
     for pair in kv.split_whitespace() {

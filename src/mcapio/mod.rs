@@ -7,10 +7,12 @@
 //! - [`contract`]: the stage contract: the topics and metadata of a mission's OC file, written
 //!   by ingest and read back by the later stages.
 //! - [`soc`]: the sOC files of the estimate stages, and numeric topic fields as input series.
+//! - [`dump`]: everything a file holds in one pass (for `opcycle view`).
 //! - [`synth`]: a synthetic dOC: the mission contract plus weather, traffic and provenance.
 
 pub mod cdr;
 pub mod contract;
+pub mod dump;
 mod error;
 pub mod protobuf;
 pub mod rawlog;

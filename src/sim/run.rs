@@ -431,7 +431,9 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
     let (dists, edges) = distributions(&lines, &names, cfg);
     write_tables(&args.out, &dists, &edges, cfg)?;
     let dm = args.out.join("fuel-distribution.mcap");
-    write_distribution_mcap(&dm, &lines, &dists, &edges).map_err(|e| SimRunError::Write { path: dm.clone(), detail: e.to_string() })?;
+    // Each run's log time in fuel-distribution.mcap: its dOC's start (a real time, never an index).
+    let starts: Vec<u64> = jobs.iter().map(|&(d, _)| read[d].as_ref().map_or(0, |oc| oc.summary.start_ns)).collect();
+    write_distribution_mcap(&dm, &lines, &starts, &dists, &edges).map_err(|e| SimRunError::Write { path: dm.clone(), detail: e.to_string() })?;
     let report = serde_json::json!({
         "co2_kg_per_kg_fuel": super::docsim::CO2_KG_PER_KG_DIESEL,
         "diesel_density_kg_per_l": super::vehicle::DIESEL_DENSITY_KG_PER_L,
@@ -451,17 +453,18 @@ pub fn run(args: &SimArgs, cfg: &SimConfig) -> Result<Outcome, SimRunError> {
 }
 
 /// `fuel-distribution.mcap`: per vehicle a topic `/sim/fuel_l_per_100km/<vehicle>` with one message
-/// per successful run (log time = the run's index in `sim-report.json`, in seconds, so Rerun plots
-/// the runs side by side) and a metadata record `opcycle.sim.distribution.<vehicle>` with the
-/// statistics, the shared bin edges and the counts.
-fn write_distribution_mcap(dest: &Path, lines: &[RunLine], dists: &[Distribution], edges: &[f64]) -> Result<(), McapIoError> {
+/// per successful run (log time = the start of the run's dOC, `starts[k]` for `lines[k]`: a real time,
+/// not the run's index) and a metadata record `opcycle.sim.distribution.<vehicle>` with the
+/// statistics, the shared bin edges and the counts (`opcycle view` draws them as Fig. 3.4).
+fn write_distribution_mcap(dest: &Path, lines: &[RunLine], starts: &[u64], dists: &[Distribution], edges: &[f64]) -> Result<(), McapIoError> {
     let mut out = OutMcap::create(dest, OutOptions::default())?;
     let join = |v: &mut dyn Iterator<Item = String>| v.collect::<Vec<_>>().join(",");
     for d in dists {
         let c = out.ros2_channel(&format!("/sim/fuel_l_per_100km/{}", d.vehicle), "std_msgs/msg/Float64MultiArray")?;
         for (k, l) in lines.iter().enumerate().filter(|(_, l)| l.vehicle == d.vehicle) {
             if let Some(f) = l.l_per_100km {
-                out.write(c, k as u64 * 1_000_000_000, &ros2::encode_f64_array(&[f]))?;
+                let t = starts.get(k).copied().unwrap_or(0);
+                out.write(c, t, &ros2::encode_f64_array(&[f]))?;
             }
         }
         let mut m = BTreeMap::new();

@@ -11,7 +11,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const STAGES: [&str; 7] = ["ingest", "classify", "estimate", "synth", "sim", "convert", "import_vecto"];
+const STAGES: [&str; 8] = ["ingest", "classify", "estimate", "synth", "sim", "convert", "import_vecto", "view"];
 
 fn manifest() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -162,8 +162,37 @@ fn nothing_imports_the_cli_and_only_mcapio_names_the_mcap_crate() {
         if top != "mcapio" && names_mcap {
             bad.push(format!("{}: uses the mcap crate outside mcapio", rel.display()));
         }
+        if rel != Path::new(RERUN_ADAPTER) && names_rerun(&text) {
+            bad.push(format!("{}: names the rerun crate outside {RERUN_ADAPTER}", rel.display()));
+        }
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+/// The one file that may name the `rerun` crate (ARCHITECTURE.md, Invariants).
+const RERUN_ADAPTER: &str = "view/run/rrd.rs";
+
+/// Whether code (comments stripped) names the `rerun` crate: `use rerun`, `rerun::` as a path
+/// start, or `extern crate rerun`.
+fn names_rerun(text: &str) -> bool {
+    text.lines().any(|l| {
+        let l = l.trim_start();
+        l.starts_with("use rerun") || l.starts_with("extern crate rerun") || {
+            let b = l.as_bytes();
+            l.match_indices("rerun::").any(|(i, _)| i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_' || b[i - 1] == b':'))
+        }
+    })
+}
+
+#[test]
+fn only_the_adapter_names_rerun() {
+    assert!(names_rerun("use rerun::TimeColumn;\n"));
+    assert!(names_rerun("let x = rerun::Scalars::new([1.0]);"));
+    assert!(names_rerun("f(&rerun::TextLog::new(\"a\"))"));
+    assert!(!names_rerun("let rerun_path = opcycle_rerun::x;"));
+    assert!(!names_rerun("my_rerun::x()"));
+    let adapter = std::fs::read_to_string(manifest().join("src").join(RERUN_ADAPTER)).expect("the adapter exists");
+    assert!(names_rerun(&strip_comments(&adapter)), "{RERUN_ADAPTER} should be the file that uses the rerun crate");
 }
 
 #[test]

@@ -28,4 +28,5 @@ mod synth_viewer;
 mod topography_altitude;
 mod untrusted;
 mod vecto_topography;
+mod view;
 mod vin_ingest;

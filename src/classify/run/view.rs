@@ -9,10 +9,14 @@
 //!
 //! Metadata: `opcycle.identity`, `opcycle.bev` (the mission record, the same columns as `missions.csv`).
 //!
-//! Per customer, `mission-matrix.mcap`: `/matrix/count/<class>` (Scalars, one message per cell; log time =
-//! cell index `distance_bin * n_duration + duration_bin` seconds after the epoch), `/matrix/total/<class>`
-//! (Scalars, one message), `/matrix/log` (TextLog: the legend of the cell index, the mode cells, the
-//! reference missions); metadata `opcycle.identity`, `opcycle.matrix`.
+//! Per customer, `mission-matrix.mcap`, every message at one real time, the matrix's "as of" time
+//! (the end of the customer's last mission; no cell index or parameter is ever encoded as a time):
+//! `/matrix/count/<class>` (one message holding every cell of the class, distance-major:
+//! `distance_bin * n_duration + duration_bin`), `/matrix/total/<class>` (one message), `/matrix/log`
+//! (TextLog: one line per cell with its labels and counts, the mode cells, the reference missions);
+//! metadata `opcycle.identity`, `opcycle.matrix` (labels, `cell_order`, `as_of_ns`, and the mode cells
+//! and references as `CLASS<TAB>distance_bin<TAB>duration_bin<TAB>text` rows: `mode_cells`,
+//! `overall_mode`, `references`). `opcycle view` draws it as bar charts.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -99,40 +103,39 @@ pub fn write_mission_bev(
     Ok(())
 }
 
-/// Writes a customer's matrix; `lines` go to the text log after the legend (mode cells, references).
-pub fn write_matrix(dest: &Path, m: &MissionMatrix, meta: BTreeMap<String, String>, lines: &[String]) -> Result<(), McapIoError> {
+/// Writes a customer's matrix at log time `as_of_ns`; `lines` go to the text log after the cells
+/// (mode cells, references).
+pub fn write_matrix(dest: &Path, m: &MissionMatrix, meta: BTreeMap<String, String>, lines: &[String], as_of_ns: u64) -> Result<(), McapIoError> {
     let mut out = OutMcap::create(dest, options())?;
     let mut ident = BTreeMap::new();
     ident.insert("customer".to_string(), m.customer.clone());
     out.metadata(IDENTITY_METADATA, ident)?;
     out.metadata(MATRIX_METADATA, meta)?;
     let nt = m.duration_labels.len();
-    let s = 1_000_000_000u64;
+    let t = as_of_ns;
     let log = out.ros2_channel(MATRIX_LOG_TOPIC, ros2::LOG)?;
     for (d, dl) in m.distance_labels.iter().enumerate() {
-        for (t, tl) in m.duration_labels.iter().enumerate() {
-            let k = (d * nt + t) as u64;
-            let counts: Vec<String> = GtaClass::ALL.iter().map(|c| format!("{} {}", c.name(), m.count(*c, d, t))).collect();
-            let text = format!("cell {k}: {dl}, {tl}: {}", counts.join(", "));
-            out.write(log, k * s, &ros2::encode_log(k * s, LogLevel::Info, "matrix", &text))?;
+        for (k, tl) in m.duration_labels.iter().enumerate() {
+            let counts: Vec<String> = GtaClass::ALL.iter().map(|c| format!("{} {}", c.name(), m.count(*c, d, k))).collect();
+            let text = format!("cell {}: {dl}, {tl}: {}", d * nt + k, counts.join(", "));
+            out.write(log, t, &ros2::encode_log(t, LogLevel::Info, "matrix", &text))?;
         }
     }
-    let t_end = (m.distance_labels.len() * nt) as u64 * s;
     for l in lines {
-        out.write(log, t_end, &ros2::encode_log(t_end, LogLevel::Info, "matrix", l))?;
+        out.write(log, t, &ros2::encode_log(t, LogLevel::Info, "matrix", l))?;
     }
     for c in GtaClass::ALL {
         let ch = out.ros2_channel(&format!("/matrix/count/{}", class_slug(c)), ros2::FLOAT64_MULTI_ARRAY)?;
-        let mut total = 0usize;
+        let mut cells = Vec::with_capacity(m.distance_labels.len() * nt);
         for d in 0..m.distance_labels.len() {
-            for t in 0..nt {
-                let n = m.count(c, d, t);
-                total += n;
-                out.write(ch, (d * nt + t) as u64 * s, &ros2::encode_f64_array(&[n as f64]))?;
+            for k in 0..nt {
+                cells.push(m.count(c, d, k) as f64);
             }
         }
+        let total: f64 = cells.iter().sum();
+        out.write(ch, t, &ros2::encode_f64_array(&cells))?;
         let ch = out.ros2_channel(&format!("/matrix/total/{}", class_slug(c)), ros2::FLOAT64_MULTI_ARRAY)?;
-        out.write(ch, 0, &ros2::encode_f64_array(&[total as f64]))?;
+        out.write(ch, t, &ros2::encode_f64_array(&[total]))?;
     }
     out.finish()?;
     Ok(())
