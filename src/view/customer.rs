@@ -1,6 +1,6 @@
 //! The view of `classify`'s outputs: a customer's mission matrix as one bar chart per topography
-//! class (x = duration bin, one bar colour per distance bin, the mode cell and the reference missions
-//! marked; thesis Table 3.1 / Fig. 3.1) beside the missions per class and the legend, and a mission's
+//! class (x = duration bin, one bar colour per distance bin, the mode cell in yellow and the reference
+//! missions marked by a white bar; thesis Table 3.1 / Fig. 3.1) beside the missions per class and the legend, and a mission's
 //! bird's-eye view as a document.
 
 use super::input::FileData;
@@ -66,18 +66,22 @@ pub fn matrix(d: &FileData, root: &str) -> Part {
     let refs = marks(d.meta(rec, "references"));
     let mut ents = Vec::new();
     let mut charts = Vec::new();
-    // Bars of one duration bin sit side by side, one per distance bin, within 0.8 of the x unit.
+    // Bars of one duration bin sit side by side, one per distance bin, within 0.8 of the x unit
+    // centred on the duration bin's tick (the viewer draws a bar from its abscissa to abscissa +
+    // width). The mode cell's bar is its own entity in red (so it never hides behind another bar);
+    // a reference mission's cell gets a narrow white bar over its bar.
     let w = 0.8 / nd.max(1) as f64;
-    let x = |di: usize, ti: usize| ti as f64 + (di as f64 - (nd as f64 - 1.0) / 2.0) * w;
+    let x = |di: usize, ti: usize| ti as f64 - 0.4 + di as f64 * w;
     let mut totals = Vec::new();
     for (ci, (slug, name)) in CLASSES.iter().enumerate() {
         let Some(c) = counts(d, slug, nd, nt) else { continue };
         let base = format!("{root}/matrix/{slug}");
+        let is_mode = |di: usize, ti: usize| modes.iter().any(|m| m.class == *name && m.d == di && m.t == ti);
         for (di, row) in c.iter().enumerate() {
             ents.push(Entity {
                 path: format!("{base}/d{di}_{}", part(&dl[di])),
                 content: Content::Bars {
-                    values: row.clone(),
+                    values: row.iter().enumerate().map(|(ti, v)| if is_mode(di, ti) { 0.0 } else { *v }).collect(),
                     abscissa: (0..nt).map(|ti| x(di, ti)).collect(),
                     widths: vec![w as f32; nt],
                     colour: colour::PALETTE[di % colour::PALETTE.len()],
@@ -86,14 +90,15 @@ pub fn matrix(d: &FileData, root: &str) -> Part {
         }
         let total: f64 = c.iter().flatten().sum();
         totals.push((ci, *name, total));
-        for (m, what, width, col) in [(&modes, "mode_cell", 1.0, colour::HIGHLIGHT), (&refs, "reference", 0.35, [20, 20, 20, 255])] {
+        for (m, what, left, width, col) in [(&modes, "mode_cell", 0.0, 1.0, colour::HIGHLIGHT), (&refs, "reference", 0.7, 0.2, [240, 240, 240, 255])]
+        {
             let ms: Vec<&Mark> = m.iter().filter(|k| k.class == *name && k.d < nd && k.t < nt).collect();
             if !ms.is_empty() {
                 ents.push(Entity {
                     path: format!("{base}/{what}"),
                     content: Content::Bars {
                         values: ms.iter().map(|k| c[k.d][k.t]).collect(),
-                        abscissa: ms.iter().map(|k| x(k.d, k.t)).collect(),
+                        abscissa: ms.iter().map(|k| x(k.d, k.t) + left * w).collect(),
                         widths: vec![(w * width) as f32; ms.len()],
                         colour: col,
                     },
@@ -109,7 +114,7 @@ pub fn matrix(d: &FileData, root: &str) -> Part {
     for (ci, name, total) in &totals {
         ents.push(Entity {
             path: format!("{root}/per_class/{}", part(name)),
-            content: Content::Bars { values: vec![*total], abscissa: vec![*ci as f64], widths: vec![0.8], colour: colour::CLASSES[*ci] },
+            content: Content::Bars { values: vec![*total], abscissa: vec![*ci as f64 - 0.4], widths: vec![0.8], colour: colour::CLASSES[*ci] },
         });
     }
     ents.push(Entity { path: format!("{root}/legend"), content: Content::Markdown(legend(d, &dl, &tl, &modes, &refs)) });
@@ -157,7 +162,7 @@ fn legend(d: &FileData, dl: &[String], tl: &[String], modes: &[Mark], refs: &[Ma
     for (i, l) in dl.iter().enumerate() {
         s.push_str(&format!("| d{i} | {l} | {} |\n", names[i % names.len()]));
     }
-    s.push_str("\nA **red** bar drawn over a cell marks the class's mode cell, a **narrow black** bar a reference mission's cell.\n");
+    s.push_str("\nThe class's **mode cell** is drawn in **yellow** (in place of its distance colour), a reference mission's cell carries a **narrow white** bar.\n");
     let cell = |m: &Mark| format!("{}, {}, {}", m.class, dl.get(m.d).map_or("?", |s| s.as_str()), tl.get(m.t).map_or("?", |s| s.as_str()));
     if !modes.is_empty() {
         s.push_str("\n**mode cells**\n\n");
@@ -236,12 +241,17 @@ mod tests {
                 Content::Bars { values, abscissa, .. } => (values.clone(), abscissa.clone()),
                 c => panic!("{c:?}"),
             };
-            // Two distance bins: bars at t -/+ 0.2.
-            assert_eq!(bars("acme/matrix/p_flat/d0___25_km"), (vec![0.0, 1.0, 0.0], vec![-0.2, 0.8, 1.8]));
-            assert_eq!(bars("acme/matrix/p_flat/d1__25_km"), (vec![0.0, 2.0, 3.0], vec![0.2, 1.2, 2.2]));
-            assert_eq!(bars("acme/matrix/p_flat/mode_cell"), (vec![3.0], vec![2.2]));
-            assert_eq!(bars("acme/matrix/p_flat/reference"), (vec![1.0], vec![0.8]));
-            assert_eq!(bars("acme/per_class/P-FLAT"), (vec![6.0], vec![1.0]));
+            // Two distance bins, 0.4 wide each, from t - 0.4; the mode cell (d1, t2) is its own bar.
+            let close = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+            let (v, x) = bars("acme/matrix/p_flat/d0___25_km");
+            assert!(v == [0.0, 1.0, 0.0] && close(&x, &[-0.4, 0.6, 1.6]), "{v:?} {x:?}");
+            let (v, x) = bars("acme/matrix/p_flat/d1__25_km");
+            assert!(v == [0.0, 2.0, 0.0] && close(&x, &[0.0, 1.0, 2.0]), "{v:?} {x:?}");
+            let (v, x) = bars("acme/matrix/p_flat/mode_cell");
+            assert!(v == [3.0] && close(&x, &[2.0]), "{v:?} {x:?}");
+            let (v, x) = bars("acme/matrix/p_flat/reference");
+            assert!(v == [1.0] && close(&x, &[0.6 + 0.7 * 0.4]), "{v:?} {x:?}");
+            assert_eq!(bars("acme/per_class/P-FLAT"), (vec![6.0], vec![0.6]));
             assert_eq!(p.layout.views().iter().filter(|v| matches!(v, Layout::View { kind: ViewKind::BarChart, .. })).count(), 2);
             let Content::Markdown(doc) = &p.entities.last().unwrap().content else { panic!() };
             assert!(doc.contains("| 2 | >2 h |") && doc.contains("P-FLAT, >25 km, >2 h: 3 missions"), "{doc}");

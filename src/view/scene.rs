@@ -42,8 +42,8 @@ pub mod colour {
     pub const DRAWS: [Rgba; 4] = [[44, 160, 44, 200], [148, 103, 189, 200], [140, 86, 75, 200], [227, 119, 194, 200]];
     /// Neutral (altitude, other signals).
     pub const NEUTRAL: Rgba = [80, 80, 80, 255];
-    /// Highlight (mode cells, reference missions).
-    pub const HIGHLIGHT: Rgba = [214, 39, 40, 255];
+    /// Highlight (mode cells): a yellow no palette colour uses.
+    pub const HIGHLIGHT: Rgba = [250, 210, 0, 255];
     /// Per topography class FLAT, P-FLAT, HILLY, V-HILLY.
     pub const CLASSES: [Rgba; 4] = [[44, 160, 44, 255], [31, 119, 180, 255], [255, 127, 14, 255], [148, 103, 189, 255]];
     /// A categorical palette (vehicles, bins).

@@ -214,8 +214,9 @@ pub fn distribution(d: &FileData, root: &str) -> Part {
             continue;
         }
         let bw: Vec<f64> = v.edges.windows(2).map(|e| e[1] - e[0]).collect();
-        let abscissa: Vec<f64> =
-            v.edges.windows(2).zip(&bw).map(|(e, w)| 0.5 * (e[0] + e[1]) + (i as f64 - (nv - 1.0) / 2.0) * w * 0.8 / nv).collect();
+        // Bars are drawn from their abscissa to abscissa + width: the vehicles side by side over the
+        // middle 0.8 of each bin.
+        let abscissa: Vec<f64> = v.edges.windows(2).zip(&bw).map(|(e, w)| e[0] + 0.1 * w + i as f64 * w * 0.8 / nv).collect();
         ents.push(Entity {
             path: format!("{root}/histogram/{}", part(&v.vehicle)),
             content: Content::Bars {
@@ -299,11 +300,11 @@ mod tests {
             })
             .collect();
         assert_eq!(bars.len(), 2);
-        // Bin centres 31, 33, 35; two vehicles each 0.8 wide, offset by -/+ 0.4.
+        // Bins 30-32, 32-34, 34-36 (2 wide); two vehicles each 0.8 wide from lo + 0.2 and lo + 1.0.
         let close = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
         assert_eq!((&bars[0].0, &bars[1].0), (&vec![1.0, 3.0, 0.0], &vec![0.0, 2.0, 2.0]));
-        assert!(close(&bars[0].1, &[30.6, 32.6, 34.6]), "{:?}", bars[0].1);
-        assert!(close(&bars[1].1, &[31.4, 33.4, 35.4]), "{:?}", bars[1].1);
+        assert!(close(&bars[0].1, &[30.2, 32.2, 34.2]), "{:?}", bars[0].1);
+        assert!(close(&bars[1].1, &[31.0, 33.0, 35.0]), "{:?}", bars[1].1);
         assert_eq!((bars[0].2.clone(), bars[1].2.clone()), (vec![0.8f32; 3], vec![0.8f32; 3]));
     }
 }

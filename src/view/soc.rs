@@ -62,7 +62,13 @@ pub fn build(d: &FileData, root: &str, kind: Kind) -> Part {
     let mut ents = Vec::new();
     let mut plots = Vec::new();
     let mut xs = Vec::new();
-    for (group, topics) in &groups {
+    // The fits the sOC is about first (grade, speed limit, curvature; the weather's temperature),
+    // then the rest by name.
+    const FIRST: [&str; 6] = ["/road/grade", "/road/speed_limit", "/road/curvature", "/mission/mass", "/weather/temperature", "/weather/humidity"];
+    let mut ordered: Vec<(&String, &Vec<&String>)> = groups.iter().collect();
+    ordered
+        .sort_by_key(|(g, _)| (FIRST.iter().position(|f| g.as_str() == *f || g.starts_with(&format!("{f}/"))).unwrap_or(FIRST.len()), g.to_string()));
+    for (group, topics) in ordered {
         let mut topics = topics.clone();
         topics.sort_by_key(|t| (style(t.rsplit('/').next().unwrap_or(t)).0, t.to_string()));
         let gpath = format!("{root}/{}", group.trim_start_matches('/').replace('/', "_"));

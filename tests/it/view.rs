@@ -186,12 +186,15 @@ fn the_viewer_renders_a_mission_a_road_soc_and_a_matrix() {
         }
         panic!("no {suffix} under {sub}")
     };
-    // Blue of observed data, orange of limits, red of fits, green of draws (view::scene::colour).
+    // Lines in the colours of view::scene::colour: blue observed, orange limit, red fit, green
+    // draws. The viewer fills bars at 3/4 of their colour: the matrix's mode cells (yellow) and the
+    // per-class bars of the classes the nordic-gravel missions have (FLAT green, P-FLAT blue).
     let (blue, orange, red, green) = ([31, 119, 180], [255, 127, 14], [214, 39, 40], [44, 160, 44]);
+    let bar = |c: [u8; 3]| c.map(|x| (f64::from(x) * 0.75).round() as u8);
     let cases: [(&str, PathBuf, Vec<[u8; 3]>); 3] = [
         ("mission", find("oc", ".oc.mcap"), vec![blue, orange]),
         ("road-soc", find("soc", ".m0.road.soc.mcap"), vec![blue, red, green]),
-        ("matrix", find("bev", "mission-matrix.mcap"), vec![blue, orange]),
+        ("matrix", find("bev", "mission-matrix.mcap"), vec![bar([250, 210, 0]), bar(green), bar(blue)]),
     ];
     // A display of our own (the tests run in parallel with other sessions' tests).
     let display = format!(":{}", 200 + std::process::id() % 500);
@@ -227,9 +230,11 @@ fn the_viewer_renders_a_mission_a_road_soc_and_a_matrix() {
         let (distinct, top, near) = png_stats(&png, colours);
         eprintln!("{name}: {} distinct colours, most common {:.1} %, series pixels {near:?}: {}", distinct, top * 100.0, png.display());
         // A blank, black or uniform window has a handful of colours and one that covers it; a
-        // rendered layout with plots has thousands (antialiased lines, text) and each series colour
-        // on at least a few hundred pixels (a 1600x1000 window; a drawn line is thousands).
-        if distinct < 500 || top > 0.9 || near.iter().any(|&n| n < 200) {
+        // rendered layout with plots has hundreds to thousands (antialiased lines, text) and each
+        // expected series colour on at least 1000 pixels (the 3200x2000 screenshot of a 1600x1000
+        // window: a plotted line is thousands, a bar tens of thousands; the legend's colour dots and
+        // the viewer's notification icons are a few hundred at most, so they alone do not pass).
+        if distinct < 500 || top > 0.9 || near.iter().any(|&n| n < 1000) {
             failures.push(format!("{name}: looks blank: {distinct} colours, top {top:.3}, series pixels {near:?} ({})", png.display()));
         }
         if let Some(d) = &shots {
