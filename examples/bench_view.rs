@@ -20,7 +20,8 @@ fn main() {
     assert!(!files.is_empty(), "no .mcap under {}", dir.display());
     let bytes: u64 = files.iter().map(|(p, _)| std::fs::metadata(p).map_or(0, |m| m.len())).sum();
     let t = Instant::now();
-    let n: usize = files.par_iter().map(|(p, _)| opcycle::mcapio::dump::read_all(p).map_or(0, |d| d.series.values().map(Vec::len).sum::<usize>())).sum();
+    let n: usize =
+        files.par_iter().map(|(p, _)| opcycle::mcapio::dump::read_all(p).map_or(0, |d| d.series.values().map(Vec::len).sum::<usize>())).sum();
     let base = t.elapsed().as_secs_f64();
     let out = std::env::temp_dir().join(format!("bench-view-{}.rrd", std::process::id()));
     let t = Instant::now();

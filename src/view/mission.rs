@@ -40,7 +40,6 @@ pub fn build(d: &FileData, root: &str) -> Part {
     let mut ents = Vec::new();
     // The grid: `/grid/distance_m` gives each grid point's distance at its passing time.
     let knots: Vec<(u64, f64)> = d.first_values("/grid/distance_m");
-    let grid_t: Vec<u64> = knots.iter().map(|k| k.0).collect();
     let on_grid = |topic: &str, scale: f64| -> Vec<(Option<i64>, Option<i64>, f64)> {
         let v = d.first_values(topic);
         if v.len() == knots.len() {
@@ -175,7 +174,6 @@ pub fn build(d: &FileData, root: &str) -> Part {
     );
     let title = if d.metadata.contains_key("opcycle.synth") { "dOC" } else { "mission" };
     let layout = Layout::Horizontal(format!("{title} {root}"), vec![profile, context], vec![3.0, 2.0]);
-    let _ = grid_t;
     Part { kind: title_kind(d), entities: ents, layout, axis: Axis::Distance, range: span(knots.iter().filter_map(|k| metres(k.1))) }
 }
 

@@ -47,8 +47,11 @@ pub enum ViewError {
     Output(String),
 }
 
+/// A file read: its contents and, when it ended early, where.
+pub type ReadFile = Result<(FileData, Option<String>), String>;
+
 /// Reads one file into the core's plain form; `label` is how it is named in the recording.
-pub fn read_file(path: &Path, label: String) -> Result<(FileData, Option<String>), String> {
+pub fn read_file(path: &Path, label: String) -> ReadFile {
     let d = dump::read_all(path).map_err(|e| e.to_string())?;
     let logs = d
         .logs
@@ -76,7 +79,7 @@ pub fn run(args: &ViewArgs) -> Result<Outcome, ViewError> {
     }
     let t0 = Instant::now();
     let found = crate::io::inputs::discover(&args.inputs, ".mcap").map_err(|e| ViewError::Argument(e.to_string()))?;
-    let read: Vec<(PathBuf, bool, Result<(FileData, Option<String>), String>)> =
+    let read: Vec<(PathBuf, bool, ReadFile)> =
         found.par_iter().map(|(p, base)| (p.clone(), base.is_none(), read_file(p, label_of(p, base.as_ref())))).collect();
     let mut files = Vec::new();
     let mut all_ok = true;

@@ -99,11 +99,10 @@ pub fn build(d: &FileData, root: &str, kind: Kind) -> Part {
                 content: Content::Series { name: with_unit(&words, u), colour: c, width: w, points: pts },
             });
         }
-        let title = group.trim_start_matches('/').replace('/', " ").replace('_', " ");
+        let title = group.trim_start_matches('/').replace(['/', '_'], " ");
         plots.push(Layout::view(ViewKind::TimeSeries, with_unit(&title, unit), &[&gpath]));
     }
     // Text logs (fitted / not fitted, detected curves) on the file's axis.
-    let mut logs = Vec::new();
     for (topic, lines) in &d.logs {
         let path = format!("{root}/log/{}", topic.trim_start_matches('/').replace('/', "_"));
         let l = lines
@@ -114,7 +113,6 @@ pub fn build(d: &FileData, root: &str, kind: Kind) -> Part {
             })
             .collect();
         ents.push(Entity { path, content: Content::Log(l) });
-        logs.push(());
     }
     ents.push(Entity { path: format!("{root}/parameters"), content: Content::Markdown(parameters(d)) });
     let n = plots.len().max(1);
@@ -132,7 +130,6 @@ pub fn build(d: &FileData, root: &str, kind: Kind) -> Part {
         Kind::WeatherSoc => "weather sOC",
         _ => "traffic sOC",
     };
-    let _ = logs;
     Part {
         kind: name,
         entities: ents,

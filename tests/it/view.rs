@@ -6,6 +6,7 @@
 //! must show the plotted data in its colours (not a blank or uniform window).
 //!
 //! Without the cargo feature `view` only the refusal (exit 2, how to rebuild) is tested.
+#![cfg_attr(not(feature = "view"), allow(dead_code))]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -96,6 +97,28 @@ fn rerun_cli(args: &[&str]) -> String {
 fn the_whole_chain_views_as_one_recording_that_rerun_accepts() {
     let dir = crate::support::tmpdir("view-chain");
     sample_chain(&dir);
+    // The MCAP outputs encode no index or parameter as a log time (the 1970 axis in Rerun): every
+    // message of the matrix and of the fuel distributions is at a real time (after 1990), the matrix
+    // at its "as of" time, each run at its dOC's start.
+    let y1990_ns = 631_152_000u64 * 1_000_000_000;
+    for (f, min_msgs) in [(dir.join("bev/nordic-gravel/mission-matrix.mcap"), 8), (dir.join("sim/fuel-distribution.mcap"), 4)] {
+        let d = opcycle::mcapio::dump::read_all(&f).unwrap();
+        let times: Vec<u64> = d.series.values().flatten().map(|m| m.0).chain(d.logs.values().flatten().map(|l| l.t_ns)).collect();
+        assert!(times.len() >= min_msgs, "{}: {} messages", f.display(), times.len());
+        assert!(times.iter().all(|&t| t > y1990_ns), "{}: a log time before 1990: {:?}", f.display(), times.iter().min());
+    }
+    let m = opcycle::mcapio::dump::read_all(&dir.join("bev/nordic-gravel/mission-matrix.mcap")).unwrap();
+    let as_of: u64 = m.metadata["opcycle.matrix"]["as_of_ns"].parse().unwrap();
+    let counts = &m.series["/matrix/count/p_flat"];
+    assert_eq!(counts.len(), 1, "one message holding every cell");
+    assert_eq!(counts[0].0, as_of);
+    let nd = m.metadata["opcycle.matrix"]["distance_labels"].split('|').count();
+    let nt = m.metadata["opcycle.matrix"]["duration_labels"].split('|').count();
+    assert_eq!(counts[0].1.len(), nd * nt);
+    let total: f64 = ["flat", "p_flat", "hilly", "v_hilly"].iter().map(|c| m.series[&format!("/matrix/count/{c}")][0].1.iter().sum::<f64>()).sum();
+    assert_eq!(total.to_string(), m.metadata["opcycle.matrix"]["classified"]);
+    assert!(!m.metadata["opcycle.matrix"]["mode_cells"].is_empty() && !m.metadata["opcycle.matrix"]["references"].is_empty());
+
     let rrd = dir.join("all.rrd");
     let out = run_ok(&["view", &dir.display().to_string(), "--save", &rrd.display().to_string()]);
     // Every kind of file was recognised, nothing failed.
