@@ -112,11 +112,22 @@ pub fn build(d: &FileData, root: &str) -> Part {
         }
     }
     if !route.is_empty() {
+        // The route's start and end as points too: the map view frames its points.
+        let ends = vec![route[0], route[route.len() - 1]];
         ents.push(Entity { path: format!("{root}/map/route"), content: Content::GeoLine { lat_lon: route, colour: colour::OBSERVED, width: 3.0 } });
+        ents.push(Entity {
+            path: format!("{root}/map/start_end"),
+            content: Content::GeoPoints { lat_lon: ends, label: "start, end".into(), colour: colour::OBSERVED, radius: 5.0 },
+        });
     }
     let kinds: BTreeSet<&'static str> = d.events.iter().map(|e| e.kind.name()).collect();
     for k in kinds {
         let Some(kind) = EventKind::from_name(k) else { continue };
+        // A GNSS jump's position is the rejected fix, off the route by definition: it stays in the
+        // events log, not on the map (where it would also pull the framing away from the route).
+        if kind == EventKind::GnssJump {
+            continue;
+        }
         let pts: Vec<[f64; 2]> =
             d.events.iter().filter(|e| e.kind == kind && e.lat_deg.is_finite() && e.lon_deg.is_finite()).map(|e| [e.lat_deg, e.lon_deg]).collect();
         if !pts.is_empty() {

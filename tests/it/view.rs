@@ -240,6 +240,9 @@ fn the_viewer_renders_a_mission_a_road_soc_and_a_matrix() {
             .arg(&png)
             .arg(&rrd)
             .env("DISPLAY", &display)
+            // Warnings (software rasteriser, "inside a Docker container") become toasts over the
+            // views: errors only.
+            .env("RUST_LOG", "error")
             .env("CI", "1")
             .env("HOME", &home)
             .env("XDG_DATA_HOME", home.join(".local/share"))

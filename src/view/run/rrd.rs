@@ -148,14 +148,14 @@ fn uuid(k: u64) -> ([u8; 16], String) {
     (b, format!("{}-{}-{}-{}-{}", &h[..8], &h[8..12], &h[12..16], &h[16..20], &h[20..]))
 }
 
-/// The map zoom that shows the lines and points under `paths` (Web Mercator: a 256-px tile covers
+/// The map zoom that shows the lines (the route) under `paths` (Web Mercator: a 256-px tile covers
 /// 360 deg at zoom 0; the view is several tiles wide), or `None` without geo data.
 fn map_zoom(scene: &Scene, paths: &[String]) -> Option<f64> {
     let mut lat = (f64::INFINITY, f64::NEG_INFINITY);
     let mut lon = (f64::INFINITY, f64::NEG_INFINITY);
     for e in scene.entities.iter().filter(|e| paths.iter().any(|p| e.path == *p || e.path.starts_with(&format!("{p}/")))) {
         let pts = match &e.content {
-            Content::GeoLine { lat_lon, .. } | Content::GeoPoints { lat_lon, .. } => lat_lon,
+            Content::GeoLine { lat_lon, .. } => lat_lon,
             _ => continue,
         };
         for p in pts {
