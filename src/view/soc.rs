@@ -55,7 +55,8 @@ pub fn build(d: &FileData, root: &str, kind: Kind) -> Part {
             continue;
         }
         let (parent, last) = topic.rsplit_once('/').unwrap_or(("", topic));
-        let parent = if parent.is_empty() { topic.as_str() } else { parent };
+        // A topic directly under its part (`/weather/season`) is a group of its own.
+        let parent = if parent.matches('/').count() < 2 { topic.as_str() } else { parent };
         let key = if last.starts_with("residual") { format!("{parent}/residual") } else { parent.to_string() };
         groups.entry(key).or_default().push(topic);
     }
