@@ -116,7 +116,8 @@ fn fuel(s: &Setup, runs: &[&SimDone], dir: &Path) -> Result<FuelSummary> {
     let (dists, edges) = distributions(&lines, &names, &s.pipeline.sim);
     let per: Vec<Vec<(String, f64)>> =
         names.iter().map(|n| lines.iter().filter(|l| &l.vehicle == n).filter_map(|l| l.l_per_100km.map(|x| (l.doc.clone(), x))).collect()).collect();
-    crate::sim::run::write_fuel_outputs(dir, &lines, &dists, &edges, &s.pipeline.sim)?;
+    let starts: Vec<u64> = runs.iter().filter(|r| r.error.is_none()).map(|r| r.start_ns).collect();
+    crate::sim::run::write_fuel_outputs(dir, &lines, &starts, &dists, &edges, &s.pipeline.sim)?;
     Ok(FuelSummary { runs: lines.len(), distributions: dists, bin_edges_l_per_100km: edges, comparison: compare(&names, &per) })
 }
 

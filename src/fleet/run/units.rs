@@ -634,6 +634,9 @@ pub struct SimDone {
     pub vehicle: String,
     /// Run MCAP.
     pub mcap: Option<String>,
+    /// The dOC's start, ns since the Unix epoch.
+    #[serde(default)]
+    pub start_ns: u64,
     /// Fuel, l/100 km.
     pub l_per_100km: Option<f64>,
     /// CO2, kg.
@@ -839,6 +842,7 @@ fn simulate_one(
                 doc: d.path.clone(),
                 vehicle: name.clone(),
                 mcap: line.mcap.clone(),
+                start_ns: oc.summary.start_ns,
                 l_per_100km: line.l_per_100km,
                 kg_co2: line.kg_co2,
                 trip_time_s: line.trip_time_s,
