@@ -6,7 +6,7 @@
 # work done by the shards (opcycle's per-stage counts in the job logs); then submits the chain again
 # and requires it to rerun nothing. The daemons it started are stopped on every exit (trap).
 #
-# The cluster follows ../shared/design/notes.md section 10 (slurm-wlm + munge from Debian, root,
+# The cluster follows the project design notes (section 10: a one-node cluster) (slurm-wlm + munge from Debian, root,
 # localhost), with every piece of state under one temporary folder: slurm.conf is read through
 # $SLURM_CONF (nothing is written to /etc), munged gets its own key, socket and pid file there
 # (AuthInfo=socket=...), and the daemons listen on their own ports, so a Slurm or munge already on

@@ -64,9 +64,11 @@ pub fn print_plan(s: &Setup) {
         println!("shard    {}/{}: {mine} of {} log(s) in the ingest step", sh.k, sh.n, s.logs.len());
     }
     println!("steps    ingest -> plan (classify, estimate) -> simulate (synth, sim) -> report; last: {:?}", s.step);
+    // The manifest's paths are relative to the output folder: look there once (nothing is written).
     let m = Manifest::new(String::new());
+    let have_out = s.out.is_dir() && std::env::set_current_dir(&s.out).is_ok();
     for l in &s.logs {
-        let done = if std::env::set_current_dir(&s.out).is_ok() && m.get(&format!("ingest:{}", l.key)).is_some() { " (recorded)" } else { "" };
+        let done = if have_out && m.get(&format!("ingest:{}", l.key)).is_some() { " (recorded)" } else { "" };
         println!("log      {}{done}", l.key);
     }
     for v in &s.vehicles {
