@@ -1,6 +1,14 @@
 //! Stable hashes of keys and bytes (identical on every platform, thread count and version), used
 //! for output names, shard assignment and derived seeds.
 
+/// One SplitMix64 step (Steele, Lea, Flood 2014): the finaliser applied to `x + golden gamma`.
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 /// 64-bit FNV-1a of `bytes`.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;

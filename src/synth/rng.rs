@@ -10,13 +10,7 @@
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
-/// One SplitMix64 step: the finaliser applied to `x + golden gamma`.
-pub fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use crate::oc::hash::splitmix64;
 
 /// The seed of dOC `index`'s stream for the model `tag`.
 pub fn stream_seed(seed: u64, index: u64, tag: Stream) -> u64 {
@@ -66,6 +60,8 @@ pub enum Stream {
     Wind = 16,
     /// Traffic density.
     Traffic = 17,
+    /// The bootstrap replicate whose parameters the dOC is drawn from (`--parameter-uncertainty`).
+    Parameters = 18,
 }
 
 #[cfg(test)]

@@ -18,6 +18,7 @@ use super::config::{SynthConfig, SynthConfigError};
 use super::core::{DocStats, SynthDoc, SynthInputs, synthesize};
 use super::validate::{json_error_field, validate_mission, validate_road, validate_traffic, validate_weather};
 use crate::estimate::road::RoadSocDocument;
+use crate::estimate::road::bootstrap::RoadBootstrap;
 use crate::estimate::traffic::run::TrafficSocFile;
 use crate::estimate::weather::run::WeatherSocFile;
 use crate::mcapio::contract::read_mission;
@@ -63,6 +64,11 @@ pub struct SynthArgs {
     /// Pipeline TOML (its [synth] table).
     #[arg(long)]
     pub pipeline: Option<PathBuf>,
+    /// Draw each dOC from one replicate of this road bootstrap (`*.road.soc.bootstrap.json` from
+    /// `opcycle estimate road --bootstrap N`) instead of the point estimate, so the dOCs' spread includes the
+    /// estimation's own uncertainty.
+    #[arg(long, value_name = "BOOTSTRAP.json")]
+    pub parameter_uncertainty: Option<PathBuf>,
 }
 
 impl SynthArgs {
@@ -138,6 +144,9 @@ pub struct DocOutcome {
     pub absent: Vec<String>,
     /// The error, when it failed.
     pub error: Option<String>,
+    /// The bootstrap replicate the road and mission parameters came from (`--parameter-uncertainty`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameter_replicate: Option<u64>,
 }
 
 /// `synth-report.json`.
@@ -189,6 +198,8 @@ pub struct Loaded {
     pub traffic: Option<TrafficSocFile>,
     /// Reference mission.
     pub reference: Option<MissionOc>,
+    /// Road bootstrap replicates to draw parameters from.
+    pub parameters: Option<RoadBootstrap>,
 }
 
 /// Reads and checks every input (nothing is written).
@@ -219,7 +230,27 @@ pub fn load(args: &SynthArgs) -> Result<Loaded, SynthStageError> {
         Some(p) => Some(read_mission(p).map_err(|e| SynthStageError::Read { path: p.clone(), detail: e.to_string() })?),
         None => None,
     };
-    Ok(Loaded { road, weather, traffic, reference })
+    let parameters = match &args.parameter_uncertainty {
+        Some(p) => {
+            let b: RoadBootstrap = read_json(p)?;
+            if b.replicate_socs.is_empty() {
+                return Err(SynthStageError::Invalid { path: p.clone(), field: "replicate_socs".into(), detail: "no replicate to draw from".into() });
+            }
+            for (k, r) in b.replicate_socs.iter().enumerate() {
+                let prefix = |e: super::SynthError| match invalid(p, e) {
+                    SynthStageError::Invalid { path, field, detail } => {
+                        SynthStageError::Invalid { path, field: format!("replicate_socs[{k}].{field}"), detail }
+                    }
+                    other => other,
+                };
+                validate_road(&r.road).map_err(prefix)?;
+                validate_mission(&r.mission).map_err(prefix)?;
+            }
+            Some(b)
+        }
+        None => None,
+    };
+    Ok(Loaded { road, weather, traffic, reference, parameters })
 }
 
 /// The dOC as a VECTO distance-based cycle: one row per grid cell (`<s>` its start, `<v>` the target
@@ -296,12 +327,25 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
     prov.insert("traffic_soc".to_string(), args.traffic.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
     prov.insert("reference".to_string(), args.reference.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
     prov.insert("seed".to_string(), cfg.seed.to_string());
+    if let Some(p) = &args.parameter_uncertainty {
+        prov.insert("parameter_uncertainty".to_string(), p.display().to_string());
+    }
     prov.insert("streams".to_string(), "StdRng::seed_from_u64(splitmix64(splitmix64(splitmix64(seed) ^ index) ^ model tag))".into());
     std::fs::create_dir_all(&args.out).map_err(|e| SynthStageError::Write { path: args.out.clone(), detail: e.to_string() })?;
     let docs: Vec<Vec<DocOutcome>> = (0..cfg.n as u64)
         .into_par_iter()
         .map(|i| {
             let seed = super::rng::splitmix64(super::rng::splitmix64(cfg.seed) ^ i);
+            let (inp, replicate, prov) = match &loaded.parameters {
+                Some(b) => {
+                    let k = super::rng::stream_seed(cfg.seed, i, super::rng::Stream::Parameters) % b.replicate_socs.len() as u64;
+                    let r = &b.replicate_socs[k as usize];
+                    let mut prov = prov.clone();
+                    prov.insert("parameter_replicate".to_string(), r.index.to_string());
+                    (SynthInputs { road: &r.road, mission: &r.mission, ..inp }, Some(r.index), std::borrow::Cow::Owned(prov))
+                }
+                None => (SynthInputs { ..inp }, None, std::borrow::Cow::Borrowed(&prov)),
+            };
             match synthesize(&inp, &set, i, cfg.mirror) {
                 Ok(ds) => ds
                     .into_iter()
@@ -311,7 +355,16 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
                             Ok(o) => (o, None),
                             Err(e) => (Vec::new(), Some(e)),
                         };
-                        DocOutcome { index: i, mirror: d.mirror, seed, outputs, stats: Some(d.stats), absent: d.absent, error }
+                        DocOutcome {
+                            index: i,
+                            mirror: d.mirror,
+                            seed,
+                            outputs,
+                            stats: Some(d.stats),
+                            absent: d.absent,
+                            error,
+                            parameter_replicate: replicate,
+                        }
                     })
                     .collect(),
                 Err(e) => vec![DocOutcome {
@@ -322,6 +375,7 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
                     stats: None,
                     absent: Vec::new(),
                     error: Some(e.to_string()),
+                    parameter_replicate: replicate,
                 }],
             }
         })

@@ -185,10 +185,16 @@ fn bad_inputs_are_reported_and_skipped_missing_data_is_not_fitted() {
     assert!(!s.fitted && s.reason.as_deref().unwrap().contains("need at least 2"), "{s:?}");
     let s = status(&doc, "road.speed_bumps");
     assert!(!s.fitted && s.reason.as_deref().unwrap().starts_with("0 events"), "{s:?}");
-    // A bad configuration stops the run before any file is read.
-    let cfg = EstimateRoadConfig { characteristic_speeds_kmh: vec![80.0, 50.0], ..Default::default() };
-    let e = run(&files, &dir.join("est2"), None, &cfg).unwrap_err().to_string();
+    // A bad configuration stops the command before any file is read: the pipeline is validated once, when
+    // it is loaded (`run` takes a validated table).
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[estimate.road]\ncharacteristic_speeds_kmh = [80.0, 50.0]\n").unwrap();
+    let e = opcycle::pipeline::load_pipeline(Some(bad.as_path())).unwrap_err().to_string();
     assert!(e.contains("characteristic_speeds_kmh"), "{e}");
+    let est2 = dir.join("est2");
+    let args = ["opcycle", "estimate", "road", files[0].to_str().unwrap(), "--out", est2.to_str().unwrap(), "--pipeline", bad.to_str().unwrap()];
+    use clap::Parser;
+    assert!(opcycle::cli::run(opcycle::cli::Cli::try_parse_from(args).unwrap()).is_err());
     assert!(!dir.join("est2").exists());
     let e = run(&files, &dir.join("est3"), Some("../x"), &EstimateRoadConfig::default()).unwrap_err().to_string();
     assert!(e.contains("--pooled \"../x\""), "{e}");

@@ -4,6 +4,7 @@
 mod support;
 
 mod arrows;
+mod bootstrap;
 mod classify;
 mod classify_viewer;
 mod convert_candump_long;

@@ -40,6 +40,36 @@ pub struct EstimateRoadConfig {
     pub draws: usize,
     /// Seed of those draws (combined with the mission's name, so results do not depend on file order).
     pub seed: u64,
+    /// Parameter uncertainty by a moving-block bootstrap (`estimate::road::bootstrap`); off by default,
+    /// and then not written into the sOC's `config`.
+    #[serde(skip_serializing_if = "BootstrapConfig::is_off")]
+    pub bootstrap: BootstrapConfig,
+}
+
+/// `[estimate.road.bootstrap]`: the moving-block bootstrap of the whole road and mission sOC.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BootstrapConfig {
+    /// Replicates (0: no bootstrap). 200 gives percentile intervals whose end points move by about
+    /// 1 % of the interval between runs of different seeds.
+    pub replicates: usize,
+    /// Block length, m: longer than the slowest model's correlation length (hills, road-type runs).
+    pub block_m: f64,
+    /// Seed of the replicate streams.
+    pub seed: u64,
+}
+
+impl Default for BootstrapConfig {
+    fn default() -> Self {
+        BootstrapConfig { replicates: 0, block_m: 5000.0, seed: 1 }
+    }
+}
+
+impl BootstrapConfig {
+    /// True when no bootstrap is asked for.
+    pub fn is_off(&self) -> bool {
+        self.replicates == 0
+    }
 }
 
 impl Default for EstimateRoadConfig {
@@ -56,6 +86,7 @@ impl Default for EstimateRoadConfig {
             mission: MissionConfig::default(),
             draws: 3,
             seed: 1,
+            bootstrap: BootstrapConfig::default(),
         }
     }
 }
@@ -173,6 +204,13 @@ impl EstimateRoadConfig {
         }
         if self.draws > 20 {
             return Err(bad("draws", format!("at most 20 draws are written, got {}", self.draws)));
+        }
+        let b = &self.bootstrap;
+        if b.replicates > 10_000 {
+            return Err(bad("bootstrap.replicates", format!("at most 10000, got {}", b.replicates)));
+        }
+        if !(b.block_m.is_finite() && b.block_m >= 100.0) {
+            return Err(bad("bootstrap.block_m", format!("must be finite and at least 100 m, got {}", b.block_m)));
         }
         let c = &self.curves;
         positive("curves.max_radius_m", c.max_radius_m)?;

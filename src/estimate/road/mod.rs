@@ -2,6 +2,7 @@
 //! Table 2.1). Core: [`inputs`] (a mission OC as the estimators' plain views) and [`doc`] (the fitted
 //! document); [`config`] is the `[estimate.road]` table; [`run`] reads and writes the files.
 
+pub mod bootstrap;
 pub mod config;
 pub mod doc;
 pub mod inputs;

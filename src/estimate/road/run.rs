@@ -14,6 +14,7 @@ use serde::Serialize;
 
 pub mod view;
 
+use super::bootstrap;
 use super::config::EstimateRoadConfig;
 use super::doc::fit_document;
 use super::inputs::RoadInputs;
@@ -38,6 +39,10 @@ pub struct RoadArgs {
     /// Also fit one sOC pooled over all given missions, written as <out>/<NAME>.road.soc.{json,mcap}.
     #[arg(long, value_name = "NAME")]
     pub pooled: Option<String>,
+    /// Parameter uncertainty: fit this many moving-block bootstrap replicates of every sOC and write
+    /// <stem>.road.soc.bootstrap.json beside it (overrides [estimate.road.bootstrap] replicates).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=10_000))]
+    pub bootstrap: Option<u16>,
 }
 
 /// Errors of the road estimate stage. Per-file variants name the file.
@@ -144,26 +149,63 @@ pub fn fit_and_write(inp: &RoadInputs, pooled: bool, base: &Path, label: &str, c
     let stem = base.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let json = base.with_file_name(format!("{stem}.json"));
     let mcap = base.with_file_name(format!("{stem}.mcap"));
+    let boot = if cfg.bootstrap.is_off() { None } else { Some(bootstrap_document(inp, &doc, cfg)) };
     write_json_atomic(&json, &doc)?;
     write_soc(&mcap, &view::build(&doc, inp, cfg.draws, cfg.seed))?;
+    let mut outputs = vec![json, mcap];
+    if let Some(b) = boot {
+        let path = base.with_file_name(format!("{stem}.bootstrap.json"));
+        write_json_atomic(&path, &b)?;
+        outputs.push(path);
+    }
     Ok(FileOutcome {
         input: label.to_string(),
         name: Some(doc.name.clone()),
         missions: doc.sources.len(),
-        outputs: vec![json, mcap],
+        outputs,
         fitted: doc.models.iter().filter(|m| m.fitted).count(),
         not_fitted: doc.models.iter().filter(|m| !m.fitted).count(),
         error: None,
     })
 }
 
+/// The moving-block bootstrap of `doc` (fitted from `inp`): replicates fitted in parallel; the result
+/// does not depend on the thread count (replicate `r` draws from its own stream, results kept in order).
+pub fn bootstrap_document(inp: &RoadInputs, doc: &super::RoadSocDocument, cfg: &EstimateRoadConfig) -> bootstrap::RoadBootstrap {
+    let b = cfg.bootstrap;
+    let blocks = bootstrap::blocks(inp, b.block_m);
+    let n = inp.n_cells();
+    let fits: Vec<Result<bootstrap::Replicate, String>> = (0..b.replicates as u64)
+        .into_par_iter()
+        .map(|r| bootstrap::fit_replicate(&inp.name, &blocks, n, cfg, b.seed, r).map_err(|e| format!("replicate {r}: {e}")))
+        .collect();
+    let (mut reps, mut failed) = (Vec::new(), Vec::new());
+    for f in fits {
+        match f {
+            Ok(r) => reps.push(r),
+            Err(e) => failed.push(e),
+        }
+    }
+    bootstrap::RoadBootstrap {
+        format: bootstrap::FORMAT.to_string(),
+        name: doc.name.clone(),
+        block_m: b.block_m,
+        n_blocks: blocks.len(),
+        replicates: b.replicates,
+        seed: b.seed,
+        failed,
+        parameters: bootstrap::summarize(doc, &reps),
+        replicate_socs: reps,
+    }
+}
+
 fn failed(input: String, name: Option<String>, e: &RoadStageError) -> FileOutcome {
     FileOutcome { input, name, missions: 0, outputs: Vec::new(), fitted: 0, not_fitted: 0, error: Some(e.to_string()) }
 }
 
-/// Runs the stage on `files` (see [`discover`]) into `out`; validates `cfg` and the pool name first.
+/// Runs the stage on `files` (see [`discover`]) into `out`; checks the pool name first. `cfg` must have
+/// been validated ([`EstimateRoadConfig::validate`]; `pipeline::load_pipeline` does it once for every table).
 pub fn run(files: &[PathBuf], out: &Path, pooled: Option<&str>, cfg: &EstimateRoadConfig) -> Result<RoadReport, RoadStageError> {
-    cfg.validate()?;
     if let Some(p) = pooled {
         check_pool_name(p)?;
     }
@@ -243,8 +285,7 @@ fn pool_and_write(name: &str, members: Vec<(RoadInputs, &PathBuf)>, out: &Path, 
 /// Runs the command: discovers inputs, runs, prints one line per file and a summary, writes
 /// `<out>/estimate-road-report.json`. Returns whether every file succeeded.
 pub fn run_cli(args: &RoadArgs, cfg: &EstimateRoadConfig) -> Result<bool, RoadStageError> {
-    // `cfg` was validated with the pipeline (`pipeline::load_pipeline`); `run` checks it again for
-    // library callers, before any file is read.
+    // `cfg` was validated with the pipeline (`pipeline::load_pipeline`); `--bootstrap` is range-checked by clap.
     let files = discover(&args.inputs)?;
     if files.is_empty() {
         return Err(RoadStageError::Usage(format!(
@@ -252,7 +293,11 @@ pub fn run_cli(args: &RoadArgs, cfg: &EstimateRoadConfig) -> Result<bool, RoadSt
             args.inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         )));
     }
-    let rep = run(&files, &args.out, args.pooled.as_deref(), cfg)?;
+    let mut cfg = cfg.clone();
+    if let Some(n) = args.bootstrap {
+        cfg.bootstrap.replicates = usize::from(n);
+    }
+    let rep = run(&files, &args.out, args.pooled.as_deref(), &cfg)?;
     for f in rep.files.iter().chain(rep.pooled.iter()) {
         match &f.error {
             None => crate::io::report::ok_line(format_args!(

@@ -1,0 +1,203 @@
+//! The moving-block bootstrap of the road sOC (`estimate road --bootstrap N`, issue 13 "uncertainty of
+//! every parameter"): determinism across thread counts, agreement with the asymptotic standard errors
+//! where the estimator has one, coverage of known truth, and synth's `--parameter-uncertainty`.
+
+use std::collections::HashMap;
+
+use opcycle::estimate::road::bootstrap::{RoadBootstrap, parameter_leaves};
+use opcycle::estimate::road::config::BootstrapConfig;
+use opcycle::estimate::road::{EstimateRoadConfig, RoadInputs, bootstrap_document, fit_document, inputs};
+use opcycle::synth::core::{SynthInputs, SynthSettings, synthesize};
+use opcycle::synth::route::RouteOrigin;
+use opcycle::synth::truth::truth;
+use opcycle::synth::weather::WeatherSettings;
+
+fn settings(seed: u64, distance_m: f64) -> SynthSettings {
+    SynthSettings {
+        seed,
+        distance_m: Some(distance_m),
+        days: None,
+        start_s: 1_704_096_000,
+        origin: RouteOrigin { lat_deg: 57.7, lon_deg: 12.0, heading_deg: 0.0 },
+        start_altitude_m: 100.0,
+        default_speed_kmh: 80.0,
+        weather: WeatherSettings::default(),
+        track_every: 10,
+        customer: "c".into(),
+        vehicle: "v".into(),
+        log: "boot".into(),
+    }
+}
+
+/// One known-truth dOC of `km` km (seed `seed`) as the road stage's inputs.
+fn truth_inputs(seed: u64, km: f64, cfg: &EstimateRoadConfig) -> RoadInputs {
+    let (road, mission) = truth();
+    let inp = SynthInputs { road: &road, mission: &mission, weather: None, traffic: None, reference: None };
+    let oc = synthesize(&inp, &settings(seed, km * 1000.0), 0, false).unwrap().remove(0).oc;
+    inputs::from_mission(&oc, "truth", cfg)
+}
+
+fn cfg(replicates: usize) -> EstimateRoadConfig {
+    EstimateRoadConfig { bootstrap: BootstrapConfig { replicates, block_m: 5000.0, seed: 7 }, ..Default::default() }
+}
+
+fn boot(inp: &RoadInputs, cfg: &EstimateRoadConfig) -> RoadBootstrap {
+    let doc = fit_document(inp, false, cfg).unwrap();
+    bootstrap_document(inp, &doc, cfg)
+}
+
+fn param<'a>(b: &'a RoadBootstrap, path: &str) -> &'a opcycle::estimate::road::bootstrap::ParameterUncertainty {
+    b.parameters.iter().find(|p| p.path == path).unwrap_or_else(|| panic!("no parameter {path}"))
+}
+
+/// Same seed, same bytes with 1 and 2 threads; every replicate fits; the document lists the sOC's
+/// parameters with finite SEs, and its blocks cover the grid.
+#[test]
+fn bootstrap_is_deterministic_and_complete() {
+    let c = cfg(24);
+    let inp = truth_inputs(3, 80.0, &c);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| boot(&inp, &c));
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| boot(&inp, &c));
+    assert_eq!(serde_json::to_string(&one).unwrap(), serde_json::to_string(&two).unwrap());
+    assert!(one.failed.is_empty(), "{:?}", one.failed);
+    assert_eq!(one.replicate_socs.len(), 24);
+    // 80 km in 5 km blocks.
+    assert_eq!(one.n_blocks, 16);
+    let p = param(&one, "road.stop_signs.params.intensity.intensity_per_km");
+    assert_eq!(p.n, 24);
+    assert!(p.se.is_finite() && p.se > 0.0 && p.ci95[0] < p.estimate && p.estimate < p.ci95[1], "{p:?}");
+    // A different seed draws different replicates.
+    let other = boot(&inp, &EstimateRoadConfig { bootstrap: BootstrapConfig { seed: 8, ..c.bootstrap }, ..c.clone() });
+    assert_ne!(param(&other, &p.path).se, p.se);
+}
+
+/// Where the estimator has an asymptotic SE (Poisson intensity: sqrt(n) / exposure; AR(1) phi:
+/// sqrt((1 - phi^2) / n)), the bootstrap SE agrees with it. 200 km of known-truth road, 200 replicates:
+/// an SE estimated from B replicates has a relative sampling error of about 1 / sqrt(2 B) = 5 %, and the
+/// asymptotic SE itself rests on n of 30-40 events (relative error ~ 1 / sqrt(n) of the plug-in
+/// intensity, ~17 %); the bound 0.65-1.5 is about 2.5 of those combined errors either side.
+#[test]
+fn bootstrap_se_agrees_with_asymptotic_se() {
+    let c = cfg(200);
+    let inp = truth_inputs(5, 200.0, &c);
+    let doc = fit_document(&inp, false, &c).unwrap();
+    let b = bootstrap_document(&inp, &doc, &c);
+    let point: HashMap<String, f64> = parameter_leaves(&doc.road, &doc.mission).into_iter().collect();
+    let mut checked = 0;
+    for (path, se_path) in [
+        ("road.stop_signs.params.intensity.intensity_1pm", "road.stop_signs.params.intensity.intensity_se_1pm"),
+        ("road.speed_bumps.params.intensity.intensity_1pm", "road.speed_bumps.params.intensity.intensity_se_1pm"),
+        ("road.per_road_type.urban.topography.params.phi", "road.per_road_type.urban.topography.params.phi_se"),
+        ("road.per_road_type.rural.topography.params.phi", "road.per_road_type.rural.topography.params.phi_se"),
+        ("road.per_road_type.motorway.topography.params.phi", "road.per_road_type.motorway.topography.params.phi_se"),
+    ] {
+        let p = param(&b, path);
+        let asym = point[se_path];
+        let ratio = p.se / asym;
+        println!("{path}: estimate {:.6}, bootstrap SE {:.3e}, asymptotic SE {asym:.3e}, ratio {ratio:.3}", p.estimate, p.se);
+        assert!((0.65..=1.5).contains(&ratio), "{path}: bootstrap SE {} vs asymptotic {asym}", p.se);
+        checked += 1;
+    }
+    assert_eq!(checked, 5);
+}
+
+/// Coverage of the known truth by the 95 % percentile intervals over independent known-truth roads, and
+/// the bootstrap SE against the spread of the estimates over those roads (both printed).
+/// Default: 40 roads of 120 km, 80 replicates each, 4 parameters: 160 intervals. The bound 0.80 is what an
+/// interval a third too narrow would reach (its coverage would be about 83 % before sampling error; an SE
+/// half the true spread gives about 67 %); the measured figure is printed, and `OPCYCLE_BOOT_ROADS=400`
+/// (`OPCYCLE_BOOT_KM`, `OPCYCLE_BOOT_BLOCK_M`) runs the larger check whose figures are in the session note.
+#[test]
+fn percentile_intervals_cover_the_truth() {
+    let roads: u64 = std::env::var("OPCYCLE_BOOT_ROADS").ok().and_then(|v| v.parse().ok()).unwrap_or(40);
+    let km: f64 = std::env::var("OPCYCLE_BOOT_KM").ok().and_then(|v| v.parse().ok()).unwrap_or(120.0);
+    let mut c = cfg(80);
+    if let Some(b) = std::env::var("OPCYCLE_BOOT_BLOCK_M").ok().and_then(|v| v.parse().ok()) {
+        c.bootstrap.block_m = b;
+    }
+    let (road, mission) = truth();
+    let truth: HashMap<String, f64> = parameter_leaves(&road, &mission).into_iter().collect();
+    let paths = [
+        "road.stop_signs.params.intensity.intensity_per_km",
+        "road.speed_bumps.params.intensity.intensity_per_km",
+        "road.curviness.params.intensity_per_km",
+        "road.per_road_type.rural.topography.params.variance_pct2",
+    ];
+    // Per road and parameter: (covered, estimate, bootstrap SE).
+    let rows: Vec<Vec<(bool, f64, f64)>> = (0..roads)
+        .map(|r| {
+            let inp = truth_inputs(1000 + r, km, &c);
+            let b = boot(&inp, &c);
+            paths
+                .iter()
+                .map(|p| {
+                    let u = param(&b, p);
+                    let t = truth[*p];
+                    (u.ci95[0] <= t && t <= u.ci95[1], u.estimate, u.se)
+                })
+                .collect()
+        })
+        .collect();
+    let mut all = 0;
+    for (k, p) in paths.iter().enumerate() {
+        let n = rows.iter().filter(|h| h[k].0).count();
+        all += n;
+        let est: Vec<f64> = rows.iter().map(|h| h[k].1).collect();
+        let mean = est.iter().sum::<f64>() / est.len() as f64;
+        let sd = (est.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (est.len() - 1).max(1) as f64).sqrt();
+        let se = rows.iter().map(|h| h[k].2).sum::<f64>() / rows.len() as f64;
+        println!(
+            "{p}: truth {}, mean estimate {mean:.4} (bias {:+.1} % of truth), spread over roads {sd:.4}, mean bootstrap SE {se:.4}; \
+             covered by {n} of {roads} intervals ({:.1} %)",
+            truth[*p],
+            100.0 * (mean / truth[*p] - 1.0),
+            100.0 * n as f64 / roads as f64
+        );
+    }
+    let share = all as f64 / (roads as usize * paths.len()) as f64;
+    println!("all: {:.1} % of {} intervals", 100.0 * share, roads as usize * paths.len());
+    assert!(share >= 0.80, "coverage {share}");
+}
+
+/// `opcycle synth --parameter-uncertainty`: each dOC names the replicate it was drawn from (several
+/// differ), and a hand-edited replicate that no simulator should run on is refused naming it, with
+/// nothing written.
+#[test]
+fn synth_draws_docs_from_the_replicates() {
+    use clap::Parser;
+    use opcycle::cli::{Cli, run};
+    let c = cfg(20);
+    let inp = truth_inputs(9, 60.0, &c);
+    let doc = fit_document(&inp, false, &c).unwrap();
+    let b = bootstrap_document(&inp, &doc, &c);
+    let dir = crate::support::tmpdir("bootstrap_synth");
+    let (road, boot) = (dir.join("t.road.soc.json"), dir.join("t.road.soc.bootstrap.json"));
+    std::fs::write(&road, serde_json::to_vec(&doc).unwrap()).unwrap();
+    std::fs::write(&boot, serde_json::to_vec(&b).unwrap()).unwrap();
+    let synth = |boot: &std::path::Path, out: &std::path::Path| {
+        let args = ["opcycle", "synth", "--road", road.to_str().unwrap(), "-n", "6", "--distance-km", "5", "--seed", "3"];
+        let mut args: Vec<&str> = args.to_vec();
+        args.extend(["--parameter-uncertainty", boot.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        run(Cli::try_parse_from(args).unwrap())
+    };
+    let out = dir.join("out");
+    synth(&boot, &out).unwrap();
+    let rep: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("synth-report.json")).unwrap()).unwrap();
+    let reps: Vec<u64> = rep["docs"].as_array().unwrap().iter().map(|d| d["parameter_replicate"].as_u64().expect("replicate named")).collect();
+    assert_eq!(reps.len(), 6);
+    assert!(reps.iter().all(|&r| r < 20));
+    let distinct: std::collections::BTreeSet<u64> = reps.iter().copied().collect();
+    // Six draws from 20 replicates all equal with probability 20^-5.
+    assert!(distinct.len() >= 2, "{reps:?}");
+    // A replicate edited to a non-stationary grade model is refused, naming it; nothing is written.
+    let mut bad: serde_json::Value = serde_json::to_value(&b).unwrap();
+    let pt = bad["replicate_socs"][3]["road"]["per_road_type"].as_array_mut().unwrap();
+    let k = pt.iter().position(|p| p["topography"]["status"] == "fitted").unwrap();
+    pt[k]["topography"]["params"]["phi"] = serde_json::json!(1.5);
+    let bad_path = dir.join("bad.bootstrap.json");
+    std::fs::write(&bad_path, serde_json::to_vec(&bad).unwrap()).unwrap();
+    let out2 = dir.join("out2");
+    let e = format!("{:#}", synth(&bad_path, &out2).unwrap_err());
+    assert!(e.contains("replicate_socs[3].") && e.contains("phi"), "{e}");
+    assert!(!out2.exists(), "nothing may be written");
+}
