@@ -197,7 +197,10 @@ fn synth_draws_docs_from_the_replicates() {
     let bad_path = dir.join("bad.bootstrap.json");
     std::fs::write(&bad_path, serde_json::to_vec(&bad).unwrap()).unwrap();
     let out2 = dir.join("out2");
-    let e = format!("{:#}", synth(&bad_path, &out2).unwrap_err());
+    let e = match synth(&bad_path, &out2) {
+        Err(e) => format!("{e:#}"),
+        Ok(_) => panic!("a bad replicate was accepted"),
+    };
     assert!(e.contains("replicate_socs[3].") && e.contains("phi"), "{e}");
     assert!(!out2.exists(), "nothing may be written");
 }
