@@ -38,6 +38,8 @@ fn route(cycle: &str, truck: &Truck) -> SimRoute {
         spacing_m: 10.0,
         start_alt_m: 0.0,
         mission_stop_min_s: 180.0,
+        // VECTO's own target speeds, as VECTO drives the cycle.
+        speed_limits: opcycle::import_vecto::SpeedLimitRule::Target,
     };
     SimRoute::from_mission(&vecto_mission(&pts, &imp).expect("mission"), truck.spec.mass.empty_kg()).expect("route")
 }

@@ -20,8 +20,7 @@ use serde::{Deserialize, Serialize};
 use super::config::{ClassifyConfig, VarianceBasis, bin_lower_inclusive, bin_upper_inclusive};
 use super::gta::GtaClass;
 use crate::models::road::Fit;
-use crate::models::road::grid::finite_segments;
-use crate::models::road::topography::{fit_topography, hill_length_m};
+use crate::models::road::topography::{fit_topography_ols, grade_moments, hill_length_m};
 use crate::oc::{GridSignal, MissionId, MissionOc};
 
 /// Names of the road-type codes ingest writes (`ingest::accumulate::road_type_code`), then `other`, `unknown`.
@@ -201,39 +200,46 @@ pub struct TopographyAr1 {
     pub mean_pct: f64,
     /// Graded cells.
     pub n_cells: usize,
-    /// phi of the sOC estimator (pooled OLS, `estimate::road::topography`); NaN when it is not fitted.
+    /// phi of the pooled OLS fit (the sOC's first estimator, for comparison); NaN when it is not fitted.
     pub phi_ols: f64,
-    /// sigma_Y^2 of the sOC estimator, %^2; NaN when not fitted (e.g. phi >= 1).
+    /// sigma_Y^2 of the pooled OLS fit, %^2; NaN when not fitted (e.g. phi >= 1).
     pub variance_ols_pct2: f64,
 }
 
 /// sigma_Y^2, phi and L_h of a grade grid signal (NaN = gap), pooled over the finite runs (no pair spans a
 /// gap). The class uses the Yule-Walker (method-of-moments) fit of eq. 2.22: phi = r_1 / r_0 and
-/// sigma_e^2 = r_0 (1 - phi^2), so eq. 2.24 gives sigma_Y^2 = r_0, the sample variance, for any record. The
-/// OLS fit of the sOC estimator is reported beside it: its implied sigma_e^2 / (1 - phi^2) is unstable when a
-/// mission is only a few hill lengths long (phi near 1): on the sample fleet it gave 2.6 %^2 for a mission
-/// whose grade variance is 7.5 %^2, 10.3 for one of 6.1, and no value at all (phi >= 1) for another.
+/// sigma_e^2 = r_0 (1 - phi^2), so eq. 2.24 gives sigma_Y^2 = r_0, the sample variance, for any record. These
+/// are the moments of the sOC's grade fit (`models::road::topography::grade_moments`), so the class and the
+/// sOC report one sigma_Y^2 and phi. The OLS fit (the sOC's first estimator) is reported beside it: its
+/// implied sigma_e^2 / (1 - phi^2) is unstable when a mission is only a few hill lengths long (phi near 1):
+/// on the sample fleet it gave 2.6 %^2 for a mission whose grade variance is 7.5 %^2, 10.3 for one of 6.1,
+/// and no value at all (phi >= 1) for another.
 pub fn topography_ar1(grade_pct: &[f64], spacing_m: f64) -> Result<TopographyAr1, String> {
     if let Some(i) = grade_pct.iter().position(|x| x.is_infinite()) {
         return Err(format!("infinite grade at cell {i}"));
     }
-    let segs: Vec<&[f64]> = finite_segments(grade_pct).into_iter().filter_map(|r| grade_pct.get(r)).collect();
-    let n: usize = segs.iter().map(|s| s.len()).sum();
+    let m = grade_moments(&[grade_pct]).map_err(|e| e.to_string())?;
+    let n = m.n_cells;
     if n < 3 {
         return Err(format!("{n} graded cells, need at least 3"));
     }
-    let mean = segs.iter().flat_map(|s| s.iter()).sum::<f64>() / n as f64;
-    let r0 = segs.iter().flat_map(|s| s.iter()).map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
-    let r1 = segs.iter().flat_map(|s| s.windows(2)).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f64>() / n as f64;
-    if r0.is_nan() || r0 <= 0.0 {
+    if m.r0.is_nan() || m.r0 <= 0.0 {
         return Err("constant grade: no topography variance to estimate".into());
     }
-    let phi = r1 / r0;
-    let (phi_ols, variance_ols_pct2) = match fit_topography(grade_pct, spacing_m, 10) {
+    let phi = m.phi();
+    let (phi_ols, variance_ols_pct2) = match fit_topography_ols(&[grade_pct], spacing_m, 10) {
         Ok(Fit::Fitted { params, .. }) => (params.phi, params.variance_pct2),
         _ => (f64::NAN, f64::NAN),
     };
-    Ok(TopographyAr1 { phi, variance_pct2: r0, hill_length_m: hill_length_m(phi, spacing_m), mean_pct: mean, n_cells: n, phi_ols, variance_ols_pct2 })
+    Ok(TopographyAr1 {
+        phi,
+        variance_pct2: m.r0,
+        hill_length_m: hill_length_m(phi, spacing_m),
+        mean_pct: m.mean,
+        n_cells: n,
+        phi_ols,
+        variance_ols_pct2,
+    })
 }
 
 /// Share of grid cells per category; `cat` maps a value to a category index below `n`.

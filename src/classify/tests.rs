@@ -164,3 +164,24 @@ fn matrix_counts_modes_and_references() {
     assert_eq!(refs[3], (ReferenceRole::ModeCell, "p1"));
     assert_eq!(refs.len(), 4);
 }
+
+/// The class and the road sOC rest on one topography estimate (issue 13): on short missions (3 to 20 km,
+/// two to a dozen 1.2 km hills, a gap in the middle) the sOC's grade fit and the class report the same phi
+/// and sigma_Y^2 (the sample variance), where the first version's OLS implied a variance up to several times
+/// off (printed).
+#[test]
+fn class_and_soc_report_one_topography() {
+    for (seed, n) in [(1u64, 300usize), (2, 800), (3, 2000)] {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let mut g = simulate_topography(&topography_from_hill(1200.0, 4.0, 0.2, 10.0), n, &mut rng);
+        g[n / 2] = f64::NAN;
+        let t = super::mission::topography_ar1(&g, 10.0).unwrap();
+        let crate::models::road::Fit::Fitted { params: s, .. } = crate::models::road::topography::fit_topography(&g, 10.0, 10).unwrap() else {
+            panic!("seed {seed}: sOC topography not fitted")
+        };
+        eprintln!("{} km: class sigma_Y^2 {:.3}, sOC {:.3}, OLS {:.3}", n / 100, t.variance_pct2, s.variance_pct2, t.variance_ols_pct2);
+        assert!((t.variance_pct2 - s.variance_pct2).abs() <= 1e-12 * s.variance_pct2, "seed {seed}");
+        assert!((t.phi - s.phi).abs() <= 1e-12, "seed {seed}");
+        assert!((t.hill_length_m - s.hill_length_m).abs() <= 1e-9 * s.hill_length_m, "seed {seed}");
+    }
+}

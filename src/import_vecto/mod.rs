@@ -5,8 +5,14 @@
 //! - grid: cell k covers `[s_0 + k L, s_0 + (k+1) L)`; its grade is the overlap-weighted mean of the rows'
 //!   grades (`estimate::road::grid::resample_piecewise_constant`), stored at grid point k;
 //! - altitude by integration: `h_0` given, `h_{k+1} = h_k + grade_k / 100 * L`;
-//! - speed limit: the target speed of the row holding at the grid point (a stop row's 0 is replaced by the
-//!   next non-zero target speed);
+//! - speed limit: the target speed `v` of the row holding at the grid point (a stop row's 0 is replaced by
+//!   the next non-zero target speed), snapped to the region's posted limits ([`SpeedLimitRule::Posted`],
+//!   the default: 30/50/60/70/80/90/100/110 km/h): the smallest posted limit at or above `v - tolerance`
+//!   (5 km/h: a driver's target sits at or a little above the sign, e.g. VECTO's 51-53 km/h in 50 zones and
+//!   83-85 km/h on 80 km/h truck roads), the largest limit above them all. A VECTO cycle's targets are
+//!   driving speeds, not signs: taken as limits (`SpeedLimitRule::Target`, the first version's rule) they
+//!   made the speed-sign chain of UrbanDelivery dozens of states (2.8, 3.1, 3.3, 4.2 ... m/s) where Table
+//!   2.1 means the few posted limits. The targets still set the nominal time base;
 //! - time: nominal, driving each row at its target speed (no acceleration) and standing for its stop time;
 //!   a stop is a road stop, or a mission stop when it lasts at least `mission_stop_min_s`;
 //! - summary: distance of the cycle, grade noise 0 (the profile is exact), `distance_source = "vecto"`.
@@ -48,6 +54,9 @@ pub enum VectoMissionError {
     /// The cycle never moves (every target speed is 0).
     #[error("VECTO cycle has no row with a target speed above 0")]
     NoSpeed,
+    /// The speed-limit rule is invalid.
+    #[error("{0}")]
+    SpeedLimits(String),
     /// Resampling failed.
     #[error(transparent)]
     Grid(#[from] RoadEstimateError),
@@ -59,6 +68,63 @@ pub const MAX_GRID_CELLS: usize = 10_000_000;
 
 /// The longest nominal duration, s (10 years: far beyond any cycle, and far below the u64 ns time base).
 pub const MAX_DURATION_S: f64 = 3.2e8;
+
+/// The posted limits of the default [`SpeedLimitRule`], km/h.
+pub const DEFAULT_POSTED_LIMITS_KMH: [f64; 8] = [30.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 110.0];
+
+/// How far a target may exceed a posted limit and still be read as that limit, km/h (default).
+pub const DEFAULT_LIMIT_TOLERANCE_KMH: f64 = 5.0;
+
+/// How a cycle's target speed becomes the speed-limit signal (module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SpeedLimitRule {
+    /// The target speed itself (VECTO's driving speed; the simulator then drives the cycle's own speeds).
+    Target,
+    /// Snapped to posted limits: the smallest `limits_kmh` at or above `target - tolerance_kmh`, the largest
+    /// when the target is above them all.
+    Posted {
+        /// The region's posted limits, km/h (positive, any order).
+        limits_kmh: Vec<f64>,
+        /// Tolerance above a limit, km/h (>= 0).
+        tolerance_kmh: f64,
+    },
+}
+
+impl Default for SpeedLimitRule {
+    fn default() -> Self {
+        SpeedLimitRule::Posted { limits_kmh: DEFAULT_POSTED_LIMITS_KMH.to_vec(), tolerance_kmh: DEFAULT_LIMIT_TOLERANCE_KMH }
+    }
+}
+
+impl SpeedLimitRule {
+    /// Checks the limits (finite, positive, at least one) and the tolerance (finite, >= 0).
+    pub fn validate(&self) -> Result<(), String> {
+        if let SpeedLimitRule::Posted { limits_kmh, tolerance_kmh } = self {
+            if limits_kmh.is_empty() {
+                return Err("posted limits: need at least one".into());
+            }
+            if let Some(v) = limits_kmh.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                return Err(format!("posted limits: {v} km/h is not a speed limit (finite, > 0)"));
+            }
+            if !(tolerance_kmh.is_finite() && *tolerance_kmh >= 0.0) {
+                return Err(format!("limit tolerance: {tolerance_kmh} km/h must be finite and >= 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The speed limit for a target speed, km/h.
+    pub fn limit_kmh(&self, target_kmh: f64) -> f64 {
+        match self {
+            SpeedLimitRule::Target => target_kmh,
+            SpeedLimitRule::Posted { limits_kmh, tolerance_kmh } => {
+                let floor = target_kmh - tolerance_kmh;
+                let above = limits_kmh.iter().copied().filter(|l| *l >= floor).fold(f64::INFINITY, f64::min);
+                if above.is_finite() { above } else { limits_kmh.iter().copied().fold(f64::NEG_INFINITY, f64::max) }
+            }
+        }
+    }
+}
 
 /// Settings of the conversion.
 #[derive(Clone, Debug, PartialEq)]
@@ -73,6 +139,8 @@ pub struct VectoImport {
     pub start_alt_m: f64,
     /// A stop at least this long is a mission stop, s (ingest's default: 180).
     pub mission_stop_min_s: f64,
+    /// How the target speed becomes the speed limit.
+    pub speed_limits: SpeedLimitRule,
 }
 
 /// Converts parsed VECTO rows into a mission OC (rules in the module doc).
@@ -101,6 +169,7 @@ pub fn vecto_mission(points: &[VectoPoint], imp: &VectoImport) -> Result<Mission
     if v_eff.iter().all(|v| v.is_nan()) {
         return Err(VectoMissionError::NoSpeed);
     }
+    imp.speed_limits.validate().map_err(VectoMissionError::SpeedLimits)?;
     let last_v = points.iter().rev().find(|p| p.v_kmh > 0.0).map_or(f64::NAN, |p| p.v_kmh);
     let v_eff: Vec<f64> = v_eff.into_iter().map(|v| if v.is_nan() { last_v } else { v }).collect();
     // Arrival time (s from start) at each row, and the time it leaves the row (after its stop).
@@ -132,7 +201,7 @@ pub fn vecto_mission(points: &[VectoPoint], imp: &VectoImport) -> Result<Mission
         }
         let t = leave[j] + (x - s[j]) / (v_eff[j] / 3.6);
         t_ns.push(imp.start_ns + (t * 1e9).round() as u64);
-        limit.push(v_eff[j] / 3.6);
+        limit.push(imp.speed_limits.limit_kmh(v_eff[j]) / 3.6);
         alt.push(h);
         h += gk / 100.0 * l;
     }
@@ -192,7 +261,14 @@ mod tests {
         // 0: stop 10 s, then 36 km/h (10 m/s) at 2 % to 100 m, 72 km/h at -1 % to 200 m, stop 200 s at 200 m.
         let pts = [p(0.0, 0.0, 2.0, 10.0), p(1.0, 36.0, 2.0, 0.0), p(100.0, 72.0, -1.0, 0.0), p(200.0, 0.0, -1.0, 200.0), p(201.0, 72.0, 0.0, 0.0)];
         let id = MissionId { customer: "c".into(), vehicle: "v".into(), log: "cyc".into(), index: 0 };
-        let imp = VectoImport { id, start_ns: 1_000_000_000_000, spacing_m: 10.0, start_alt_m: 50.0, mission_stop_min_s: 180.0 };
+        let imp = VectoImport {
+            id,
+            start_ns: 1_000_000_000_000,
+            spacing_m: 10.0,
+            start_alt_m: 50.0,
+            mission_stop_min_s: 180.0,
+            speed_limits: SpeedLimitRule::Target,
+        };
         let oc = vecto_mission(&pts, &imp).unwrap();
         assert_eq!(oc.grid.len(), 20);
         let g = oc.grid.get(GridSignal::GradePct).unwrap();
@@ -211,11 +287,48 @@ mod tests {
         assert_eq!(oc.summary.distance_m, 201.0);
     }
 
+    /// The posted-limit rule by hand, then on the shipped cycles: the speed-sign states are posted limits
+    /// (UrbanDelivery's 79 distinct targets become 5 limits) where the target rule kept every target.
+    #[test]
+    fn targets_snap_to_posted_limits() {
+        let r = SpeedLimitRule::default();
+        for (v, l) in [(7.0, 30.0), (34.9, 30.0), (36.9, 50.0), (53.0, 50.0), (56.0, 60.0), (66.0, 70.0), (85.0, 80.0), (85.1, 90.0), (150.0, 110.0)]
+        {
+            assert_eq!(r.limit_kmh(v), l, "{v} km/h");
+        }
+        assert_eq!(SpeedLimitRule::Target.limit_kmh(36.9), 36.9);
+        let data = crate::io::data::data_dir().join("vecto/cycles");
+        for (cycle, want) in
+            [("UrbanDelivery", vec![30, 50, 60, 70, 80]), ("RegionalDelivery", vec![30, 50, 60, 70, 80]), ("LongHaul", vec![30, 50, 70, 80])]
+        {
+            let text = std::fs::read_to_string(data.join(format!("{cycle}.vdri"))).expect("VECTO cycle (set OPCYCLE_DATA)");
+            let pts = crate::formats::vecto::parse_vdri(&text).unwrap();
+            let id = MissionId { customer: "c".into(), vehicle: "v".into(), log: cycle.into(), index: 0 };
+            let mut imp = VectoImport { id, start_ns: 0, spacing_m: 10.0, start_alt_m: 0.0, mission_stop_min_s: 180.0, speed_limits: r.clone() };
+            let states = |oc: &MissionOc| {
+                let mut s: Vec<i64> = oc.grid.get(GridSignal::SpeedLimitMps).unwrap().iter().map(|v| (v * 3.6 * 10.0).round() as i64).collect();
+                s.sort_unstable();
+                s.dedup();
+                s
+            };
+            let posted = states(&vecto_mission(&pts, &imp).unwrap());
+            assert_eq!(posted, want.iter().map(|v| v * 10).collect::<Vec<i64>>(), "{cycle}");
+            imp.speed_limits = SpeedLimitRule::Target;
+            let targets = states(&vecto_mission(&pts, &imp).unwrap());
+            eprintln!("{cycle}: {} target speeds -> {} posted limits {want:?}", targets.len(), posted.len());
+            assert!(targets.len() > posted.len());
+        }
+    }
+
     #[test]
     fn rejects_short_or_still_cycles() {
         let id = MissionId { customer: "c".into(), vehicle: "v".into(), log: "cyc".into(), index: 0 };
-        let imp = VectoImport { id, start_ns: 0, spacing_m: 10.0, start_alt_m: 0.0, mission_stop_min_s: 180.0 };
+        let mut imp =
+            VectoImport { id, start_ns: 0, spacing_m: 10.0, start_alt_m: 0.0, mission_stop_min_s: 180.0, speed_limits: SpeedLimitRule::default() };
         assert!(matches!(vecto_mission(&[p(0.0, 50.0, 0.0, 0.0), p(15.0, 50.0, 0.0, 0.0)], &imp), Err(VectoMissionError::TooShort { .. })));
+        imp.speed_limits = SpeedLimitRule::Posted { limits_kmh: vec![50.0, f64::NAN], tolerance_kmh: 5.0 };
+        let e = vecto_mission(&[p(0.0, 50.0, 0.0, 0.0), p(100.0, 50.0, 0.0, 0.0)], &imp).unwrap_err().to_string();
+        assert!(e.contains("posted limits") && e.contains("NaN"), "{e}");
         assert!(matches!(vecto_mission(&[p(0.0, 0.0, 0.0, 0.0), p(50.0, 0.0, 0.0, 0.0)], &imp), Err(VectoMissionError::NoSpeed)));
     }
 }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use crate::formats::vecto::{VectoError, parse_vdri};
-use crate::import_vecto::{VectoImport, VectoMissionError, vecto_mission};
+use crate::import_vecto::{DEFAULT_LIMIT_TOLERANCE_KMH, DEFAULT_POSTED_LIMITS_KMH, SpeedLimitRule, VectoImport, VectoMissionError, vecto_mission};
 use crate::io::report::Outcome;
 use crate::mcapio::{McapIoError, contract};
 use crate::oc::MissionId;
@@ -35,6 +35,17 @@ pub struct ImportVectoArgs {
     /// Altitude at the cycle start, m.
     #[arg(long, default_value_t = 0.0)]
     pub start_alt_m: f64,
+    /// The region's posted speed limits, km/h: a target speed becomes the smallest of them at or above
+    /// `target - --limit-tolerance-kmh` (default 30,50,60,70,80,90,100,110).
+    #[arg(long, value_delimiter = ',', value_name = "KMH,...")]
+    pub posted_limits_kmh: Option<Vec<f64>>,
+    /// How far a target speed may exceed a posted limit and still be read as it, km/h (default 5).
+    #[arg(long)]
+    pub limit_tolerance_kmh: Option<f64>,
+    /// Keep the target speeds as the speed limit (the simulator then drives the cycle's own speeds; the
+    /// speed-sign chain gets one state per distinct target).
+    #[arg(long, conflicts_with_all = ["posted_limits_kmh", "limit_tolerance_kmh"])]
+    pub target_as_limit: bool,
 }
 
 /// Errors of `import-vecto`.
@@ -88,6 +99,15 @@ pub fn run(args: &ImportVectoArgs) -> Result<Outcome, ImportVectoError> {
             .ok_or_else(|| ImportVectoError::Argument(format!("--start {s:?}: use Unix seconds or RFC 3339 like 2021-06-01T12:02:33Z")))?,
         None => DEFAULT_START_NS,
     };
+    let speed_limits = if args.target_as_limit {
+        SpeedLimitRule::Target
+    } else {
+        SpeedLimitRule::Posted {
+            limits_kmh: args.posted_limits_kmh.clone().unwrap_or_else(|| DEFAULT_POSTED_LIMITS_KMH.to_vec()),
+            tolerance_kmh: args.limit_tolerance_kmh.unwrap_or(DEFAULT_LIMIT_TOLERANCE_KMH),
+        }
+    };
+    speed_limits.validate().map_err(|e| ImportVectoError::Argument(format!("--posted-limits-kmh / --limit-tolerance-kmh: {e}")))?;
     let path = args.input.clone();
     let bytes = std::fs::read(&path).map_err(|e| ImportVectoError::Read { path: path.clone(), detail: e.to_string() })?;
     let points = parse_vdri(&String::from_utf8_lossy(&bytes)).map_err(|source| ImportVectoError::Parse { path: path.clone(), source })?;
@@ -98,6 +118,7 @@ pub fn run(args: &ImportVectoArgs) -> Result<Outcome, ImportVectoError> {
         spacing_m: args.spacing_m,
         start_alt_m: args.start_alt_m,
         mission_stop_min_s: crate::oc::DEFAULT_MISSION_STOP_MIN_S,
+        speed_limits,
     };
     let oc = vecto_mission(&points, &imp).map_err(|source| ImportVectoError::Convert { path: path.clone(), source })?;
     contract::write_mission(&args.out, &oc)?;

@@ -1,4 +1,6 @@
-//! Special functions needed by the estimators: log-gamma, digamma, trigamma.
+//! Special functions needed by the estimators: log-gamma, digamma, trigamma; the standard normal CDF (and
+//! its logarithm, accurate far into the lower tail) and quantile function (truncated log-normals of the
+//! curviness model).
 //!
 //! Digamma and trigamma use the recurrence psi(x) = psi(x + 1) - 1/x to shift the argument to x >= 10
 //! and then the asymptotic (Bernoulli) series; the truncation error there is below 1e-16 relative.
@@ -70,6 +72,117 @@ pub fn trigamma(x: f64) -> f64 {
     acc + 1.0 / x + 0.5 * x2 + series / x
 }
 
+/// erfc(x) for x >= 0: the Maclaurin series of erf below 2 (its largest term is about 2, so the absolute
+/// error is about 1e-15, relative 2e-13 at 2), the Laplace continued fraction (modified Lentz) from 2 on
+/// (relative error about 1e-15); as `(ln prefactor, remaining factor)` so the tail can be taken in logs
+/// without underflow.
+fn erfc_parts(x: f64) -> (f64, f64) {
+    if x == f64::INFINITY {
+        return (f64::NEG_INFINITY, 0.0);
+    }
+    if x < 2.0 {
+        // erf x = 2/sqrt(pi) sum_n (-1)^n x^(2n+1) / (n! (2n+1))
+        let (mut term, mut sum, x2) = (x, x, x * x);
+        for n in 1..200 {
+            term *= -x2 / n as f64;
+            let t = term / (2 * n + 1) as f64;
+            sum += t;
+            if t.abs() < 1e-17 * sum.abs() {
+                break;
+            }
+        }
+        (0.0, 1.0 - 2.0 / std::f64::consts::PI.sqrt() * sum)
+    } else {
+        // erfc x = exp(-x^2) / sqrt(pi) * 1 / (x + (1/2) / (x + 1 / (x + (3/2) / (x + 2 / (x + ...)))))
+        let tiny = 1e-300;
+        let (mut f, mut c, mut d) = (x, x, 0.0);
+        for k in 1..5000 {
+            let a = k as f64 / 2.0;
+            d = x + a * d;
+            d = if d.abs() < tiny { 1.0 / tiny } else { 1.0 / d };
+            c = x + a / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            let delta = c * d;
+            f *= delta;
+            if (delta - 1.0).abs() < 1e-16 {
+                break;
+            }
+        }
+        (-x * x, 1.0 / (std::f64::consts::PI.sqrt() * f))
+    }
+}
+
+/// Standard normal CDF Phi(x).
+pub fn norm_cdf(x: f64) -> f64 {
+    if x.is_nan() {
+        return f64::NAN;
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { 1.0 } else { 0.0 };
+    }
+    let t = x / std::f64::consts::SQRT_2;
+    if t >= 0.0 {
+        let (l, c) = erfc_parts(t);
+        1.0 - 0.5 * l.exp() * c
+    } else {
+        let (l, c) = erfc_parts(-t);
+        0.5 * l.exp() * c
+    }
+}
+
+/// ln Phi(x), accurate for very negative x (no underflow to ln 0 before x of about -1e150).
+pub fn ln_norm_cdf(x: f64) -> f64 {
+    if x.is_nan() {
+        return f64::NAN;
+    }
+    if x == f64::NEG_INFINITY {
+        return f64::NEG_INFINITY;
+    }
+    if x > -1.0 {
+        return norm_cdf(x).ln();
+    }
+    let (l, c) = erfc_parts(-x / std::f64::consts::SQRT_2);
+    l + (0.5 * c).ln()
+}
+
+/// Standard normal quantile Phi^-1(p) for p in (0, 1): Acklam's rational approximation (relative error
+/// 1.2e-9) refined by one Halley step on [`norm_cdf`]; -inf / +inf at 0 / 1, NaN outside.
+pub fn norm_ppf(p: f64) -> f64 {
+    if !(0.0..=1.0).contains(&p) {
+        return f64::NAN;
+    }
+    if p == 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p == 1.0 {
+        return f64::INFINITY;
+    }
+    const A: [f64; 6] =
+        [-3.969683028665376e1, 2.209460984245205e2, -2.759285104469687e2, 1.383577518672690e2, -3.066479806614716e1, 2.506628277459239];
+    const B: [f64; 5] = [-5.447609879822406e1, 1.615858368580409e2, -1.556989798598866e2, 6.680131188771972e1, -1.328068155288572e1];
+    const C: [f64; 6] = [-7.784894002430293e-3, -3.223964580411365e-1, -2.400758277161838, -2.549732539343734, 4.374664141464968, 2.938163982698783];
+    const D: [f64; 4] = [7.784695709041462e-3, 3.224671290700398e-1, 2.445134137142996, 3.754408661907416];
+    let pl = 0.02425;
+    let x = if p < pl {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5]) / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else if p <= 1.0 - pl {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        let q = (-2.0 * (1.0 - p).ln()).sqrt();
+        -(((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5]) / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    // Halley step: e = Phi(x) - p, u = e sqrt(2 pi) exp(x^2 / 2); in the lower tail on the log scale.
+    let e = if x < -5.0 { (ln_norm_cdf(x) - p.ln()) * p } else { norm_cdf(x) - p };
+    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
+    x - u / (1.0 + 0.5 * x * u)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -93,5 +206,28 @@ mod tests {
             assert!(d.abs() < 1e-12 * (1.0 + 1.0 / (x * x)), "{x} {d}");
         }
         assert!(digamma(0.0).is_nan() && trigamma(-1.0).is_nan() && ln_gamma(f64::NAN).is_nan());
+    }
+
+    /// scipy.stats.norm.cdf / logcdf / ppf values (scipy 1.x, printed with repr).
+    #[test]
+    fn normal_distribution() {
+        let cases = [
+            (0.0, 0.5),
+            (1.0, 0.841_344_746_068_542_9),
+            (-1.96, 0.024_997_895_148_220_435),
+            (2.5, 0.993_790_334_674_223_8),
+            (-4.0, 3.167_124_183_311_986e-5),
+            (-6.5, 4.016_000_583_859_088e-11),
+        ];
+        for (x, p) in cases {
+            // 1e-12 relative: the series' rounding (module doc of `erfc_parts`) and scipy's own.
+            assert!((norm_cdf(x) - p).abs() < 1e-12 * p, "cdf {x}: {} vs {p}", norm_cdf(x));
+            assert!((ln_norm_cdf(x) - p.ln()).abs() < 1e-11, "logcdf {x}");
+            assert!((norm_ppf(p) - x).abs() < 1e-9 * (1.0 + x.abs()), "ppf {p}: {} vs {x}", norm_ppf(p));
+        }
+        // logcdf(-40) = -804.6084420137539 (scipy); the CDF itself underflows there.
+        assert!((ln_norm_cdf(-40.0) + 804.608_442_013_753_9).abs() < 1e-9);
+        assert_eq!((norm_ppf(0.0), norm_ppf(1.0)), (f64::NEG_INFINITY, f64::INFINITY));
+        assert!(norm_ppf(1.5).is_nan());
     }
 }

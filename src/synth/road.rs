@@ -110,7 +110,7 @@ fn reason<T>(f: &Fit<T>) -> String {
     }
 }
 
-/// The topography model at spacing `ls` (phi^(L'/L_s), variance and mean kept; notes sect. 6).
+/// The topography model at spacing `ls`: hill length, variance and mean kept (`phi_at_spacing`).
 fn topography_at(t: &Topography, ls: f64) -> Ar1 {
     let phi = if (t.spacing_m - ls).abs() <= 1e-9 * ls { t.phi } else { phi_at_spacing(t.phi, t.spacing_m, ls) };
     Ar1 { c: t.mean_pct * (1.0 - phi), phi, sigma2_e: t.variance_pct2 * (1.0 - phi * phi), n: 0 }

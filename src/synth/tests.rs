@@ -165,8 +165,13 @@ fn round_trip_recovers_the_truth() {
         let tl = r.per_road_type.iter().find(|p| p.class == 0).unwrap().traffic_lights.params().expect("urban traffic lights");
         let i = tl.intensity;
         assert!((i.intensity_1pm - 1e-3).abs() < 4.0 * i.intensity_se_1pm, "seed {seed}: traffic lights {i:?}");
+        // Zero-inflated wait: the pass probability (truth 0.4) within 4 binomial s.e., the stops' bounds from
+        // the stopped lights only (a pass is a 0 s mark, not part of the uniform).
+        let pp = tl.pass.params().expect("urban traffic light pass probability");
+        let nm = (pp.n_passed + pp.n_stopped) as f64;
+        assert!((pp.pass_probability - 0.4).abs() < 4.0 * (0.24 / nm).sqrt(), "seed {seed}: {pp:?}");
         let t = tl.standstill_s.params().unwrap();
-        let n1 = (i.n_events + 1) as f64;
+        let n1 = (pp.n_stopped + 1) as f64;
         assert!(t.min >= 5.0 - 1e-9 && t.min - 5.0 < 7.0 * 35.0 / n1 && t.max <= 40.0 + 1e-9 && 40.0 - t.max < 7.0 * 35.0 / n1, "seed {seed}: {t:?}");
         let ss = r.stop_signs.params().expect("stop signs");
         assert!((ss.intensity.intensity_1pm - 0.2e-3).abs() < 4.0 * ss.intensity.intensity_se_1pm, "seed {seed}: stop signs");
@@ -325,6 +330,7 @@ fn runner_byte_identical_across_threads_and_readable() {
         spacing_m: 10.0,
         start_alt_m: 0.0,
         mission_stop_min_s: 180.0,
+        speed_limits: crate::import_vecto::SpeedLimitRule::Target,
     };
     let back = crate::import_vecto::vecto_mission(&pts, &imp).unwrap();
     let (g0, g1) = (oc.grid.get(GridSignal::GradePct).unwrap(), back.grid.get(GridSignal::GradePct).unwrap());
@@ -519,28 +525,7 @@ fn traffic_round_trip() {
     assert!((f.deterministic.daily.amplitude - 8.0).abs() < 4.0 * se_amp, "{f:?}");
 }
 
-/// Two-sample Kolmogorov-Smirnov statistic and its asymptotic p-value (Q_KS of sqrt(n1 n2 / (n1 + n2)) D;
-/// nominal: the grade is autocorrelated, so the effective sizes are smaller and the p-value too small).
-fn ks_two_sample(a: &[f64], b: &[f64]) -> (f64, f64) {
-    let (mut x, mut y) = (a.to_vec(), b.to_vec());
-    x.sort_by(f64::total_cmp);
-    y.sort_by(f64::total_cmp);
-    let (mut i, mut j, mut d) = (0usize, 0usize, 0.0f64);
-    while i < x.len() && j < y.len() {
-        let v = x[i].min(y[j]);
-        while i < x.len() && x[i] <= v {
-            i += 1;
-        }
-        while j < y.len() && y[j] <= v {
-            j += 1;
-        }
-        d = d.max((i as f64 / x.len() as f64 - j as f64 / y.len() as f64).abs());
-    }
-    let ne = (x.len() * y.len()) as f64 / (x.len() + y.len()) as f64;
-    let lam = (ne.sqrt() + 0.12 + 0.11 / ne.sqrt()) * d;
-    let p = (1..=100).map(|k| 2.0 * (-1f64).powi(k - 1) * (-2.0 * (k as f64 * lam).powi(2)).exp()).sum::<f64>();
-    (d, p.clamp(0.0, 1.0))
-}
+use crate::models::road::curviness::tests::ks_two_sample;
 
 /// The VECTO RegionalDelivery cycle imported, fitted (`estimate road`) and re-synthesised 200 times: the
 /// synthetic dOCs' GTA class matches the original's (P-FLAT, sigma_Y^2 3.06 %^2, 46 % above the FLAT
@@ -558,23 +543,37 @@ fn vecto_cycle_resynthesised_keeps_its_class() {
         spacing_m: 10.0,
         start_alt_m: 0.0,
         mission_stop_min_s: 180.0,
+        speed_limits: crate::import_vecto::SpeedLimitRule::default(),
     };
     let orig = crate::import_vecto::vecto_mission(&pts, &imp).unwrap();
     let cfg = EstimateRoadConfig::default();
     let doc = fit_document(&inputs::from_mission(&orig, "RegionalDelivery", &cfg), false, &cfg).unwrap();
+    let show = |name: &str, t: &Fit<crate::models::road::topography::Topography>| match t.params() {
+        Some(t) => eprintln!(
+            "  topography {name}: sigma_Y^2 {:.3}, phi {:.5}, L_h {:.0} m, {} segments",
+            t.variance_pct2, t.phi, t.hill_length_m, t.n_segments
+        ),
+        None => eprintln!("  topography {name}: {t:?}"),
+    };
+    show("global", &doc.road.topography);
+    for p in &doc.road.per_road_type {
+        eprintln!("  {}: {:.1} km", p.name, p.length_m / 1000.0);
+        show(&p.name, &p.topography);
+    }
     let ccfg = crate::classify::ClassifyConfig::default();
     let class0 = crate::classify::classify_mission(&orig, &ccfg).topography.unwrap();
     let inp = SynthInputs { road: &doc.road, mission: &doc.mission, weather: None, traffic: None, reference: Some(&orig) };
     let mut set = settings(2024, 0.0);
     set.distance_m = None;
     let n = 200u64;
-    let (mut same, mut stops, mut grades) = (0usize, 0usize, Vec::new());
+    let (mut same, mut stops, mut grades, mut vars) = (0usize, 0usize, Vec::new(), Vec::new());
     let mut limits: std::collections::BTreeMap<i64, f64> = Default::default();
     for i in 0..n {
         let d = synthesize(&inp, &set, i, false).unwrap().remove(0).oc;
         assert_eq!(d.grid.len(), orig.grid.len());
         let c = crate::classify::classify_mission(&d, &ccfg).topography.unwrap();
         same += usize::from(c.class == class0.class);
+        vars.push(c.variance_pct2);
         stops += d.summary.road_stops + d.summary.mission_stops;
         grades.extend_from_slice(d.grid.get(GridSignal::GradePct).unwrap());
         for v in d.grid.get(GridSignal::SpeedLimitMps).unwrap() {
@@ -592,6 +591,23 @@ fn vecto_cycle_resynthesised_keeps_its_class() {
     eprintln!(
         "RegionalDelivery: class {:?} (sigma_Y^2 {:.3}); synthetic same class {same}/{n}; stops {n0} vs mean {mean:.2}; grade KS D {dks:.4}, nominal p {p:.3e}; speed-limit shares original {lim0:?} synthetic {limits:?}",
         class0.class, class0.variance_pct2
+    );
+    vars.sort_by(f64::total_cmp);
+    // The shape limit of a Gaussian AR(1): the record against the normal of its own mean and variance.
+    let (m0, v0) = (g0.iter().sum::<f64>() / g0.len() as f64, class0.variance_raw_pct2);
+    let mut sorted = g0.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let d_normal = sorted
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            let f = crate::models::special::norm_cdf((x - m0) / v0.sqrt());
+            (f - i as f64 / sorted.len() as f64).abs().max((f - (i + 1) as f64 / sorted.len() as f64).abs())
+        })
+        .fold(0.0, f64::max);
+    eprintln!(
+        "synthetic sigma_Y^2: 5 % {:.3}, median {:.3}, 95 % {:.3}; record vs its own normal: KS D {d_normal:.4}",
+        vars[10], vars[100], vars[190]
     );
     assert!(same as f64 >= 0.95 * n as f64, "{same} of {n} dOCs in the original's class");
     assert!((mean - n0 as f64).abs() < 4.0 * (n0 as f64 / n as f64).sqrt(), "stops {n0} vs {mean}");

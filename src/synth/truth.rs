@@ -5,7 +5,7 @@
 
 use crate::models::mission::{CargoChange, CargoLeg, CargoProfile, LogNormalParams, MissionSoc, MissionStops};
 use crate::models::road::curviness::{CurveRules, Curviness};
-use crate::models::road::events::{PointEventModel, PoissonIntensity, UniformBounds};
+use crate::models::road::events::{PassProbability, PointEventModel, PoissonIntensity, UniformBounds};
 use crate::models::road::markov::MarkovChain;
 use crate::models::road::road_type::{RoadTypeClasses, RoadTypeModel, RoadTypeSource};
 use crate::models::road::roughness::Roughness;
@@ -29,7 +29,9 @@ fn chain<S: Copy>(states: Vec<S>, p: Vec<Vec<f64>>, mean_m: Vec<f64>) -> MarkovC
     }
 }
 
-fn poisson(per_km: f64, t: Option<(f64, f64)>, v: Option<(f64, f64)>) -> PointEventModel {
+/// A point-event model of `per_km` events per km; `pass`: probability of passing without stopping (the
+/// zero of a zero-inflated standstill mark), `t` and `v` uniform bounds of the standstill and passing speed.
+fn poisson(per_km: f64, pass: Option<f64>, t: Option<(f64, f64)>, v: Option<(f64, f64)>) -> PointEventModel {
     let b = |x: Option<(f64, f64)>| match x {
         Some((a, b)) => fitted(UniformBounds { min: a, max: b, min_unbiased: a, max_unbiased: b }),
         None => Fit::not_fitted("truth: no mark"),
@@ -42,6 +44,10 @@ fn poisson(per_km: f64, t: Option<(f64, f64)>, v: Option<(f64, f64)>) -> PointEv
             exposure_m: 0.0,
             n_events: 0,
             mean_gap_m: None,
+        },
+        pass: match pass {
+            Some(p) => fitted(PassProbability { pass_probability: p, pass_probability_se: 0.0, n_passed: 0, n_stopped: 0 }),
+            None => Fit::not_fitted("truth: always stops or never"),
         },
         standstill_s: b(t),
         recommended_speed_mps: b(v),
@@ -66,8 +72,11 @@ pub fn curviness_truth() -> Curviness {
         mu_c: 200f64.ln(),
         mu_c_se: None,
         sigma_c: 0.4,
+        sigma_c_se: None,
         mu_l: 150f64.ln(),
+        mu_l_se: None,
         sigma_l: 0.4,
+        sigma_l_se: None,
         left_fraction: 0.55,
         straight_length_m: 0.0,
         curve_length_m: 0.0,
@@ -85,7 +94,11 @@ fn secondary(class: usize, name: &str, speed: Fit<MarkovChain<f64>>, hill_m: f64
         speed_signs: speed,
         stop_signs: Fit::not_fitted("truth"),
         give_way: Fit::not_fitted("truth"),
-        traffic_lights: if class == 0 { fitted(poisson(1.0, Some((5.0, 40.0)), None)) } else { Fit::not_fitted("truth: none") },
+        traffic_lights: if class == 0 {
+            fitted(poisson(1.0, Some(0.4), Some((5.0, 40.0)), Some((4.0, 12.0))))
+        } else {
+            Fit::not_fitted("truth: none")
+        },
         speed_bumps: Fit::not_fitted("truth"),
         topography: fitted(topography_from_hill(hill_m, var, 0.0, 10.0)),
         curviness: Fit::not_fitted("truth: global"),
@@ -118,10 +131,10 @@ pub fn truth() -> (RoadSoc, MissionSoc) {
             vec![1000.0; 5],
         )),
         ground_type: fitted(chain(vec![1u32, 4], vec![vec![0.0, 1.0], vec![1.0, 0.0]], vec![8000.0, 2000.0])),
-        stop_signs: fitted(poisson(0.2, Some((2.0, 10.0)), None)),
+        stop_signs: fitted(poisson(0.2, None, Some((2.0, 10.0)), None)),
         give_way: Fit::not_fitted("truth: absent"),
         traffic_lights: Fit::not_fitted("truth: urban only"),
-        speed_bumps: fitted(poisson(0.2, None, Some((3.0, 8.0)))),
+        speed_bumps: fitted(poisson(0.2, None, None, Some((3.0, 8.0)))),
         unclassified_stops: Fit::not_fitted("truth: map events"),
         topography: fitted(topography_from_hill(600.0, 3.0, 0.0, 10.0)),
         curviness: fitted(curviness_truth()),

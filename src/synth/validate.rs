@@ -110,6 +110,9 @@ impl V {
     fn events(&mut self, f: &str, m: &Fit<PointEventModel>) {
         if let Some(m) = m.params() {
             self.nonneg(&format!("{f}.intensity.intensity_1pm"), m.intensity.intensity_1pm);
+            if let Some(p) = m.pass.params() {
+                self.prob(&format!("{f}.pass.pass_probability"), p.pass_probability);
+            }
             self.bounds(&format!("{f}.standstill_s"), &m.standstill_s);
             self.bounds(&format!("{f}.recommended_speed_mps"), &m.recommended_speed_mps);
         }

@@ -24,6 +24,9 @@ fn import_args(cycle: &str, out: PathBuf) -> ImportVectoArgs {
         log_id: None,
         start: Some("2024-03-01T08:00:00Z".into()),
         start_alt_m: 100.0,
+        posted_limits_kmh: None,
+        limit_tolerance_kmh: None,
+        target_as_limit: false,
     }
 }
 

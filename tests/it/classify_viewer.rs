@@ -25,6 +25,9 @@ fn classify_outputs_open_in_rerun() {
             log_id: None,
             start: None,
             start_alt_m: 0.0,
+            posted_limits_kmh: None,
+            limit_tolerance_kmh: None,
+            target_as_limit: false,
         };
         import_vecto(&args).unwrap();
         // The imported mission itself opens in Rerun like an ingested one.

@@ -113,8 +113,10 @@ fn check(doc: &RoadSocDocument, tag: &str) {
         assert!((i.intensity_per_km - per_km).abs() < 4.0 * i.intensity_se_1pm * 1000.0, "{tag}: {i:?}");
     }
     let tl = doc.road.traffic_lights.params().unwrap();
-    let b = tl.standstill_s.params().unwrap();
-    assert_eq!((b.min, b.max), (0.0, 0.0));
+    // Every light passed: pass probability 1 (the zero of the zero-inflated wait), no stop to fit a wait to.
+    let pp = tl.pass.params().unwrap();
+    assert_eq!((pp.pass_probability, pp.n_stopped), (1.0, 0));
+    assert!(!tl.standstill_s.is_fitted());
     let v = tl.recommended_speed_mps.params().unwrap();
     assert_eq!((v.min, v.max), (20.0, 20.0));
     // Stop signs get no mark from a pass (a real stop would have been logged).

@@ -12,6 +12,7 @@ fn import() -> VectoImport {
         spacing_m: 10.0,
         start_alt_m: 100.0,
         mission_stop_min_s: 180.0,
+        speed_limits: Default::default(),
     }
 }
 

@@ -4,7 +4,7 @@
 use crate::support::logs as common;
 
 use opcycle::formats::vecto::{VectoPoint, parse_vdri};
-use opcycle::import_vecto::{VectoImport, vecto_mission};
+use opcycle::import_vecto::{SpeedLimitRule, VectoImport, vecto_mission};
 use opcycle::oc::{MissionId, MissionOc};
 use opcycle::sim::config::SimConfig;
 use opcycle::sim::docsim::{SimOptions, Truck, simulate};
@@ -30,6 +30,8 @@ fn oc_of(pts: &[VectoPoint], name: &str) -> MissionOc {
         spacing_m: 10.0,
         start_alt_m: 0.0,
         mission_stop_min_s: 180.0,
+        // The VECTO comparison drives VECTO's own target speeds.
+        speed_limits: SpeedLimitRule::Target,
     };
     vecto_mission(pts, &imp).unwrap()
 }

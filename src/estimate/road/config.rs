@@ -24,6 +24,9 @@ pub struct EstimateRoadConfig {
     pub min_transitions: u64,
     /// Fewest grade (or roughness) differences for an AR(1); fewer: not fitted.
     pub min_ar1_samples: usize,
+    /// Least graded road of one road type for its own topography, m; below it the road type's topography is
+    /// not fitted (the reason says so) and synth uses the global topography for it.
+    pub min_topography_length_m: f64,
     /// Distance between the altitude points the topography's state-space fit uses, m: at least ingest's
     /// `grade_window_m` (default 300), so the smoothed altitude's noise is independent between them.
     pub altitude_obs_spacing_m: f64,
@@ -49,6 +52,7 @@ impl Default for EstimateRoadConfig {
             characteristic_speeds_kmh: vec![50.0, 80.0],
             min_transitions: 1,
             min_ar1_samples: 50,
+            min_topography_length_m: crate::models::road::soc::DEFAULT_MIN_TOPOGRAPHY_LENGTH_M,
             altitude_obs_spacing_m: 300.0,
             altitude_smoothing_window_m: 300.0,
             curves: CurveConfig::default(),
@@ -161,6 +165,7 @@ impl EstimateRoadConfig {
         if self.min_ar1_samples < 3 {
             return Err(bad("min_ar1_samples", format!("must be at least 3, got {}", self.min_ar1_samples)));
         }
+        non_negative("min_topography_length_m", self.min_topography_length_m)?;
         positive("altitude_obs_spacing_m", self.altitude_obs_spacing_m)?;
         if !(self.altitude_smoothing_window_m >= 0.0 && self.altitude_smoothing_window_m <= self.altitude_obs_spacing_m) {
             return Err(bad(
@@ -211,6 +216,7 @@ impl EstimateRoadConfig {
             },
             min_transitions: self.min_transitions,
             min_ar1_samples: self.min_ar1_samples,
+            min_topography_length_m: self.min_topography_length_m,
             events: EventRules { min_events: self.events.min_events, min_marks: self.events.min_marks, match_radius_m: self.events.match_radius_m },
             curves: CurveRules {
                 max_radius_m: self.curves.max_radius_m,

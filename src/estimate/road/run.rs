@@ -15,7 +15,7 @@ use serde::Serialize;
 pub mod view;
 
 use super::config::EstimateRoadConfig;
-use super::doc::fit_document;
+use super::doc::fit_document_and_curves;
 use super::inputs::RoadInputs;
 
 use crate::mcapio::McapIoError;
@@ -140,12 +140,12 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), Roa
 
 /// Fits and writes one input (a mission or the pool) to `<base>.json` and `<base>.mcap`.
 pub fn fit_and_write(inp: &RoadInputs, pooled: bool, base: &Path, label: &str, cfg: &EstimateRoadConfig) -> Result<FileOutcome, RoadStageError> {
-    let doc = fit_document(inp, pooled, cfg).map_err(|source| RoadStageError::Estimate { path: label.to_string(), source })?;
+    let (doc, curves) = fit_document_and_curves(inp, pooled, cfg).map_err(|source| RoadStageError::Estimate { path: label.to_string(), source })?;
     let stem = base.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let json = base.with_file_name(format!("{stem}.json"));
     let mcap = base.with_file_name(format!("{stem}.mcap"));
     write_json_atomic(&json, &doc)?;
-    write_soc(&mcap, &view::build(&doc, inp, cfg.draws, cfg.seed))?;
+    write_soc(&mcap, &view::build(&doc, inp, &curves, cfg.draws, cfg.seed))?;
     Ok(FileOutcome {
         input: label.to_string(),
         name: Some(doc.name.clone()),

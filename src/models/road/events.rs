@@ -5,7 +5,15 @@
 //!   (eq. 2.15). MLE over an observed stretch of length L with n events: `lambda_s = n / L` (standard error
 //!   `sqrt(n) / L`). The mean inter-event gap (= scipy `expon.fit(gaps, floc=0)` scale) is reported too.
 //! * Marks: standstill time `T_k ~ U(t_min, t_max)` (eq. 2.16) and recommended speed `V_k ~ U(v_min, v_max)`
-//!   (eq. 2.17). The MLE of a uniform's bounds is the sample min/max (biased inwards by (b-a)/(n+1));
+//!   (eq. 2.17). At give way signs and traffic lights the standstill mark is **zero-inflated** (ours: the
+//!   thesis's uniform cannot hold the many passes without stopping, which the input stores as a 0 s mark):
+//!   `T_k = 0` with the pass probability `p` (MLE `n_0 / n`, binomial s.e. `sqrt(p (1 - p) / n)`), else
+//!   `T_k ~ U(t_min, t_max)` fitted to the positive marks only. Fitting U(0, t_max) to all marks would put the
+//!   point mass at 0 into the uniform (t_min always 0, a third of the passes turned into short stops).
+//!   The recommended speed is the passing speed of the events passed (that is where the input has it), and
+//!   the simulator gives it to the simulated passes (a stopping event has none). Stop signs always stop and
+//!   speed bumps never do: their pass probability is `NotFitted` and their marks are as in Table 2.1.
+//!   The MLE of a uniform's bounds is the sample min/max (biased inwards by (b-a)/(n+1));
 //!   the unbiased variant `a = (n min - max)/(n-1)`, `b = (n max - min)/(n-1)` is reported alongside.
 //!   Thesis parameter sets (Table 2.1): stop sign = intensity + t bounds (3), give way and traffic light
 //!   = intensity + t and v bounds (5), speed bump = intensity + v bounds (3). Marks not given in the data are
@@ -52,12 +60,28 @@ pub struct UniformBounds {
     pub max_unbiased: f64,
 }
 
+/// The point mass at 0 of a zero-inflated standstill mark: the share of events passed without stopping.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PassProbability {
+    /// Probability p of passing without stopping (MLE `n_passed / (n_passed + n_stopped)`).
+    pub pass_probability: f64,
+    /// Binomial standard error `sqrt(p (1 - p) / n)`.
+    pub pass_probability_se: f64,
+    /// Events with a 0 s mark (passed).
+    pub n_passed: u64,
+    /// Events with a positive standstill mark (stopped).
+    pub n_stopped: u64,
+}
+
 /// A fitted point-event model (one of stop signs, give way, traffic lights, speed bumps, unclassified stops).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PointEventModel {
     /// Location intensity (eq. 2.15).
     pub intensity: PoissonIntensity,
-    /// Standstill time bounds, s (eq. 2.16).
+    /// Probability of passing without stopping (the zero of the zero-inflated standstill mark; give way and
+    /// traffic lights only, `NotFitted` for the kinds that always or never stop).
+    pub pass: Fit<PassProbability>,
+    /// Standstill time bounds of the events that stop, s (eq. 2.16; positive marks only).
     pub standstill_s: Fit<UniformBounds>,
     /// Recommended speed bounds, m/s (eq. 2.17).
     pub recommended_speed_mps: Fit<UniformBounds>,
@@ -112,6 +136,20 @@ pub fn fit_intensity(dists_m: &[f64], exposure_m: f64, min_events: u64) -> Fit<P
     }
 }
 
+/// Pass probability of a zero-inflated standstill mark from `n_passed` 0 s marks and `n_stopped` positive ones.
+pub fn fit_pass(n_passed: u64, n_stopped: u64, min_n: u64) -> Fit<PassProbability> {
+    let n = n_passed + n_stopped;
+    if n < min_n.max(1) {
+        return Fit::not_fitted(format!("{n} standstill marks (passed or stopped), need at least {}", min_n.max(1)));
+    }
+    let p = n_passed as f64 / n as f64;
+    Fit::Fitted {
+        params: PassProbability { pass_probability: p, pass_probability_se: (p * (1.0 - p) / n as f64).sqrt(), n_passed, n_stopped },
+        n_used: n,
+        unit: UsedUnit::Events,
+    }
+}
+
 /// Uniform bounds (eq. 2.16 / 2.17): MLE = sample min/max, plus the unbiased variant.
 pub fn fit_uniform(x: &[f64], min_n: u64) -> Fit<UniformBounds> {
     let n = x.len() as u64;
@@ -152,15 +190,24 @@ pub fn fit_point_events(
     let dists: Vec<f64> = of_kind.iter().map(|e| e.dist_m).collect();
     let t: Vec<f64> = of_kind.iter().filter_map(|e| e.standstill_s).collect();
     let v: Vec<f64> = of_kind.iter().filter_map(|e| e.recommended_speed_mps).collect();
-    Ok(assemble(fit_intensity(&dists, exposure_m, rules.min_events), &t, &v, rules))
+    Ok(assemble(fit_intensity(&dists, exposure_m, rules.min_events), kind.can_pass(), &t, &v, rules))
 }
 
-fn assemble(intensity: Fit<PoissonIntensity>, t: &[f64], v: &[f64], rules: &EventRules) -> Fit<PointEventModel> {
+/// `zero_inflated`: 0 s marks are passes (pass probability), the uniform is fitted to the positive marks;
+/// otherwise every mark is a standstill time and the pass probability is `NotFitted`.
+fn assemble(intensity: Fit<PoissonIntensity>, zero_inflated: bool, t: &[f64], v: &[f64], rules: &EventRules) -> Fit<PointEventModel> {
+    let (pass, stops): (Fit<PassProbability>, Vec<f64>) = if zero_inflated {
+        let stops: Vec<f64> = t.iter().copied().filter(|x| *x > 0.0).collect();
+        (fit_pass((t.len() - stops.len()) as u64, stops.len() as u64, rules.min_marks), stops)
+    } else {
+        (Fit::not_fitted("this kind always stops or never does (Table 2.1): no pass probability"), t.to_vec())
+    };
     match intensity {
         Fit::Fitted { params, n_used, unit } => Fit::Fitted {
             params: PointEventModel {
                 intensity: params,
-                standstill_s: fit_uniform(t, rules.min_marks),
+                pass,
+                standstill_s: fit_uniform(&stops, rules.min_marks),
                 recommended_speed_mps: fit_uniform(v, rules.min_marks),
             },
             n_used,
@@ -205,7 +252,7 @@ pub fn fit_unclassified_stops(standstills: &[Standstill], exposure_m: f64, rules
     let road: Vec<&Standstill> = standstills.iter().filter(|s| !s.is_mission_stop).collect();
     let d: Vec<f64> = road.iter().map(|s| s.dist_m).collect();
     let t: Vec<f64> = road.iter().map(|s| s.duration_s).collect();
-    Ok(assemble(fit_intensity(&d, exposure_m, rules.min_events), &t, &[], rules))
+    Ok(assemble(fit_intensity(&d, exposure_m, rules.min_events), false, &t, &[], rules))
 }
 
 /// Draw event locations on `[0, length_m)` from a Poisson process with intensity `intensity_1pm` (eq. 2.15).
@@ -228,15 +275,18 @@ fn draw_uniform<R: Rng + ?Sized>(b: &Fit<UniformBounds>, rng: &mut R) -> Option<
 }
 
 /// Simulate a point-event model over `[0, length_m)`: Poisson locations, uniform marks (MLE bounds) where
-/// fitted.
+/// fitted. With a fitted pass probability the standstill mark is zero-inflated: a pass (probability p) gets
+/// a 0 s mark and a recommended (passing) speed, a stop a standstill time from the uniform and no speed.
 pub fn simulate_point_events<R: Rng + ?Sized>(model: &PointEventModel, kind: PointEventKind, length_m: f64, rng: &mut R) -> Vec<PointEvent> {
     simulate_poisson_locations(model.intensity.intensity_1pm, length_m, rng)
         .into_iter()
-        .map(|dist_m| PointEvent {
-            dist_m,
-            kind,
-            standstill_s: draw_uniform(&model.standstill_s, rng),
-            recommended_speed_mps: draw_uniform(&model.recommended_speed_mps, rng),
+        .map(|dist_m| {
+            let (standstill_s, recommended_speed_mps) = match model.pass.params() {
+                Some(p) if rng.random::<f64>() < p.pass_probability => (Some(0.0), draw_uniform(&model.recommended_speed_mps, rng)),
+                Some(_) => (draw_uniform(&model.standstill_s, rng), None),
+                None => (draw_uniform(&model.standstill_s, rng), draw_uniform(&model.recommended_speed_mps, rng)),
+            };
+            PointEvent { dist_m, kind, standstill_s, recommended_speed_mps }
         })
         .collect()
 }
@@ -251,9 +301,12 @@ mod tests {
         Fit::Fitted { params: UniformBounds { min, max, min_unbiased: min, max_unbiased: max }, n_used: 0, unit: UsedUnit::Events }
     }
 
-    /// Known truth, 5 seeds, 2000 km, 0.5 traffic lights per km, T ~ U(5, 40) s, V ~ U(3, 12) m/s.
-    /// Intensity tolerance: 4 standard errors (`sqrt(n)/L`, ~3 % here). Bounds: the MLE min exceeds the true a by
-    /// an Exp((n+1)/(b-a)) amount (mean (b-a)/(n+1)); tolerance 7 (b-a)/(n+1) fails with probability e^-7.
+    /// Known truth, 5 seeds, 2000 km, 0.5 traffic lights per km, passed without stopping with probability 0.4
+    /// (0 s mark, V ~ U(3, 12) m/s), else T ~ U(5, 40) s. Intensity tolerance: 4 standard errors (`sqrt(n)/L`,
+    /// ~3 % here); pass probability 4 binomial s.e. `sqrt(p (1 - p) / n)`. Bounds: the MLE min exceeds the
+    /// true a by an Exp((m+1)/(b-a)) amount (mean (b-a)/(m+1), m the marks it is fitted to: stops for T, passes
+    /// for V); tolerance 7 (b-a)/(m+1) fails with probability e^-7. The zero-inflation keeps t_min at the
+    /// stops' 5 s instead of the 0 s of the passes.
     #[test]
     fn known_truth_marked_poisson() {
         let truth = PointEventModel {
@@ -265,27 +318,60 @@ mod tests {
                 n_events: 0,
                 mean_gap_m: None,
             },
+            pass: fit_pass(4, 6, 1),
             standstill_s: bounds(5.0, 40.0),
             recommended_speed_mps: bounds(3.0, 12.0),
         };
+        assert_eq!(truth.pass.params().unwrap().pass_probability, 0.4);
         for seed in 10..15u64 {
             let mut rng = StdRng::seed_from_u64(seed);
             let ev = simulate_point_events(&truth, PointEventKind::TrafficLight, 2.0e6, &mut rng);
+            // A pass carries a 0 s mark and a speed, a stop a positive time and no speed.
+            assert!(ev.iter().all(|e| (e.standstill_s == Some(0.0)) == e.recommended_speed_mps.is_some()));
             let Fit::Fitted { params: m, .. } = fit_point_events(&ev, PointEventKind::TrafficLight, 2.0e6, &EventRules::default()).unwrap() else {
                 panic!("not fitted")
             };
             let i = m.intensity;
             assert!((i.intensity_1pm - 0.5e-3).abs() < 4.0 * i.intensity_se_1pm, "seed {seed}: {i:?}");
-            let n1 = (i.n_events + 1) as f64;
+            let p = m.pass.params().unwrap();
+            assert_eq!(p.n_passed + p.n_stopped, i.n_events);
+            assert!((p.pass_probability - 0.4).abs() < 4.0 * (0.24 / i.n_events as f64).sqrt(), "seed {seed}: {p:?}");
+            let ns = (p.n_stopped + 1) as f64;
             let t = m.standstill_s.params().unwrap();
-            assert!(t.min >= 5.0 && t.min - 5.0 < 7.0 * 35.0 / n1 && t.max <= 40.0 && 40.0 - t.max < 7.0 * 35.0 / n1);
+            assert!(t.min >= 5.0 && t.min - 5.0 < 7.0 * 35.0 / ns && t.max <= 40.0 && 40.0 - t.max < 7.0 * 35.0 / ns, "seed {seed}: {t:?}");
             assert!(t.min_unbiased < t.min && t.max_unbiased > t.max);
+            let np = (p.n_passed + 1) as f64;
             let v = m.recommended_speed_mps.params().unwrap();
-            assert!(v.min >= 3.0 && v.min - 3.0 < 7.0 * 9.0 / n1 && 12.0 - v.max < 7.0 * 9.0 / n1);
+            assert!(v.min >= 3.0 && v.min - 3.0 < 7.0 * 9.0 / np && 12.0 - v.max < 7.0 * 9.0 / np);
+            // Simulating the fit reproduces the record's share of passes (4 binomial s.e. of the two samples).
+            let again = simulate_point_events(&m, PointEventKind::TrafficLight, 2.0e6, &mut rng);
+            let share = |e: &[PointEvent]| e.iter().filter(|x| x.standstill_s == Some(0.0)).count() as f64 / e.len() as f64;
+            let se = (0.24 / ev.len() as f64 + 0.24 / again.len() as f64).sqrt();
+            assert!((share(&again) - share(&ev)).abs() < 4.0 * se, "seed {seed}");
             // Other kinds: zero events -> NotFitted, never a default.
             let none = fit_point_events(&ev, PointEventKind::StopSign, 2.0e6, &EventRules::default()).unwrap();
             assert!(!none.is_fitted());
         }
+    }
+
+    /// Stop signs always stop: their marks all go to the uniform and the pass probability is not fitted.
+    #[test]
+    fn stop_signs_have_no_pass_probability() {
+        let ev: Vec<PointEvent> = (0..10)
+            .map(|k| PointEvent {
+                dist_m: 100.0 * k as f64,
+                kind: PointEventKind::StopSign,
+                standstill_s: Some(2.0 + k as f64),
+                recommended_speed_mps: None,
+            })
+            .collect();
+        let Fit::Fitted { params: m, .. } = fit_point_events(&ev, PointEventKind::StopSign, 2000.0, &EventRules::default()).unwrap() else {
+            panic!()
+        };
+        assert!(!m.pass.is_fitted());
+        let t = m.standstill_s.params().unwrap();
+        assert_eq!((t.min, t.max), (2.0, 11.0));
+        assert!(!fit_pass(1, 1, 3).is_fitted());
     }
 
     #[test]

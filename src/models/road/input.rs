@@ -110,6 +110,12 @@ impl PointEventKind {
     pub fn can_stop(self) -> bool {
         !matches!(self, PointEventKind::SpeedBump)
     }
+
+    /// Kinds that are passed without stopping as often as not (give way, traffic light): their standstill
+    /// mark is zero-inflated (`events::PassProbability`); a stop sign always stops, a speed bump never.
+    pub fn can_pass(self) -> bool {
+        matches!(self, PointEventKind::GiveWay | PointEventKind::TrafficLight)
+    }
 }
 
 /// One point event on the road, e.g. a stop sign from map attributes.

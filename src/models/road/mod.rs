@@ -23,4 +23,4 @@ pub mod topography_kalman;
 pub use crate::models::fit::{Fit, UsedUnit};
 pub use error::RoadEstimateError;
 pub use input::{PointEvent, PointEventKind, RoadGrid, Standstill};
-pub use soc::{RoadFitConfig, RoadSoc, RoadTypeSecondary, fit_road_soc};
+pub use soc::{RoadFit, RoadFitConfig, RoadSoc, RoadTypeSecondary, fit_road, fit_road_soc};

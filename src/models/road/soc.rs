@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::curviness::{CurveRules, Curviness, detect_curves, fit_curves};
+use super::curviness::{Curve, CurveRules, Curviness, detect_curves, fit_curves};
 use super::events::{EventRules, PointEventModel, attach_standstills, fit_point_events, fit_unclassified_stops};
 use super::markov::{MarkovChain, fit_chain, fit_code_chain, quantise_speed_limit_mps};
 use super::road_type::{RoadTypeClasses, RoadTypeModel, fit_road_type, road_type_cells, road_type_runs, segments_of_class};
@@ -20,6 +20,11 @@ pub struct RoadFitConfig {
     pub min_transitions: u64,
     /// Minimum regression pairs for an AR(1) (topography, roughness). Default 50.
     pub min_ar1_samples: usize,
+    /// Least graded length of one road type for its own topography, m: below it the per-road-type
+    /// topography is `NotFitted` (and synth draws that road type from the global topography). Default
+    /// [`DEFAULT_MIN_TOPOGRAPHY_LENGTH_M`].
+    #[serde(default = "default_min_topography_length_m")]
+    pub min_topography_length_m: f64,
     /// Point-event rules.
     pub events: EventRules,
     /// Curve detection and minimum count.
@@ -34,6 +39,14 @@ pub struct RoadFitConfig {
     pub altitude_smoothing_window_m: f64,
 }
 
+/// Default of [`RoadFitConfig::min_topography_length_m`], m (see `docs/estimate-road.md`: a per-road-type
+/// topography from less road than this is mostly noise in phi and L_h).
+pub const DEFAULT_MIN_TOPOGRAPHY_LENGTH_M: f64 = 5_000.0;
+
+fn default_min_topography_length_m() -> f64 {
+    DEFAULT_MIN_TOPOGRAPHY_LENGTH_M
+}
+
 fn default_altitude_obs_spacing_m() -> f64 {
     300.0
 }
@@ -44,6 +57,7 @@ impl Default for RoadFitConfig {
             classes: RoadTypeClasses::default(),
             min_transitions: 1,
             min_ar1_samples: 50,
+            min_topography_length_m: DEFAULT_MIN_TOPOGRAPHY_LENGTH_M,
             events: EventRules::default(),
             curves: CurveRules::default(),
             altitude_obs_spacing_m: default_altitude_obs_spacing_m(),
@@ -136,6 +150,21 @@ pub fn fit_road_soc(
     standstills: &[Standstill],
     cfg: &RoadFitConfig,
 ) -> Result<RoadSoc, RoadEstimateError> {
+    fit_road(grid, events, standstills, cfg).map(|f| f.soc)
+}
+
+/// The road sOC and what the fit found on the way, for the views that show it (detected once).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoadFit {
+    /// The fitted models.
+    pub soc: RoadSoc,
+    /// The curves detected on the whole curvature signal (the global curviness fit's data; empty without
+    /// curvature).
+    pub curves: Vec<Curve>,
+}
+
+/// [`fit_road_soc`], also returning the detected curves.
+pub fn fit_road(grid: &RoadGrid<'_>, events: &[PointEvent], standstills: &[Standstill], cfg: &RoadFitConfig) -> Result<RoadFit, RoadEstimateError> {
     grid.validate()?;
     let ls = grid.spacing_m;
     let length_m = grid.length_m();
@@ -156,9 +185,10 @@ pub fn fit_road_soc(
         (None, Some(g)) => fit_topography(g, ls, cfg.min_ar1_samples)?,
         (None, None) => absent("grade_pct"),
     };
+    let mut curves = Vec::new();
     let curviness = match grid.curvature_1pm {
         Some(c) => {
-            let curves = detect_curves(c, ls, &cfg.curves)?;
+            curves = detect_curves(c, ls, &cfg.curves)?;
             let known = c.iter().filter(|v| v.is_finite()).count() as f64 * ls;
             fit_curves(&curves, known, &cfg.curves)
         }
@@ -192,7 +222,7 @@ pub fn fit_road_soc(
     if let Some((cells, _)) = road_type_cells(grid, &cfg.classes)? {
         soc.per_road_type = per_road_type(grid, &cells, &ev, have_map, cfg)?;
     }
-    Ok(soc)
+    Ok(RoadFit { soc, curves })
 }
 
 fn per_road_type(
@@ -221,7 +251,14 @@ fn per_road_type(
             }
             None => absent("speed_limit_mps"),
         };
+        let graded_m =
+            grid.grade_pct.map_or(length_m, |g| g.iter().zip(cells).filter(|(x, c)| x.is_finite() && **c == Some(class)).count() as f64 * ls);
         let topography = match (grid.altitude_m, grid.grade_pct) {
+            _ if graded_m < cfg.min_topography_length_m => Fit::not_fitted(format!(
+                "{:.1} km of graded {name} road, below min_topography_length_m ({:.1} km): the global topography applies",
+                graded_m / 1000.0,
+                cfg.min_topography_length_m / 1000.0
+            )),
             (Some(h), g) => fit_topography_altitude(
                 &segments_of_class(h, &runs, class),
                 &g.map(|g| segments_of_class(g, &runs, class)).unwrap_or_default(),

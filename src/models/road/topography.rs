@@ -4,11 +4,31 @@
 //! `Y_k = c + phi Y_{k-1} + e_k`, `e_k ~ N(0, sigma_e^2)`, k = grid cell. The thesis writes eq. 2.22 without
 //! intercept (zero-mean grade); we fit the intercept as well (the mean grade of a mission is not exactly zero)
 //! and report it. Hill length (eq. 2.23) `L_h = 4 pi L_s / (pi - 2 arcsin phi)`, i.e. `phi = cos(2 pi L_s / L_h)`;
-//! topography amplitude (eq. 2.24) `sigma_Y^2 = sigma_e^2 / (1 - phi^2)`. phi depends on the grid spacing L_s
-//! (notes sect. 6): it is stored with L_s; on another spacing L' it becomes `phi^(L'/L_s)`.
+//! topography amplitude (eq. 2.24) `sigma_Y^2 = sigma_e^2 / (1 - phi^2)`.
 //!
-//! Estimation: pooled OLS (statsmodels `AutoReg(lags=1, trend='c')` per segment, one common parameter set)
-//! over the finite segments of the grade signal: NaN cells split the record, no difference spans a gap.
+//! **Estimation from the grade** (a noise-free grade, e.g. an imported VECTO cycle): pooled Yule-Walker
+//! over the finite segments of the grade signal (NaN cells split the record, no product spans a gap):
+//! mean m over all N cells, `r_0 = sum (y - m)^2 / N`, `r_1 = sum_within (y_k - m)(y_{k+1} - m) / P` over
+//! the P within-segment pairs, `phi = r_1 / r_0`, `sigma_Y^2 = r_0`, `sigma_e^2 = r_0 (1 - phi^2)`
+//! (= statsmodels `yule_walker(order=1, method="adjusted")` on one segment). Dividing r_1 by N instead (the
+//! "mle" variant) shrinks phi by the factor `1 - segments / N`: for road-type runs of about 1000 cells
+//! that is as much as 4 standard errors of phi near 1 (seen in the synth round trip). The same moments give the bird's-eye view's class
+//! (`classify::mission::topography_ar1` calls [`grade_moments`]), so the sOC and the class report one
+//! sigma_Y^2. The first version fitted OLS (statsmodels `AutoReg`): on a mission only a few hill lengths
+//! long its phi comes close to 1 and the implied `sigma_e^2 / (1 - phi^2)` is unstable (a 32 km rural stretch
+//! of the VECTO RegionalDelivery cycle: 12.6 %^2 for a grade variance of 5.4; also phi >= 1, no fit at all),
+//! so synthetic roads came out hillier than the record (issue 10). Yule-Walker is always stationary and its
+//! sigma_Y^2 is the record's grade variance, so a simulation reproduces it. OLS stays available
+//! ([`fit_topography_ols`]) for comparison.
+//!
+//! **Grid spacing** (ours): the thesis's parameters are (L_h, sigma_Y^2) (Table 2.1); phi is their
+//! discretisation on the grid, `phi = cos(2 pi L_s / L_h)`. The model moved to another spacing L' keeps L_h
+//! and sigma_Y^2: `phi' = cos(2 pi L' / L_h)` ([`phi_at_spacing`]). A road's grade is smooth over the grid
+//! spacing (vertical curves, ingest's smoothed altitude, a VECTO cycle's segments), and for a smooth grade
+//! eq. 2.23 (twice the mean distance between sign changes of the sampled grade, exact for any Gaussian
+//! sequence) gives the same L_h on a 10 m and on a 20 m grid (the known-truth test below). The first version
+//! used `phi^(L'/L_s)`, the rule of a grade that is itself an AR(1) in continuous distance (a rough,
+//! nowhere-differentiable path): on it L_h grows like sqrt(L_s) (400 m at 10 m became 567 m at 20 m).
 
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
@@ -67,10 +87,13 @@ pub struct Topography {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TopographyMethod {
-    /// Pooled OLS of the AR(1) on the grid grade: right for a noise-free grade (e.g. an imported VECTO cycle),
-    /// biased by GNSS altitude noise.
+    /// Pooled OLS of the AR(1) on the grid grade (the first version's estimator; files written before
+    /// `method` existed).
     #[default]
     GradeOls,
+    /// Pooled Yule-Walker on the grid grade: right for a noise-free grade (e.g. an imported VECTO cycle),
+    /// biased by GNSS altitude noise; sigma_Y^2 = the grade's sample variance (module doc).
+    GradeYuleWalker,
     /// Exact Kalman-filter likelihood of the altitude with the grade AR(1) as its derivative and white altitude
     /// noise estimated jointly (`topography_kalman`).
     AltitudeKalman,
@@ -102,32 +125,125 @@ pub fn phi_from_hill_length(hill_length_m: f64, spacing_m: f64) -> f64 {
     (2.0 * std::f64::consts::PI * spacing_m / hill_length_m).cos()
 }
 
-/// phi of the same process on another grid spacing: `phi^(to / from)` (notes sect. 6; phi > 0).
+/// phi of the same road on another grid spacing: L_h and sigma_Y^2 kept, `phi' = cos(2 pi L' / L_h)` =
+/// `cos((L' / L_s) arccos phi)` (module doc). A spacing beyond L_h / 2 cannot hold a hill: phi' = -1 there.
 pub fn phi_at_spacing(phi: f64, from_spacing_m: f64, to_spacing_m: f64) -> f64 {
-    phi.powf(to_spacing_m / from_spacing_m)
+    ((to_spacing_m / from_spacing_m) * phi.clamp(-1.0, 1.0).acos()).min(std::f64::consts::PI).cos()
 }
 
-/// Fit from a grade grid signal (NaN = missing): splits at NaN and pools.
-/// `min_samples`: fewer regression pairs (grade differences) gives `NotFitted`; `n_used` counts those pairs.
-pub fn fit_topography(grade_pct: &[f64], spacing_m: f64, min_samples: usize) -> Result<Fit<Topography>, RoadEstimateError> {
-    fit_topography_segments(&[grade_pct], spacing_m, min_samples)
+/// Pooled moments of a grade signal's finite segments (module doc): cells, pairs, mean, r_0, r_1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GradeMoments {
+    /// Finite cells.
+    pub n_cells: usize,
+    /// Within-segment pairs (the AR(1)'s regression pairs).
+    pub n_pairs: usize,
+    /// Finite runs of at least two cells (the ones with pairs).
+    pub n_segments: usize,
+    /// Mean grade over the cells, %.
+    pub mean: f64,
+    /// Lag-0 autocovariance (population variance), %^2.
+    pub r0: f64,
+    /// Lag-1 autocovariance: the within-segment products divided by their number (the pairs), %^2.
+    pub r1: f64,
 }
 
-/// Fit from finite segments (e.g. the runs of one road type, each split at NaN).
-pub fn fit_topography_segments(segments: &[&[f64]], spacing_m: f64, min_samples: usize) -> Result<Fit<Topography>, RoadEstimateError> {
+impl GradeMoments {
+    /// Yule-Walker phi = r_1 / r_0.
+    pub fn phi(&self) -> f64 {
+        self.r1 / self.r0
+    }
+}
+
+fn finite_segs<'a>(segments: &[&'a [f64]], min_len: usize) -> Result<Vec<&'a [f64]>, RoadEstimateError> {
     let mut segs: Vec<&[f64]> = Vec::new();
     for s in segments {
         if let Some(index) = s.iter().position(|x| x.is_infinite()) {
             return Err(EstimateError::NonFinite { model: "topography", index }.into());
         }
         for r in finite_segments(s) {
-            if r.len() >= 2
+            if r.len() >= min_len
                 && let Some(p) = s.get(r)
             {
                 segs.push(p);
             }
         }
     }
+    Ok(segs)
+}
+
+/// The pooled moments of the finite runs of `segments` (NaN = missing): every finite cell in the mean and
+/// r_0, the within-run pairs in r_1.
+pub fn grade_moments(segments: &[&[f64]]) -> Result<GradeMoments, RoadEstimateError> {
+    let segs = finite_segs(segments, 1)?;
+    let n_cells: usize = segs.iter().map(|s| s.len()).sum();
+    let n = n_cells.max(1) as f64;
+    let mean = segs.iter().flat_map(|s| s.iter()).sum::<f64>() / n;
+    let r0 = segs.iter().flat_map(|s| s.iter()).map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+    let n_pairs = n_cells - segs.len();
+    let r1 = segs.iter().flat_map(|s| s.windows(2)).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f64>() / n_pairs.max(1) as f64;
+    let n_segments = segs.iter().filter(|s| s.len() >= 2).count();
+    Ok(GradeMoments { n_cells, n_pairs, n_segments, mean, r0, r1 })
+}
+
+/// Fit from a grade grid signal (NaN = missing): splits at NaN and pools (Yule-Walker, module doc).
+/// `min_samples`: fewer regression pairs (grade differences) gives `NotFitted`; `n_used` counts those pairs.
+pub fn fit_topography(grade_pct: &[f64], spacing_m: f64, min_samples: usize) -> Result<Fit<Topography>, RoadEstimateError> {
+    fit_topography_segments(&[grade_pct], spacing_m, min_samples)
+}
+
+/// Fit from finite segments (e.g. the runs of one road type, each split at NaN) by pooled Yule-Walker.
+pub fn fit_topography_segments(segments: &[&[f64]], spacing_m: f64, min_samples: usize) -> Result<Fit<Topography>, RoadEstimateError> {
+    let m = grade_moments(segments)?;
+    let pairs = m.n_pairs;
+    if pairs < min_samples.max(3) {
+        return Ok(Fit::not_fitted(format!("{pairs} grade differences, need at least {}", min_samples.max(3))));
+    }
+    if !(m.r0 > 0.0) {
+        return Ok(Fit::not_fitted("constant grade: no topography variance to estimate"));
+    }
+    let phi = m.phi();
+    if !(phi.abs() < 1.0) {
+        return Ok(Fit::not_fitted(format!("Yule-Walker phi {phi} not stationary")));
+    }
+    let var = m.r0;
+    let ar = Ar1 { c: m.mean * (1.0 - phi), phi, sigma2_e: var * (1.0 - phi * phi), n: pairs };
+    Ok(Fit::Fitted {
+        params: topography_params(&ar, var, spacing_m, pairs, m.r0, m.n_segments, TopographyMethod::GradeYuleWalker),
+        n_used: pairs as u64,
+        unit: UsedUnit::Samples,
+    })
+}
+
+/// The parameters and their asymptotic standard errors of a grade AR(1) fitted on `pairs` pairs.
+fn topography_params(m: &Ar1, var: f64, spacing_m: f64, pairs: usize, sample_var: f64, n_segments: usize, method: TopographyMethod) -> Topography {
+    let n = pairs as f64;
+    let p2 = m.phi * m.phi;
+    let phi_se = ((1.0 - p2) / n).sqrt();
+    Topography {
+        spacing_m,
+        phi: m.phi,
+        phi_se,
+        sigma2_e_pct2: m.sigma2_e,
+        c_pct: m.c,
+        mean_pct: m.c / (1.0 - m.phi),
+        variance_pct2: var,
+        hill_length_m: hill_length_m(m.phi, spacing_m),
+        sample_variance_pct2: sample_var,
+        n_segments,
+        method,
+        sigma2_e_se_pct2: m.sigma2_e * (2.0 / n).sqrt(),
+        variance_se_pct2: (2.0 * (1.0 + p2) / (n * (1.0 - p2))).sqrt() * var,
+        mean_se_pct: (var * (1.0 + m.phi) / (n * (1.0 - m.phi))).sqrt(),
+        hill_length_se_m: hill_length_slope(m.phi, spacing_m) * phi_se,
+        altitude: None,
+    }
+}
+
+/// The first version's estimator, for comparison: pooled OLS (statsmodels `AutoReg(lags=1, trend='c')` per
+/// segment, one common parameter set); `NotFitted` when phi is not below 1.
+pub fn fit_topography_ols(segments: &[&[f64]], spacing_m: f64, min_samples: usize) -> Result<Fit<Topography>, RoadEstimateError> {
+    let segs = finite_segs(segments, 2)?;
     let pairs: usize = segs.iter().map(|s| s.len() - 1).sum();
     if pairs < min_samples.max(3) {
         return Ok(Fit::not_fitted(format!("{pairs} grade differences, need at least {}", min_samples.max(3))));
@@ -140,33 +256,8 @@ pub fn fit_topography_segments(segments: &[&[f64]], spacing_m: f64, min_samples:
         }
         Err(e) => return Err(e.into()),
     };
-    let sample_var = sample_variance(&segs);
-    let n = pairs as f64;
-    let p2 = m.phi * m.phi;
-    let var = m.variance();
-    let phi_se = ((1.0 - p2) / n).sqrt();
-    Ok(Fit::Fitted {
-        params: Topography {
-            spacing_m,
-            phi: m.phi,
-            phi_se,
-            sigma2_e_pct2: m.sigma2_e,
-            c_pct: m.c,
-            mean_pct: m.mean(),
-            variance_pct2: var,
-            hill_length_m: hill_length_m(m.phi, spacing_m),
-            sample_variance_pct2: sample_var,
-            n_segments: segs.len(),
-            method: TopographyMethod::GradeOls,
-            sigma2_e_se_pct2: m.sigma2_e * (2.0 / n).sqrt(),
-            variance_se_pct2: (2.0 * (1.0 + p2) / (n * (1.0 - p2))).sqrt() * var,
-            mean_se_pct: (var * (1.0 + m.phi) / (n * (1.0 - m.phi))).sqrt(),
-            hill_length_se_m: hill_length_slope(m.phi, spacing_m) * phi_se,
-            altitude: None,
-        },
-        n_used: pairs as u64,
-        unit: UsedUnit::Samples,
-    })
+    let p = topography_params(&m, m.variance(), spacing_m, pairs, sample_variance(&segs), segs.len(), TopographyMethod::GradeOls);
+    Ok(Fit::Fitted { params: p, n_used: pairs as u64, unit: UsedUnit::Samples })
 }
 
 fn sample_variance(segs: &[&[f64]]) -> f64 {
@@ -300,7 +391,61 @@ mod tests {
         assert!((hill_length_m(0.5, 1.0) - 6.0).abs() < 1e-12);
         assert!((hill_length_m(0.9, 1.0) - 13.93).abs() < 0.01);
         assert!((phi_from_hill_length(hill_length_m(0.97, 10.0), 10.0) - 0.97).abs() < 1e-12);
-        assert!((phi_at_spacing(0.9, 10.0, 20.0) - 0.81).abs() < 1e-12);
+        // L_h kept: cos(2 arccos 0.9) = 2 0.9^2 - 1.
+        assert!((phi_at_spacing(0.9, 10.0, 20.0) - 0.62).abs() < 1e-12);
+        let phi = phi_from_hill_length(400.0, 10.0);
+        assert!((hill_length_m(phi_at_spacing(phi, 10.0, 20.0), 20.0) - 400.0).abs() < 1e-9);
+        assert_eq!(phi_at_spacing(phi, 10.0, 300.0), -1.0);
+    }
+
+    /// A smooth known-truth road: white noise on a 2 m base grid convolved with a Gaussian kernel of s.d.
+    /// s = 56.3 m, so the grade's correlation is exactly `exp(-d^2 / (4 s^2))` and its Rice hill length
+    /// (twice the mean distance between zero crossings) `2 pi sqrt(2) s` = 500 m; eq. 2.23 on the sampled
+    /// grade gives 2 pi L_s / arccos(rho(L_s)): 499.9 m at 10 m and 499.6 m at 20 m. Scaled to sigma_Y^2 =
+    /// 4 %^2, 1200 km, sampled at 10 m and at 20 m (every fifth and tenth base point), 4 seeds.
+    /// Checked (bounds about 4 s.d. of the spread over seeds, measured on 8 seeds with numpy: L_h 0.9 %,
+    /// sigma_Y^2 1.5 % = sqrt(2 int rho^2 / length) with int rho^2 = s sqrt(2 pi)): both fits' L_h within 4 %
+    /// of the truth; the two fits of the same road within 1 % of each other (they share the road: measured
+    /// -0.40 to -0.45 %, the Yule-Walker bias of phi); the 10 m model moved to 20 m by `phi_at_spacing` within
+    /// 1 % of the 20 m fit's L_h while the first version's `phi^2` rule is 41 % off (> 30 % asserted); sigma_Y^2
+    /// of both within 6 % of the truth and 0.5 % of each other (the 20 m cells are a subset of the 10 m).
+    #[test]
+    fn hill_length_and_variance_do_not_depend_on_the_grid() {
+        let s = 500.0 / (2.0 * std::f64::consts::PI * 2f64.sqrt());
+        let base = 2.0;
+        let half = (4.0 * s / base).ceil() as usize;
+        let w: Vec<f64> = (0..=2 * half).map(|j| (-((j as f64 - half as f64) * base).powi(2) / (2.0 * s * s)).exp()).collect();
+        let norm = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let n_base = 600_000usize;
+        for seed in 60..64u64 {
+            let mut rng = StdRng::seed_from_u64(seed);
+            let z: Vec<f64> = (0..n_base + 2 * half).map(|_| rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng)).collect();
+            let g: Vec<f64> = (0..n_base).map(|i| 2.0 * z[i..i + w.len()].iter().zip(&w).map(|(a, b)| a * b).sum::<f64>() / norm).collect();
+            let g10: Vec<f64> = g.iter().step_by(5).copied().collect();
+            let g20: Vec<f64> = g.iter().step_by(10).copied().collect();
+            let f10 = *fit_topography(&g10, 10.0, 100).unwrap().params().unwrap();
+            let f20 = *fit_topography(&g20, 20.0, 100).unwrap().params().unwrap();
+            let truth = |ls: f64| 2.0 * std::f64::consts::PI * ls / (-(ls * ls) / (4.0 * s * s)).exp().acos();
+            eprintln!(
+                "seed {seed}: L_h {:.1} m at 10 m (truth {:.1}), {:.1} m at 20 m (truth {:.1}); 10 m model at 20 m {:.1} m (old rule {:.1}); sigma_Y^2 {:.4} / {:.4}",
+                f10.hill_length_m,
+                truth(10.0),
+                f20.hill_length_m,
+                truth(20.0),
+                hill_length_m(phi_at_spacing(f10.phi, 10.0, 20.0), 20.0),
+                hill_length_m(f10.phi * f10.phi, 20.0),
+                f10.variance_pct2,
+                f20.variance_pct2
+            );
+            assert!((f10.hill_length_m / truth(10.0) - 1.0).abs() < 0.04, "seed {seed}: {f10:?}");
+            assert!((f20.hill_length_m / truth(20.0) - 1.0).abs() < 0.04, "seed {seed}: {f20:?}");
+            assert!((f10.hill_length_m / f20.hill_length_m - 1.0).abs() < 0.01, "seed {seed}");
+            let moved = hill_length_m(phi_at_spacing(f10.phi, 10.0, 20.0), 20.0);
+            assert!((moved / f20.hill_length_m - 1.0).abs() < 0.01, "seed {seed}: {moved}");
+            assert!((hill_length_m(f10.phi * f10.phi, 20.0) / f20.hill_length_m - 1.0).abs() > 0.3);
+            assert!((f10.variance_pct2 / 4.0 - 1.0).abs() < 0.06 && (f20.variance_pct2 / 4.0 - 1.0).abs() < 0.06, "seed {seed}");
+            assert!((f10.variance_pct2 / f20.variance_pct2 - 1.0).abs() < 0.005, "seed {seed}");
+        }
     }
 
     /// Known truth: L_h = 400 m on a 10 m grid (phi = cos(2 pi / 40) = 0.9877), sigma_Y^2 = 4 %^2, mean 0.3 %,

@@ -13,7 +13,7 @@ use crate::estimate::road::inputs::RoadInputs;
 use crate::mcapio::road_soc::{self as layout, LogLine, ScalarSeries, SocMcap};
 use crate::mcapio::ros2::LogLevel;
 use crate::mcapio::soc::{flatten_json, scalar_text};
-use crate::models::road::curviness::{curves_to_grid, detect_curves, simulate_curves};
+use crate::models::road::curviness::{Curve, curves_to_grid, simulate_curves};
 use crate::models::road::markov::{quantise_speed_limit_mps, runs_to_grid, simulate_chain};
 use crate::models::road::topography::simulate_topography;
 
@@ -103,8 +103,8 @@ fn status_log(doc: &RoadSocDocument, t0: u64) -> Vec<LogLine> {
     lines
 }
 
-/// Builds the MCAP content for a fitted document and its inputs.
-pub fn build(doc: &RoadSocDocument, inp: &RoadInputs, draws: usize, seed: u64) -> SocMcap {
+/// Builds the MCAP content for a fitted document, its inputs and the curves the fit detected.
+pub fn build(doc: &RoadSocDocument, inp: &RoadInputs, curves: &[Curve], draws: usize, seed: u64) -> SocMcap {
     let t = &inp.t_ns;
     let n = t.len();
     let ls = inp.spacing_m;
@@ -139,23 +139,21 @@ pub fn build(doc: &RoadSocDocument, inp: &RoadInputs, draws: usize, seed: u64) -
     let mut curve_lines = Vec::new();
     if let Some(c) = &inp.curvature_1pm {
         push(&mut s, series(layout::CURVATURE_OBSERVED_TOPIC, t, c));
-        if let Ok(curves) = detect_curves(c, ls, &doc.config.road_fit().curves) {
-            push(&mut s, series(layout::CURVES_DETECTED_TOPIC, t, &curves_to_grid(&curves, ls, n)));
-            for (j, cv) in curves.iter().enumerate() {
-                let k = ((cv.start_m / ls) as usize).min(n.saturating_sub(1));
-                curve_lines.push(LogLine {
-                    t_ns: t.get(k).copied().unwrap_or(t0),
-                    level: LogLevel::Info,
-                    name: "curve".into(),
-                    text: format!(
-                        "curve {j}: {} at {:.3} km, radius {:.0} m, length {:.0} m",
-                        if cv.direction > 0 { "left" } else { "right" },
-                        cv.start_m / 1000.0,
-                        cv.radius_m,
-                        cv.length_m
-                    ),
-                });
-            }
+        push(&mut s, series(layout::CURVES_DETECTED_TOPIC, t, &curves_to_grid(curves, ls, n)));
+        for (j, cv) in curves.iter().enumerate() {
+            let k = ((cv.start_m / ls) as usize).min(n.saturating_sub(1));
+            curve_lines.push(LogLine {
+                t_ns: t.get(k).copied().unwrap_or(t0),
+                level: LogLevel::Info,
+                name: "curve".into(),
+                text: format!(
+                    "curve {j}: {} at {:.3} km, radius {:.0} m, length {:.0} m",
+                    if cv.direction > 0 { "left" } else { "right" },
+                    cv.start_m / 1000.0,
+                    cv.radius_m,
+                    cv.length_m
+                ),
+            });
         }
         if let Some(m) = doc.road.curviness.params() {
             for i in 0..draws {
