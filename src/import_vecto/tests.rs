@@ -38,7 +38,7 @@ fn known_small_cycle() {
 }
 
 /// The posted-limit rule by hand, then on the shipped cycles: the speed-sign states are posted limits
-/// (UrbanDelivery's 79 distinct targets become 5 limits) where the target rule kept every target.
+/// (UrbanDelivery's 74 distinct target speeds on the grid become 5 limits) where the target rule kept every target.
 #[test]
 fn targets_snap_to_posted_limits() {
     let r = SpeedLimitRule::default();
