@@ -216,7 +216,7 @@ pub fn simulate_var<R: rand::Rng + ?Sized>(model: &Var, n: usize, start: &[f64],
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand::rngs::StdRng;
@@ -234,13 +234,98 @@ mod tests {
         }
     }
 
+    /// Standard errors of the OLS estimates, as statsmodels `VARResults.bse`: the square roots of the
+    /// diagonal of (X'X)^-1 (x) Sigma_u (Luetkepohl 2005, eq. 3.2.21), X the regressors [1, y_{t-1}, ...,
+    /// y_{t-p}] of the pooled rows. Computed here from the data, not by the code under test. Returns (se of
+    /// c[r], se of phi[j][r][s]).
+    pub(crate) fn coef_se(segments: &[Vec<&[f64]>], fit: &Var) -> (Vec<f64>, Vec<Vec<Vec<f64>>>) {
+        let (k, p) = (fit.k(), fit.p);
+        let nc = 1 + k * p;
+        let mut xtx = Mat::<f64>::zeros(nc, nc);
+        for seg in segments.iter().filter(|s| !s.is_empty()) {
+            for t in p..seg[0].len() {
+                let x: Vec<f64> = std::iter::once(1.0).chain((0..p).flat_map(|j| (0..k).map(move |s| seg[s][t - j - 1]))).collect();
+                for a in 0..nc {
+                    for b in 0..nc {
+                        xtx[(a, b)] += x[a] * x[b];
+                    }
+                }
+            }
+        }
+        let inv = lstsq(xtx.as_ref(), Mat::<f64>::identity(nc, nc).as_ref()).unwrap();
+        let se = |i: usize, r: usize| (inv[(i, i)] * fit.sigma_u[r][r]).sqrt();
+        let c = (0..k).map(|r| se(0, r)).collect();
+        let phi = (0..p).map(|j| (0..k).map(|r| (0..k).map(|s| se(1 + j * k + s, r)).collect()).collect()).collect();
+        (c, phi)
+    }
+
+    /// Standard error of sigma_u[r][s] for Gaussian innovations: sqrt((s_rr s_ss + s_rs^2) / m).
+    fn sigma_se(fit: &Var, r: usize, s: usize) -> f64 {
+        let v = &fit.sigma_u;
+        ((v[r][r] * v[s][s] + v[r][s] * v[r][s]) / fit.m as f64).sqrt()
+    }
+
+    /// The |z| a correct estimator exceeds in any of `checks` normal z-scores with probability at most
+    /// 1 % (Bonferroni with the Mills-ratio tail bound P(|Z| > z) < 2 phi(z) / z): 3.31 for 10 checks,
+    /// 3.82 for 70.
+    pub(crate) fn family_z(checks: usize) -> f64 {
+        let tail = |z: f64| checks as f64 * 2.0 * (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt() / z;
+        let (mut lo, mut hi) = (1.0, 10.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if tail(mid) > 0.01 { lo = mid } else { hi = mid }
+        }
+        hi
+    }
+
+    /// z-scores (estimate - truth) / se of named estimates over several seeds, checked together at 1 %
+    /// family-wise ([`family_z`]): with K estimates on S seeds, every |z| below `family_z(S K)` (3.82 for
+    /// the 70 of `recovers_known_parameters_and_order`), and the mean z of each estimate over the S seeds,
+    /// N(0, 1/S) for a correct estimator and se, below `family_z(K) / sqrt(S)` (1.5 se at 14 estimates on
+    /// 5 seeds: a bias of 1.5 se per seed fails).
+    #[derive(Default)]
+    pub(crate) struct ZScores(std::collections::BTreeMap<String, Vec<f64>>);
+
+    impl ZScores {
+        pub(crate) fn push(&mut self, what: String, got: f64, truth: f64, se: f64) {
+            assert!(se > 0.0 && se.is_finite(), "{what}: se {se}");
+            self.0.entry(what).or_default().push((got - truth) / se);
+        }
+
+        pub(crate) fn check(&self) {
+            let k = self.0.len();
+            let all = self.0.values().map(|z| z.len()).sum();
+            let (each, mean_bound) = (family_z(all), family_z(k));
+            for (what, z) in &self.0 {
+                let s = z.len() as f64;
+                let mean = z.iter().sum::<f64>() / s;
+                assert!(z.iter().all(|v| v.abs() < each), "{what}: z-scores {z:.2?} (bound {each:.2})");
+                assert!(mean.abs() < mean_bound / s.sqrt(), "{what}: mean z {mean:.2} over {s} seeds, bound {:.2} (z {z:.2?})", mean_bound / s.sqrt());
+            }
+        }
+    }
+
+    #[test]
+    fn family_bound() {
+        assert!((family_z(70) - 3.82).abs() < 0.01 && (family_z(10) - 3.31).abs() < 0.01, "{} {}", family_z(70), family_z(10));
+    }
+
     #[test]
     fn recovers_known_parameters_and_order() {
-        // Tolerance: 4 standard errors; for coefficient se ~ sqrt(sigma_ii / (m var(y))) < 0.02 at
-        // m = 20000, we use 4 * 0.02 = 0.08 on AR coefficients, 0.05 on covariances.
+        // Tolerance: z-scores against the standard error of each estimate (`ZScores`: 3.8 se on each of 5
+        // seeds, 1.5 se on their mean), m = 20000. Coefficients: `coef_se`, statsmodels' bse formula,
+        // checked against the spread over replications in `standard_errors_match_the_spread`; phi se
+        // 0.005-0.01, so per seed 0.019-0.038 and on the mean 0.008-0.015, where the old fixed 0.08 was 8-16
+        // se on every seed. Covariances: the Gaussian se of a sample covariance. The unconditional mean: its long-run se
+        // sqrt(diag((I - sum Phi)^-1 Sigma (I - sum Phi)^-T) / m).
         let t = truth();
         let mu = t.mean().unwrap();
-        for seed in [1u64, 2, 3] {
+        let a: Vec<Vec<f64>> = (0..2).map(|r| (0..2).map(|s| f64::from(u8::from(r == s)) - t.phi.iter().map(|m| m[r][s]).sum::<f64>()).collect()).collect();
+        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        let ai = [[a[1][1] / det, -a[0][1] / det], [-a[1][0] / det, a[0][0] / det]];
+        let lr = |i: usize| (0..2).map(|r| (0..2).map(|s| ai[i][r] * t.sigma_u[r][s] * ai[i][s]).sum::<f64>()).sum::<f64>();
+        let mut zs = ZScores::default();
+        for seed in [1u64, 2, 3, 4, 5] {
             let mut rng = StdRng::seed_from_u64(seed);
             let y = simulate_var(&t, 20_200, &mu, &mut rng).unwrap();
             let cols: Vec<&[f64]> = y.iter().map(|c| &c[200..]).collect();
@@ -249,21 +334,68 @@ mod tests {
             assert!((2..=6).contains(&p), "{aics:?}");
             assert!(aics[2] < aics[1] - 0.01 && aics[1] < aics[0]);
             let fit = fit_var(&cols, 2).unwrap();
+            let (_, se) = coef_se(std::slice::from_ref(&cols), &fit);
             for j in 0..2 {
                 for r in 0..2 {
                     for s in 0..2 {
-                        assert!((fit.phi[j][r][s] - t.phi[j][r][s]).abs() < 0.08, "{fit:?}");
+                        zs.push(format!("phi[{j}][{r}][{s}]"), fit.phi[j][r][s], t.phi[j][r][s], se[j][r][s]);
                     }
                 }
             }
             for r in 0..2 {
                 for s in 0..2 {
-                    assert!((fit.sigma_u[r][s] - t.sigma_u[r][s]).abs() < 0.05);
+                    zs.push(format!("sigma_u[{r}][{s}]"), fit.sigma_u[r][s], t.sigma_u[r][s], sigma_se(&fit, r, s));
                 }
             }
             let fm = fit.mean().unwrap();
-            assert!((fm[0] - mu[0]).abs() < 0.1 && (fm[1] - mu[1]).abs() < 0.1);
+            for i in 0..2 {
+                zs.push(format!("mean[{i}]"), fm[i], mu[i], (lr(i) / fit.m as f64).sqrt());
+            }
             assert!(fit.spectral_radius < 1.0);
+        }
+        zs.check();
+    }
+
+    /// The standard-error formula the truth tests use is the real sampling error: over 400 replications
+    /// of m = 2000, the spread (sd) of every estimate agrees with the mean formula se within 3 standard
+    /// errors of a sample sd, sd / sqrt(2 (R - 1)) = 3.5 % each: 11 % in all (an se off by 2x fails), and
+    /// the mean estimate is within 3 sd / sqrt(R) of the truth (unbiased at this m up to the O(1/m) OLS
+    /// bias, ~0.002 here).
+    #[test]
+    fn standard_errors_match_the_spread() {
+        let t = truth();
+        let mu = t.mean().unwrap();
+        let reps = 400;
+        let mut rng = StdRng::seed_from_u64(77);
+        // Per coefficient (c0, c1, then phi[j][r][s]): sum of estimates, of squares, of formula se.
+        let mut acc = vec![(0.0, 0.0, 0.0); 2 + 8];
+        for _ in 0..reps {
+            let y = simulate_var(&t, 2_100, &mu, &mut rng).unwrap();
+            let cols: Vec<&[f64]> = y.iter().map(|c| &c[100..]).collect();
+            let fit = fit_var(&cols, 2).unwrap();
+            let (sc, sp) = coef_se(std::slice::from_ref(&cols), &fit);
+            let mut est = vec![(fit.c[0], sc[0]), (fit.c[1], sc[1])];
+            for j in 0..2 {
+                for r in 0..2 {
+                    for s in 0..2 {
+                        est.push((fit.phi[j][r][s], sp[j][r][s]));
+                    }
+                }
+            }
+            for (a, (v, se)) in acc.iter_mut().zip(est) {
+                *a = (a.0 + v, a.1 + v * v, a.2 + se);
+            }
+        }
+        let mut want = vec![t.c[0], t.c[1]];
+        want.extend(t.phi.iter().flat_map(|m| m.iter().flat_map(|r| r.iter().copied())));
+        let r = reps as f64;
+        for (i, ((s1, s2, sse), w)) in acc.iter().zip(want).enumerate() {
+            let mean = s1 / r;
+            let sd = ((s2 - r * mean * mean) / (r - 1.0)).sqrt();
+            let se = sse / r;
+            let tol = 3.0 / (2.0 * (r - 1.0)).sqrt();
+            assert!((sd / se - 1.0).abs() < tol, "estimate {i}: spread {sd} vs formula se {se} (ratio {})", sd / se);
+            assert!((mean - w).abs() < 3.0 * sd / r.sqrt(), "estimate {i}: mean {mean} vs truth {w} (sd {sd})");
         }
     }
 

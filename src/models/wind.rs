@@ -162,10 +162,7 @@ mod tests {
         assert!(mean_direction_deg(&[10.0], &[0.0]).is_none());
     }
 
-    #[test]
-    fn known_truth_round_trip() {
-        // Simulate from a known wind model, refit: the mean direction and the VAR come back within
-        // 4 standard errors (coefficient se < 0.01 at n = 30000 -> 0.05 tolerance).
+    fn truth() -> WindModel {
         let truth_var = Var {
             p: 1,
             c: vec![1.0, 0.0],
@@ -176,23 +173,93 @@ mod tests {
             spectral_radius: 0.8,
             aic: 0.0,
         };
-        let truth = WindModel {
+        WindModel {
             representation: WindRepresentation::SpeedRelativeDirection,
             mean_direction_deg: 350.0,
             mean_resultant_length: 0.0,
             var: truth_var,
             aic_by_order: vec![],
             n_used: 0,
-        };
-        for seed in [3u64, 4] {
+        }
+    }
+
+    /// Standard error of the mean direction, deg: the relative direction is an AR(1) (phi 0.6, innovation
+    /// variance 100 deg^2: sd 12.5 deg, far from the wrap), so the mean resultant angle is to first order
+    /// its sample mean, of se sd sqrt((1 + phi) / ((1 - phi) n)). Checked against the spread in
+    /// `mean_direction_se_matches_the_spread`.
+    fn mean_direction_se(n: usize) -> f64 {
+        let (phi, s2) = (0.6f64, 100.0);
+        (s2 / (1.0 - phi * phi) * (1.0 + phi) / ((1.0 - phi) * n as f64)).sqrt()
+    }
+
+    #[test]
+    fn known_truth_round_trip() {
+        // Simulate from a known wind model, refit: the mean direction and every VAR coefficient come back
+        // within their standard errors (`var::tests::ZScores`, 1 % family-wise: 3.6 se on each of 5 seeds,
+        // 1.4 se on the mean over them; the VAR's statsmodels-bse formula `var::tests::coef_se`, checked
+        // against the spread over replications there; the mean direction's in the test below), n = 30000:
+        // phi se 0.0035 / 0.0046, so per seed 0.013 / 0.017 and on the mean 0.005 / 0.006, where the old
+        // fixed 0.05 was 11-14 se on every seed; the mean direction per seed 0.5 deg, on the mean 0.2 deg,
+        // where the old 1 deg was 7 se.
+        let truth = truth();
+        let mut zs = crate::models::var::tests::ZScores::default();
+        for seed in [3u64, 4, 5, 6, 7] {
             let mut rng = StdRng::seed_from_u64(seed);
             let (s, d) = simulate_wind(&truth, 30_000, &mut rng).unwrap();
-            let fit = fit_wind(&s, Some(&d), std::slice::from_ref(&(0..s.len())), WindRepresentation::SpeedRelativeDirection, 4).unwrap();
-            assert!(wrap_deg(fit.mean_direction_deg - 350.0).abs() < 1.0, "{fit:?}");
-            assert!((fit.var.phi[0][0][0] - 0.8).abs() < 0.05, "{fit:?}");
-            assert!((fit.var.phi[0][1][1] - 0.6).abs() < 0.05, "{fit:?}");
+            let range = 0..s.len();
+            let fit = fit_wind(&s, Some(&d), std::slice::from_ref(&range), WindRepresentation::SpeedRelativeDirection, 4).unwrap();
+            zs.push("mean direction".into(), wrap_deg(fit.mean_direction_deg - 350.0), 0.0, mean_direction_se(s.len()));
+            // The VAR is fitted to the direction relative to the fitted mean direction, i.e. shifted by
+            // d = (0, delta) from the truth's frame: Phi is unchanged and the constant in the truth's frame is
+            // c + (I - sum Phi) d. Its se, and Phi's, from the regressors of the truth's frame.
+            let delta = wrap_deg(fit.mean_direction_deg - 350.0);
+            let (a, b) = var_variables(&s, &d, fit.representation, 350.0);
+            let cols = vec![&a[..], &b[..]];
+            let (sc, sp) = crate::models::var::tests::coef_se(std::slice::from_ref(&cols), &fit.var);
+            let phis = |r: usize, c: usize| fit.var.phi.iter().map(|m| m[r][c]).sum::<f64>();
+            for r in 0..2 {
+                let c_truth_frame = fit.var.c[r] + (f64::from(u8::from(r == 1)) - phis(r, 1)) * delta;
+                zs.push(format!("c[{r}] in the truth's frame"), c_truth_frame, truth.var.c[r], sc[r]);
+                for c in 0..2 {
+                    zs.push(format!("phi[0][{r}][{c}]"), fit.var.phi[0][r][c], truth.var.phi[0][r][c], sp[0][r][c]);
+                }
+            }
+            // Orders above the truth's 1 (when AIC overfits) have coefficients 0 within 3.8 se.
+            for j in 1..fit.var.p {
+                for r in 0..2 {
+                    for c in 0..2 {
+                        let z = fit.var.phi[j][r][c] / sp[j][r][c];
+                        assert!(z.abs() < 3.8, "seed {seed}: phi[{j}][{r}][{c}] {} ({z:.2} se)", fit.var.phi[j][r][c]);
+                    }
+                }
+            }
         }
+        zs.check();
         let e = fit_wind(&[1.0; 10], None, std::slice::from_ref(&(0..10)), WindRepresentation::Components, 2).unwrap_err();
         assert!(matches!(e, EstimateError::InvalidInput { what: "dir_deg", .. }));
+    }
+
+    /// The mean direction's se formula is its sampling error: over 300 replications of n = 3000 the spread
+    /// of the fitted mean direction agrees with the formula within 3 se of a sample sd (3 / sqrt(2 (R - 1))
+    /// = 12 %; an se off by 2x fails) and its mean is the truth within 3 sd / sqrt(R).
+    #[test]
+    fn mean_direction_se_matches_the_spread() {
+        let truth = truth();
+        let (reps, n) = (300, 3000);
+        let mut rng = StdRng::seed_from_u64(9);
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for _ in 0..reps {
+            let (s, d) = simulate_wind(&truth, n, &mut rng).unwrap();
+            let (m, _) = mean_direction_deg(&d, &s).unwrap();
+            let e = wrap_deg(m - 350.0);
+            s1 += e;
+            s2 += e * e;
+        }
+        let r = reps as f64;
+        let mean = s1 / r;
+        let sd = ((s2 - r * mean * mean) / (r - 1.0)).sqrt();
+        let se = mean_direction_se(n);
+        assert!((sd / se - 1.0).abs() < 3.0 / (2.0 * (r - 1.0)).sqrt(), "spread {sd} deg vs se {se} deg");
+        assert!(mean.abs() < 3.0 * sd / r.sqrt(), "mean error {mean} deg (sd {sd})");
     }
 }

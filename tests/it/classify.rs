@@ -3,6 +3,7 @@
 //! skipped. Reads the bundled VECTO data and `OPCYCLE_PYTHON` (pandas, pyarrow, polars).
 
 use crate::support::logs as common;
+use crate::support::vecto::{NOTES_GRADE_VARIANCE, grade_variance, profile_moments};
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -12,7 +13,6 @@ use opcycle::classify::run::{ClassifyReport, classify_files};
 use opcycle::classify::{ClassifyConfig, GtaClass};
 use opcycle::import_vecto::run::{ImportVectoArgs, run as import_vecto};
 use opcycle::ingest::{IngestConfig, discover, ingest_all};
-use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
 
 fn import_args(cycle: &str, out: PathBuf) -> ImportVectoArgs {
     ImportVectoArgs {
@@ -34,7 +34,7 @@ fn import_args(cycle: &str, out: PathBuf) -> ImportVectoArgs {
 #[test]
 fn vecto_cycles_classify_p_flat() {
     let dir = common::tmpdir("classify-vecto");
-    let cycles = [("LongHaul", 2.36), ("RegionalDelivery", 3.06), ("UrbanDelivery", 5.03)];
+    let cycles = NOTES_GRADE_VARIANCE;
     let mut files = Vec::new();
     for (c, _) in cycles {
         let out = dir.join("oc").join(format!("{c}.m0.oc.mcap"));
@@ -46,11 +46,7 @@ fn vecto_cycles_classify_p_flat() {
     for (c, expect) in cycles {
         let m = rep.classified.iter().find(|x| x.mission.id.log == c).unwrap_or_else(|| panic!("{c} missing"));
         let t = m.mission.topography.as_ref().unwrap_or_else(|| panic!("{c}: {}", m.mission.topography_note));
-        let text = std::fs::read_to_string(crate::support::data().join("vecto/cycles").join(format!("{c}.vdri"))).unwrap();
-        let pts = opcycle::formats::vecto::parse_vdri(&text).unwrap();
-        let s: Vec<f64> = pts.iter().map(|p| p.s_m).collect();
-        let g: Vec<f64> = pts.iter().map(|p| p.grade_pct).collect();
-        let (_, raw) = distance_weighted_moments(&s, &g).unwrap();
+        let raw = grade_variance(c);
         println!(
             "{c}: {} sigma_Y^2 {:.4} %^2 (Yule-Walker, 10 m), OLS {:.4}, distance-weighted {raw:.4} (notes {expect}), \
              phi {:.5}, L_h {:.0} m, {:.1} km, {:.2} h nominal, {:.2} stops/km",
@@ -66,8 +62,7 @@ fn vecto_cycles_classify_p_flat() {
         assert_eq!(t.class, GtaClass::PFlat, "{c}");
         assert_eq!(t.noise_var_pct2, 0.0);
         assert_eq!(t.variance_pct2, t.variance_raw_pct2);
-        assert!((raw - expect).abs() < 0.01, "{c}: distance-weighted {raw} vs {expect}");
-        assert!((t.variance_raw_pct2 - expect).abs() / expect < 0.015, "{c}: sigma_Y^2 {} vs {expect}", t.variance_raw_pct2);
+        assert!((t.variance_raw_pct2 - raw).abs() / raw < 0.015, "{c}: sigma_Y^2 {} vs {raw} (notes {expect})", t.variance_raw_pct2);
         assert!((m.mission.distance_km - 100.0).abs() < 0.5, "{c}: {} km", m.mission.distance_km);
         assert!(m.output.exists());
     }
@@ -94,14 +89,16 @@ fn fleet() -> &'static (PathBuf, ClassifyReport) {
     })
 }
 
-/// The class of the true profile: the generator's grade profile on the same 10 m grid, AR(1) sigma_Y^2.
+/// The true grade variance of a mission: the distance-weighted variance of the generator's grade profile
+/// (each grade held to the next point, the last to the mission's end), by the direct formula of the test
+/// support, not by the classifier's AR(1) fit. The two agree on long profiles up to end effects and the 10 m
+/// cell averaging (1.5 % on the VECTO cycles, `vecto_cycles_classify_p_flat`).
 fn true_variance(profile: &[(f64, f64)], distance_m: f64) -> f64 {
     let mut s: Vec<f64> = profile.iter().map(|p| p.0).collect();
     let mut g: Vec<f64> = profile.iter().map(|p| p.1).collect();
     s.push(distance_m.max(s[s.len() - 1]));
     g.push(g[g.len() - 1]);
-    let grid = resample_piecewise_constant(&s, &g, 10.0).unwrap();
-    opcycle::classify::mission::topography_ar1(&grid, 10.0).unwrap().variance_pct2
+    profile_moments(&s, &g).1
 }
 
 /// Classes from the ingested (noisy GNSS) grade against the classes of the true profiles. A mission whose
@@ -162,20 +159,13 @@ fn sample_fleet_classes_match_the_true_profiles() {
     assert!(exact >= 4, "{exact} exact");
 }
 
-fn python() -> PathBuf {
-    PathBuf::from(std::env::var("OPCYCLE_PYTHON").unwrap_or_else(|_| "python3".into()))
-}
-
 fn check_tables(base: &Path, rows: usize, sums: &[(&str, f64)]) -> String {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_tables.py");
-    let mut cmd = Command::new(python());
-    cmd.arg(script).arg(base).arg(rows.to_string());
+    let mut cmd = crate::support::python::command("check_tables.py");
+    cmd.arg(base).arg(rows.to_string());
     for (c, s) in sums {
         cmd.arg(format!("{c}={s}"));
     }
-    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {} ({e}): set OPCYCLE_PYTHON (scripts/test.sh does)", python().display()));
-    assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    crate::support::python::output(cmd)
 }
 
 /// pandas and polars read the Parquet and CSV tables of both customers and agree with each other and with

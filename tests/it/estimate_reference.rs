@@ -16,13 +16,7 @@ use rand::rngs::StdRng;
 use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
 
-fn jv(x: &[f64]) -> Value {
-    Value::Array(x.iter().map(|&v| if v.is_finite() { json!(v) } else { Value::Null }).collect())
-}
-
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1e-300)
-}
+use crate::support::python::{jv, rel};
 
 fn longest_finite(x: &[f64]) -> Vec<f64> {
     let runs = finite_runs(x, 0..x.len(), 1);
@@ -30,31 +24,7 @@ fn longest_finite(x: &[f64]) -> Vec<f64> {
     x[r].to_vec()
 }
 
-fn run_python(cases: &Map<String, Value>) -> Value {
-    let dir = crate::support::tmpdir("ref-weather");
-    std::fs::write(dir.join("cases.json"), serde_json::to_string(cases).unwrap()).unwrap();
-    let py = std::env::var("OPCYCLE_PYTHON").unwrap_or_else(|_| "python3".into());
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/ref_weather.py");
-    let out = std::process::Command::new(&py)
-        .arg(script)
-        .arg(&dir)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run python `{py}`: {e}; set OPCYCLE_PYTHON"));
-    assert!(
-        out.status.success(),
-        "python reference failed (status {:?}); set OPCYCLE_PYTHON to a python with numpy, scipy, statsmodels \
-         (e.g. /work/scratch/venv/bin/python):\n{}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(dir.join("results.json")).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
-    serde_json::from_str(&text).unwrap()
-}
-
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
+use crate::support::python::num as f;
 
 #[test]
 fn estimators_agree_with_statsmodels_and_scipy() {
@@ -157,7 +127,7 @@ fn estimators_agree_with_statsmodels_and_scipy() {
         arima_fits.insert(name.clone(), fit);
     }
 
-    let res = run_python(&cases);
+    let res = crate::support::python::run_cases("ref_weather.py", &Value::Object(cases));
 
     for (k, x) in &ar1_series {
         let r = &res[k];

@@ -1,7 +1,7 @@
 //! `opcycle estimate road` end to end on the sample fleet: ingest the sample logs, estimate per mission and
 //! pooled, read the JSON back, check the MCAP in Rerun, and feed it bad inputs.
 
-use crate::support::road as common;
+use crate::support::json::{PARSE_ULP, assert_same};
 use crate::support::viewer;
 
 use std::path::{Path, PathBuf};
@@ -19,7 +19,7 @@ use serde_json::Value;
 fn fleet() -> &'static (PathBuf, PathBuf, RoadReport) {
     static F: OnceLock<(PathBuf, PathBuf, RoadReport)> = OnceLock::new();
     F.get_or_init(|| {
-        let dir = common::temp_dir("estimate_road_fleet");
+        let dir = crate::support::tmpdir("estimate_road_fleet");
         let oc = dir.join("oc");
         let files = ingest_discover(&[PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/sample_logs"))]).unwrap();
         let rep = ingest_all(&files, &IngestConfig::default(), &[], &oc);
@@ -33,19 +33,6 @@ fn fleet() -> &'static (PathBuf, PathBuf, RoadReport) {
 fn read_doc(p: &Path) -> (RoadSocDocument, Value) {
     let bytes = std::fs::read(p).unwrap();
     (serde_json::from_slice(&bytes).unwrap(), serde_json::from_slice(&bytes).unwrap())
-}
-
-/// Structural equality with numbers equal to 1e-15 relative (one ulp of float parsing).
-fn same(a: &Value, b: &Value) -> bool {
-    match (a, b) {
-        (Value::Number(x), Value::Number(y)) => {
-            let (x, y) = (x.as_f64().unwrap_or(f64::NAN), y.as_f64().unwrap_or(f64::NAN));
-            (x - y).abs() <= 1e-15 * x.abs().max(y.abs())
-        }
-        (Value::Array(x), Value::Array(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q)),
-        (Value::Object(x), Value::Object(y)) => x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w))),
-        _ => a == b,
-    }
 }
 
 fn status<'a>(doc: &'a RoadSocDocument, model: &str) -> &'a opcycle::estimate::road::doc::ModelStatus {
@@ -66,7 +53,7 @@ fn sample_fleet_per_mission_and_pooled() {
         let (doc, raw) = read_doc(&f.outputs[0]);
         assert!(f.outputs[1].exists());
         // JSON round trip: what a person reads back is what was written.
-        assert!(same(&raw, &serde_json::to_value(&doc).unwrap()), "{}", f.input);
+        assert_same(&raw, &serde_json::to_value(&doc).unwrap(), PARSE_ULP, 0.0, &f.input);
         assert_eq!(doc.grid.spacing_m, 10.0);
         let m = read_mission(Path::new(&doc.sources[0].path)).unwrap();
         assert_eq!(doc.grid.n_cells, m.grid.len());
@@ -110,7 +97,7 @@ fn sample_fleet_per_mission_and_pooled() {
     let pooled = rep.pooled.as_ref().unwrap();
     assert_eq!(pooled.missions, 8);
     let (doc, raw) = read_doc(&pooled.outputs[0]);
-    assert!(same(&raw, &serde_json::to_value(&doc).unwrap()));
+    assert_same(&raw, &serde_json::to_value(&doc).unwrap(), PARSE_ULP, 0.0, "pooled doc");
     assert!(doc.pooled && doc.sources.len() == 8);
     assert_eq!(doc.grid.n_cells, doc.sources.iter().map(|s| s.n_cells).sum::<usize>() + 7);
     // Pooling joins no altitude across missions (each mission's altitude restarts the state-space filter):
@@ -162,7 +149,7 @@ fn outputs_open_in_rerun() {
 #[test]
 fn bad_inputs_are_reported_and_skipped_missing_data_is_not_fitted() {
     let (oc, _, _) = fleet();
-    let dir = common::temp_dir("estimate_road_bad");
+    let dir = crate::support::tmpdir("estimate_road_bad");
     let garbage = dir.join("garbage.oc.mcap");
     std::fs::write(&garbage, b"not an mcap file at all").unwrap();
     let raw_log = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/sample_logs/nordic-gravel/NG-R02/ng-r02-20240506.mcap"));
@@ -202,7 +189,7 @@ fn command_line_and_pipeline_table() {
     use opcycle::io::report::Outcome;
     use opcycle::pipeline::Pipeline;
     let (oc, _, _) = fleet();
-    let dir = common::temp_dir("estimate_road_cli");
+    let dir = crate::support::tmpdir("estimate_road_cli");
     let pipe = dir.join("p.toml");
     std::fs::write(&pipe, "[estimate.road]\ndraws = 1\ncharacteristic_speeds_kmh = [60.0, 85.0]\n[estimate.road.curves]\nmin_curves = 5\n").unwrap();
     let out = dir.join("est");

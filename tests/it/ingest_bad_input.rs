@@ -187,6 +187,17 @@ fn time_going_backwards_is_dropped_and_named() {
             Rec::Fix(_) => None,
         })
         .collect();
+    // The count is of decoded samples (one per signal a frame carries), each older than its signal's newest.
+    let mut decoded = Vec::new();
+    let n_glitch: u64 = glitch
+        .iter()
+        .map(|r| {
+            let Rec::Can(f) = r else { return 0 };
+            decoded.clear();
+            opcycle::formats::can::j1939::decode_frame(f, &mut decoded);
+            decoded.iter().filter(|(_, v)| matches!(v, opcycle::formats::can::j1939::SpnValue::Value(_))).count() as u64
+        })
+        .sum();
     let tail = recs.split_off(20_500);
     recs.extend(glitch);
     recs.extend(tail);
@@ -194,7 +205,9 @@ fn time_going_backwards_is_dropped_and_named() {
     write_log(&p, &s, &recs);
     let rep = ingest_file(&p, None, &cfg(), &[], &dir.join("out")).unwrap();
     let st = &rep.topics["/can0/frames"];
-    assert!(st.backwards > 100, "{st:?}");
+    // Every sample of the re-sent frames is 100 s older than its signal's newest: exactly those are dropped.
+    assert!(n_glitch > 100, "{n_glitch}");
+    assert_eq!(st.backwards, n_glitch, "{st:?}");
     assert!(rep.warnings.iter().any(|w| w.contains("/can0/frames") && w.contains("time-going-backwards")), "{:?}", rep.warnings);
     let a = opcycle::mcapio::contract::read_mission(&rep.missions[0].output).unwrap();
     assert!((a.summary.distance_m - 12_000.0).abs() < 30.0, "distance unaffected: {}", a.summary.distance_m);

@@ -1,15 +1,24 @@
-//! The sample fleet against the generator's truth: missions, distances, stops, and the committed
-//! sample logs are exactly what the generator makes (reproducible).
+//! The sample fleet against the generator's truth: missions, distances, stops and map events; and, as a
+//! regression test, the committed sample logs are exactly what the generator makes (reproducible).
 
 use crate::support::logs as common;
 
 use opcycle::ingest::{IngestConfig, ingest_file};
 use opcycle::mcapio::contract::read_mission;
 use opcycle::oc::{EventKind, GridSignal};
-use opcycle::samplegen::{StopCause, generate, sample_fleet};
+use opcycle::samplegen::{LogItem, MapEventKind, StopCause, generate, sample_fleet};
 
 fn lib() -> opcycle::samplegen::CycleLibrary {
     opcycle::samplegen::run::load_library(&crate::support::data()).unwrap()
+}
+
+fn map_kind(k: MapEventKind) -> EventKind {
+    match k {
+        MapEventKind::StopSign => EventKind::StopSign,
+        MapEventKind::TrafficLight => EventKind::TrafficLight,
+        MapEventKind::GiveWay => EventKind::GiveWay,
+        MapEventKind::SpeedBump => EventKind::SpeedBump,
+    }
 }
 
 #[test]
@@ -18,7 +27,14 @@ fn ingested_sample_logs_match_the_truth() {
     let dir = common::tmpdir("truth");
     let cfg = IngestConfig::default();
     for spec in sample_fleet() {
-        let truth = generate(&spec, &lib, &mut |_| {}).unwrap();
+        // The map events the generator sent (time, kind): the truth the ingested events are counted against.
+        let mut sent: Vec<(u64, EventKind)> = Vec::new();
+        let truth = generate(&spec, &lib, &mut |item| {
+            if let LogItem::MapEvent { t_ns, kind, .. } = item {
+                sent.push((t_ns, map_kind(kind)));
+            }
+        })
+        .unwrap();
         let log = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/sample_logs"))
             .join(&spec.customer)
             .join(&spec.vehicle)
@@ -69,11 +85,18 @@ fn ingested_sample_logs_match_the_truth() {
                     assert!(d < 30.0, "{}: stop placed {d:.0} m off", spec.log_id);
                 }
             }
-            // Map events (the sample's signs and lights) are carried into the mission.
+            // Map events (the sample's signs and lights) are carried into the mission: exactly the ones the
+            // generator sent while this mission drove, kind by kind, at their times.
             let map_kinds = [EventKind::StopSign, EventKind::TrafficLight, EventKind::GiveWay, EventKind::SpeedBump];
-            let n_map = oc.events.iter().filter(|e| map_kinds.contains(&e.kind)).count();
+            let mut got: Vec<(u64, EventKind)> = oc.events.iter().filter(|e| map_kinds.contains(&e.kind)).map(|e| (e.start_ns, e.kind)).collect();
+            let mut want: Vec<(u64, EventKind)> = sent.iter().copied().filter(|e| e.0 >= t.drive_start_ns && e.0 <= t.drive_end_ns).collect();
+            got.sort_by_key(|e| e.0);
+            want.sort_by_key(|e| e.0);
+            assert_eq!(got, want, "{} m{}: map events", spec.log_id, s.id.index);
+            // One per stop of the cycle (each cycle stop is a sign or a light), plus the speed bumps.
             let n_cycle = t.stops.iter().filter(|st| matches!(st.cause, StopCause::Cycle(_))).count();
-            assert!(n_map >= n_cycle, "{}: {n_map} map events for {n_cycle} cycle stops", spec.log_id);
+            let n_bumps = want.iter().filter(|e| e.1 == EventKind::SpeedBump).count();
+            assert_eq!(want.len(), n_cycle + n_bumps, "{}: {} map events for {n_cycle} cycle stops", spec.log_id, want.len());
             // Grade is there wherever the receiver gives altitude.
             let has_alt = !spec.gnss.altitude_missing;
             assert_eq!(oc.grid.get(GridSignal::GradePct).is_some(), has_alt, "{}", spec.log_id);
@@ -81,8 +104,11 @@ fn ingested_sample_logs_match_the_truth() {
     }
 }
 
+/// REGRESSION test: the committed sample logs are the generator's output when they were last made, byte for
+/// byte; it proves the generator did not change, not that it is right (the test above checks the ingested
+/// logs against the generator's truth).
 #[test]
-fn committed_sample_logs_are_what_the_generator_makes() {
+fn regression_committed_sample_logs_are_what_the_generator_makes() {
     let lib = lib();
     let dir = common::tmpdir("regen");
     for spec in sample_fleet() {

@@ -12,9 +12,7 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde_json::{Value, json};
 
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1e-300)
-}
+use crate::support::python::rel;
 
 fn get(v: &Value, path: &[&str]) -> f64 {
     let mut x = v;
@@ -41,7 +39,7 @@ fn agrees_with_statsmodels_and_scipy() {
     let gaps: Vec<f64> = starts.windows(2).map(|w| w[1] - w[0]).collect();
     let y1: Vec<f64> = y.iter().map(|v| v + 1.0).collect();
 
-    let dir = common::temp_dir("ref_road");
+    let dir = crate::support::tmpdir("ref_road");
     let (inp, out) = (dir.join("in.json"), dir.join("out.json"));
     let input = json!({
         "ar": x,
@@ -50,7 +48,7 @@ fn agrees_with_statsmodels_and_scipy() {
         "expon": {"gaps": gaps},
     });
     std::fs::write(&inp, serde_json::to_vec(&input).unwrap()).unwrap();
-    common::run_python("ref_road.py", &[inp.to_str().unwrap(), out.to_str().unwrap()]);
+    crate::support::python::run("ref_road.py", &[inp.to_str().unwrap(), out.to_str().unwrap()]);
     let r: Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
 
     // Deterministic estimators: 1e-10 relative (notes sect. 5).

@@ -1,5 +1,6 @@
 //! End-to-end: a synthetic mission from the simulators -> `fit_road_soc` -> JSON and back.
 
+use crate::support::json::{PARSE_ULP, assert_same};
 use crate::support::road as common;
 
 use opcycle::models::road::{Fit, RoadEstimateError, RoadFitConfig, RoadGrid, RoadSoc, Standstill, fit_road_soc};
@@ -7,29 +8,8 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde_json::Value;
 
-/// Structural equality with numbers equal to 1e-15 relative (serde_json's default float parser may be off by
-/// one ulp).
-fn same(a: &Value, b: &Value) -> bool {
-    match (a, b) {
-        (Value::Number(x), Value::Number(y)) => {
-            let (x, y) = (x.as_f64().unwrap_or(f64::NAN), y.as_f64().unwrap_or(f64::NAN));
-            (x - y).abs() <= 1e-15 * x.abs().max(y.abs())
-        }
-        (Value::Array(x), Value::Array(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q)),
-        (Value::Object(x), Value::Object(y)) => x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w))),
-        _ => a == b,
-    }
-}
-
 fn grid(s: &common::Synthetic) -> RoadGrid<'_> {
-    RoadGrid {
-        spacing_m: s.spacing_m,
-        n_cells: s.grade_pct.len(),
-        speed_limit_mps: Some(&s.speed_limit_mps),
-        grade_pct: Some(&s.grade_pct),
-        curvature_1pm: Some(&s.curvature_1pm),
-        ..Default::default()
-    }
+    s.grid()
 }
 
 #[test]
@@ -53,11 +33,23 @@ fn full_road_soc_round_trips_through_json() {
     assert!(!soc.ground_type.is_fitted() && !soc.roughness.is_fitted());
     let t = soc.topography.params().unwrap();
     assert_eq!(t.n_segments, 2);
-    // Intensities within 4 s.e. of the synthesis truth (stop signs 0.3 per km, curves 1 per straight km).
+    // Topography and speed signs against the synthesis truth (hill 400 m, sigma_Y^2 2.5 %^2; mean runs
+    // 800 / 1500 / 3000 m), 3 s.e. each (the topography's own s.e.; a run length's L / sqrt(runs)).
+    let truth = opcycle::models::road::topography::topography_from_hill(400.0, 2.5, 0.0, 10.0);
+    assert!((t.phi - truth.phi).abs() < 3.0 * t.phi_se, "phi {} vs {} (se {})", t.phi, truth.phi, t.phi_se);
+    assert!((t.variance_pct2 - 2.5).abs() < 3.0 * t.variance_se_pct2, "sigma_Y^2 {} (se {})", t.variance_pct2, t.variance_se_pct2);
+    let chain = soc.speed_signs.params().unwrap();
+    for (i, l) in [800.0, 1500.0, 3000.0].into_iter().enumerate() {
+        let runs: u64 = chain.counts[i].iter().sum();
+        let got = chain.mean_length_m[i].unwrap();
+        assert!((got - l).abs() < 3.0 * l / (runs as f64).sqrt(), "L_m[{i}] {got} vs {l} ({runs} runs)");
+    }
+    // Intensities within 3 s.e. of the synthesis truth (stop signs 0.3 per km, curves 1 per straight km): the
+    // estimators' s.e., checked against the spread over 40 seeds in `estimate_road_truth.rs`.
     let st = soc.stop_signs.params().unwrap().intensity;
-    assert!((st.intensity_per_km - 0.3).abs() < 4.0 * st.intensity_se_1pm * 1000.0, "{st:?}");
+    assert!((st.intensity_per_km - 0.3).abs() < 3.0 * st.intensity_se_1pm * 1000.0, "{st:?}");
     let cv = soc.curviness.params().unwrap();
-    assert!((cv.intensity_1pm - 1e-3).abs() < 4.0 * cv.intensity_se_1pm, "{cv:?}");
+    assert!((cv.intensity_1pm - 1e-3).abs() < 3.0 * cv.intensity_se_1pm, "{cv:?}");
     // Per road type: the 50 km/h state is urban, 70 rural, 90 motorway; all three appear.
     assert_eq!(soc.per_road_type.len(), 3);
     for rt in &soc.per_road_type {
@@ -73,7 +65,8 @@ fn full_road_soc_round_trips_through_json() {
     // Deserialising proves no NaN/infinity was written (serde_json writes those as null, which an f64 rejects).
     let back: RoadSoc = serde_json::from_str(&js).unwrap();
     let (a, b): (Value, Value) = (serde_json::from_str(&js).unwrap(), serde_json::to_value(&back).unwrap());
-    assert!(same(&a, &b), "JSON round trip changed the model");
+    // JSON round trip: the model read back is the one written.
+    assert_same(&a, &b, PARSE_ULP, 0.0, "road sOC");
     assert!(js.contains("\"status\": \"not_fitted\"") && js.contains("\"status\": \"fitted\""));
 }
 

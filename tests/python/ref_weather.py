@@ -88,14 +88,18 @@ def arima(case):
             "converged": bool(r.mle_retvals.get("converged", True))}
 
 
-def main():
+def serve(fns):
+    """Read IN_DIR/cases.json (IN_DIR = argv[1]), answer each case by its kind, write IN_DIR/results.json."""
     d = sys.argv[1]
     with open(f"{d}/cases.json") as f:
         cases = json.load(f)
-    fns = {"ar1": ar1, "ar1seg": ar1seg, "var": var, "gamma": gamma, "arima": arima}
     out = {name: fns[c["kind"]](c) for name, c in cases.items()}
     with open(f"{d}/results.json", "w") as f:
         json.dump(out, f)
+
+
+def main():
+    serve({"ar1": ar1, "ar1seg": ar1seg, "var": var, "gamma": gamma, "arima": arima})
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 //! A small scripted truck-log builder for ingest tests: exact known truth, real J1939 encodings.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use opcycle::formats::can::j1939::{self, J1939Id};
 use opcycle::mcapio::ros2;
@@ -184,7 +184,4 @@ pub fn write_log(path: &Path, s: &Script, recs: &[Rec]) {
     out.finish().unwrap();
 }
 
-/// A fresh temporary folder for one test.
-pub fn tmpdir(name: &str) -> PathBuf {
-    super::tmpdir(name)
-}
+pub use super::tmpdir;

@@ -1,10 +1,14 @@
 //! Fixtures shared by the test modules, each defined once: scripted truck logs ([`logs`]), the road
-//! simulators and the Python runner ([`road`]), the weather and traffic loaders ([`weather`]) and
-//! the Rerun viewer check ([`viewer`]).
+//! simulators ([`road`]), the Python runner ([`python`]), the JSON comparison ([`json`]), the VECTO
+//! cycles and their grade variance ([`vecto`]), the weather and traffic loaders ([`weather`]), the
+//! Rerun viewer check ([`viewer`]); here the data folder and temporary folders.
 #![allow(dead_code)]
 
+pub mod json;
 pub mod logs;
+pub mod python;
 pub mod road;
+pub mod vecto;
 pub mod viewer;
 pub mod weather;
 
@@ -18,6 +22,13 @@ pub fn data_file(rel: &str) -> std::path::PathBuf {
     let p = data().join(rel);
     assert!(p.exists(), "{}: missing from the data folder (set OPCYCLE_DATA?)", p.display());
     p
+}
+
+/// The text of a file of the data folder, decoded lossily (VECTO's Truck.vacc has a Latin-1 byte).
+pub fn data_text(rel: &str) -> String {
+    let p = data().join(rel);
+    let b = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e} (set OPCYCLE_DATA?)", p.display()));
+    String::from_utf8_lossy(&b).into_owned()
 }
 
 /// A fresh, empty temporary folder, unique per call in this process (the tests of all modules run

@@ -1,35 +1,13 @@
-//! Shared helpers of the integration tests and the road bench: a synthetic mission from the simulators, the
-//! python runner, and the path of the shared data.
+//! The road simulators of the tests: a synthetic mission from every road sub-model's simulator, with the
+//! truths it is drawn from.
 #![allow(dead_code)]
-
-use std::path::PathBuf;
-use std::process::Command;
 
 use opcycle::models::road::curviness::{CurveRules, Curviness, curves_to_grid, simulate_curves};
 use opcycle::models::road::events::{PointEventModel, PoissonIntensity, UniformBounds, simulate_point_events};
 use opcycle::models::road::markov::{MarkovChain, runs_to_grid, simulate_chain};
 use opcycle::models::road::topography::{simulate_topography, topography_from_hill};
-use opcycle::models::road::{Fit, PointEvent, PointEventKind, Standstill, UsedUnit};
+use opcycle::models::road::{Fit, PointEvent, PointEventKind, RoadGrid, Standstill, UsedUnit};
 use rand::Rng;
-
-/// `$OPCYCLE_PYTHON`, default `python3`.
-pub fn python() -> String {
-    std::env::var("OPCYCLE_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-/// Run a script of tests/python with args; panics with stderr on failure (missing module included).
-pub fn run_python(script: &str, args: &[&str]) -> String {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/").to_string() + script;
-    let py = python();
-    let out = Command::new(&py).arg(&path).args(args).output().unwrap_or_else(|e| panic!("cannot run python `{py}` (set OPCYCLE_PYTHON): {e}"));
-    assert!(out.status.success(), "python reference {script} failed ({}); stderr:\n{}", out.status, String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-/// A fresh temporary directory for one test.
-pub fn temp_dir(tag: &str) -> PathBuf {
-    super::tmpdir(tag)
-}
 
 fn bounds(min: f64, max: f64) -> Fit<UniformBounds> {
     Fit::Fitted { params: UniformBounds { min, max, min_unbiased: min, max_unbiased: max }, n_used: 0, unit: UsedUnit::Events }
@@ -96,6 +74,20 @@ pub struct Synthetic {
     pub curvature_1pm: Vec<f64>,
     pub events: Vec<PointEvent>,
     pub standstills: Vec<Standstill>,
+}
+
+impl Synthetic {
+    /// The mission as the road estimator reads it (speed limit, grade, curvature).
+    pub fn grid(&self) -> RoadGrid<'_> {
+        RoadGrid {
+            spacing_m: self.spacing_m,
+            n_cells: self.grade_pct.len(),
+            speed_limit_mps: Some(&self.speed_limit_mps),
+            grade_pct: Some(&self.grade_pct),
+            curvature_1pm: Some(&self.curvature_1pm),
+            ..Default::default()
+        }
+    }
 }
 
 /// Simulate a mission of `length_m` on a `spacing_m` grid from every road simulator.

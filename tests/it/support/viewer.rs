@@ -5,11 +5,8 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn python() -> PathBuf {
-    PathBuf::from(std::env::var("OPCYCLE_PYTHON").unwrap_or_else(|_| "python3".into()))
-}
+use super::python::python;
 
 fn rerun() -> PathBuf {
     if let Ok(r) = std::env::var("OPCYCLE_RERUN") {
@@ -20,22 +17,11 @@ fn rerun() -> PathBuf {
 
 /// Checks `mcap` opens in Rerun with each `(topic, component)` present; panics with the reason.
 pub fn check_viewer(mcap: &Path, expect: &[(&str, &str)]) -> String {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_viewer.py");
     let work = super::tmpdir("viewer");
-    let mut cmd = Command::new(python());
-    cmd.arg(script).arg(rerun()).arg(mcap).arg(&work).env("CI", "1");
+    let mut cmd = super::python::command("check_viewer.py");
+    cmd.arg(rerun()).arg(mcap).arg(&work).env("CI", "1");
     for (t, c) in expect {
         cmd.arg(format!("{t}={c}"));
     }
-    let out = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {} ({e}): run the tests through scripts/test.sh, which sets OPCYCLE_PYTHON", python().display()));
-    assert!(
-        out.status.success(),
-        "viewer check failed for {}:\n{}\n{}\n(if a module is missing, run scripts/test.sh, which installs tests/python/requirements.txt)",
-        mcap.display(),
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    super::python::output(cmd)
 }
