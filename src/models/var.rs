@@ -300,7 +300,11 @@ pub(crate) mod tests {
                 let s = z.len() as f64;
                 let mean = z.iter().sum::<f64>() / s;
                 assert!(z.iter().all(|v| v.abs() < each), "{what}: z-scores {z:.2?} (bound {each:.2})");
-                assert!(mean.abs() < mean_bound / s.sqrt(), "{what}: mean z {mean:.2} over {s} seeds, bound {:.2} (z {z:.2?})", mean_bound / s.sqrt());
+                assert!(
+                    mean.abs() < mean_bound / s.sqrt(),
+                    "{what}: mean z {mean:.2} over {s} seeds, bound {:.2} (z {z:.2?})",
+                    mean_bound / s.sqrt()
+                );
             }
         }
     }
@@ -320,7 +324,8 @@ pub(crate) mod tests {
         // sqrt(diag((I - sum Phi)^-1 Sigma (I - sum Phi)^-T) / m).
         let t = truth();
         let mu = t.mean().unwrap();
-        let a: Vec<Vec<f64>> = (0..2).map(|r| (0..2).map(|s| f64::from(u8::from(r == s)) - t.phi.iter().map(|m| m[r][s]).sum::<f64>()).collect()).collect();
+        let a: Vec<Vec<f64>> =
+            (0..2).map(|r| (0..2).map(|s| f64::from(u8::from(r == s)) - t.phi.iter().map(|m| m[r][s]).sum::<f64>()).collect()).collect();
         let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
         let ai = [[a[1][1] / det, -a[0][1] / det], [-a[1][0] / det, a[0][0] / det]];
         let lr = |i: usize| (0..2).map(|r| (0..2).map(|s| ai[i][r] * t.sigma_u[r][s] * ai[i][s]).sum::<f64>()).sum::<f64>();

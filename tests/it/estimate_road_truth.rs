@@ -126,7 +126,9 @@ fn check(doc: &RoadSocDocument, tag: &str) {
     // Point events: intensities 0.3 stop signs, 0.5 give-way signs, 0.4 traffic lights per km (Poisson: se
     // sqrt(n) / exposure); lights passed at 20 m/s without stopping (standstill 0 s, recommended speed
     // 20 m/s by the passing rule).
-    for (name, m, per_km) in [("stop signs", &doc.road.stop_signs, 0.3), ("lights", &doc.road.traffic_lights, 0.4), ("give way", &doc.road.give_way, 0.5)] {
+    for (name, m, per_km) in
+        [("stop signs", &doc.road.stop_signs, 0.3), ("lights", &doc.road.traffic_lights, 0.4), ("give way", &doc.road.give_way, 0.5)]
+    {
         let i = m.params().unwrap_or_else(|| panic!("{tag}: {m:?}")).intensity;
         let se = (i.n_events as f64).sqrt() / i.exposure_m;
         assert!((i.intensity_se_1pm - se).abs() < 1e-12 * se, "{tag}: {name} se {} vs {se}", i.intensity_se_1pm);

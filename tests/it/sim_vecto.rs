@@ -54,11 +54,7 @@ fn fuel(name: &str, cycle: &str, from: f64, to: f64, payload: f64) -> (f64, f64,
     let mut max_rpm: f64 = 0.0;
     let sum = simulate_cycle(&t, &acc, &c, &opts, &mut |s| max_rpm = max_rpm.max(s.out.engine_speed_rpm)).unwrap();
     let l100 = sum.fuel_g / 836.0 / (sum.distance_m / 100_000.0);
-    eprintln!(
-        "{name} on {cycle} {from}-{to}: {:.0} s, {:.2} km, {l100:.9} L/100 km, max {max_rpm:.0} rpm",
-        sum.duration_s,
-        sum.distance_m / 1000.0
-    );
+    eprintln!("{name} on {cycle} {from}-{to}: {:.0} s, {:.2} km, {l100:.9} L/100 km, max {max_rpm:.0} rpm", sum.duration_s, sum.distance_m / 1000.0);
     assert!((sum.distance_m - (to - from)).abs() < 0.5, "{name}: {} m driven", sum.distance_m);
     assert!(max_rpm <= t.max_rpm, "{name}: {max_rpm} rpm");
     (l100, sum.distance_m, max_rpm)

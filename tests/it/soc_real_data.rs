@@ -97,7 +97,11 @@ fn nyc_weather_soc() {
         let p = soc.precipitation.get(s).params().expect("precipitation");
         let rp = &r["precipitation"][i];
         let o = &p.occurrence;
-        assert_eq!([[o.f_h11, o.f_h12], [o.f_h21, o.f_h22]], serde_json::from_value::<[[u64; 2]; 2]>(rp["f"].clone()).unwrap(), "{what}: transitions");
+        assert_eq!(
+            [[o.f_h11, o.f_h12], [o.f_h21, o.f_h22]],
+            serde_json::from_value::<[[u64; 2]; 2]>(rp["f"].clone()).unwrap(),
+            "{what}: transitions"
+        );
         close(&format!("{what} p_h11"), o.p_h11, &rp["p_h11"]);
         close(&format!("{what} p_h22"), o.p_h22, &rp["p_h22"]);
         let g = p.amount.params().expect("amount");

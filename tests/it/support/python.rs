@@ -27,9 +27,7 @@ pub fn command(name: &str) -> Command {
 
 /// Runs the command; panics with its stdout and stderr unless it succeeds. Returns stdout.
 pub fn output(mut cmd: Command) -> String {
-    let out = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {:?} ({e}): set OPCYCLE_PYTHON (scripts/test.sh does)", cmd.get_program()));
+    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {:?} ({e}): set OPCYCLE_PYTHON (scripts/test.sh does)", cmd.get_program()));
     assert!(
         out.status.success(),
         "python {:?} failed ({}); stdout:\n{}\nstderr:\n{}\n(a missing module: run scripts/test.sh, which installs tests/python/requirements.txt)",
