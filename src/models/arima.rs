@@ -263,22 +263,17 @@ pub enum Criterion {
     Bic,
 }
 
-/// Default threshold of [`choose_d`]: difference once when the lag-1 OLS coefficient of the level
-/// series exceeds 0.98.
-pub const DEFAULT_PHI_MAX_FOR_D0: f64 = 0.98;
+/// Level of the unit-root test of [`choose_d`]: d = 0 when the ADF test rejects a unit root at 5 %.
+pub const UNIT_ROOT_LEVEL: f64 = 0.05;
 
-/// Choose d in {0, 1} by a simple documented rule (instead of a unit-root test): fit an AR(1) by OLS
-/// to the level series, pooling its finite runs (no pair spans a gap); d = 1 when the coefficient is
-/// above `phi_max` (or |phi| >= 1), else d = 0. Hourly sea-level pressure has phi ~ 0.999: d = 1.
-/// Returns (d, phi).
-pub fn choose_d(y: &[f64], phi_max: f64) -> Result<(usize, f64), EstimateError> {
-    let runs = crate::models::season::finite_runs(y, 0..y.len(), 2);
-    let segs: Vec<&[f64]> = runs.iter().map(|r| &y[r.clone()]).collect();
-    match crate::models::ar1::fit_ols_segments(&segs) {
-        Ok(f) => Ok((usize::from(f.phi > phi_max), f.phi)),
-        Err(EstimateError::NotStationary { .. }) => Ok((1, 1.0)),
-        Err(e) => Err(e),
-    }
+/// Choose d in {0, 1} by the augmented Dickey-Fuller test ([`crate::models::unitroot::adf_test`], with
+/// constant, AIC lag choice, gap-free runs pooled): d = 0 when its p-value is below [`UNIT_ROOT_LEVEL`],
+/// else d = 1 (issue 13: the earlier rule "lag-1 coefficient above 0.98" always chose d = 1 for hourly
+/// pressure, whose simulation then wandered off: 30-day changes with s.d. 41 hPa against the record's 10).
+/// Hourly sea-level pressure rejects a unit root by far (Newark 2013: p ~ 1e-15): d = 0.
+pub fn choose_d(y: &[f64]) -> Result<(usize, crate::models::unitroot::AdfTest), EstimateError> {
+    let t = crate::models::unitroot::adf_test(y, None)?;
+    Ok((usize::from(!(t.p_value < UNIT_ROOT_LEVEL)), t))
 }
 
 /// One candidate of the order-selection grid.
@@ -301,21 +296,21 @@ pub struct ArimaSelection {
     pub best: Arima,
     /// Criterion used.
     pub criterion: Criterion,
-    /// Lag-1 OLS coefficient of the levels used by [`choose_d`] (`None` when d was given).
-    pub level_phi: Option<f64>,
+    /// The unit-root test that chose d ([`choose_d`]; `None` when d was given).
+    pub unit_root: Option<crate::models::unitroot::AdfTest>,
     /// All candidates tried.
     pub candidates: Vec<Candidate>,
 }
 
 /// Grid search over p <= max_p, q <= max_q (each <= 3) at the d given or chosen by [`choose_d`]
-/// (with [`DEFAULT_PHI_MAX_FOR_D0`]); the best candidate minimises `criterion` (first on ties, grid
+/// (the ADF test at [`UNIT_ROOT_LEVEL`]); the best candidate minimises `criterion` (first on ties, grid
 /// order p-major). Fails only if no candidate could be fitted.
 pub fn select_arima(y: &[f64], max_p: usize, max_q: usize, d: Option<usize>, criterion: Criterion) -> Result<ArimaSelection, EstimateError> {
-    let (d, level_phi) = match d {
+    let (d, unit_root) = match d {
         Some(d) => (d, None),
         None => {
-            let (d, phi) = choose_d(y, DEFAULT_PHI_MAX_FOR_D0)?;
-            (d, Some(phi))
+            let (d, t) = choose_d(y)?;
+            (d, Some(t))
         }
     };
     let mut best: Option<Arima> = None;
@@ -348,7 +343,7 @@ pub fn select_arima(y: &[f64], max_p: usize, max_q: usize, d: Option<usize>, cri
         }
     }
     match best {
-        Some(best) => Ok(ArimaSelection { best, criterion, level_phi, candidates }),
+        Some(best) => Ok(ArimaSelection { best, criterion, unit_root, candidates }),
         None => Err(last_err.unwrap_or(EstimateError::TooFewSamples { model: MODEL, needed: 1, got: 0 })),
     }
 }

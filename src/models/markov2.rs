@@ -4,7 +4,6 @@
 use crate::models::EstimateError;
 use crate::models::gamma::GammaFit;
 use rand::RngExt;
-use rand_distr::Distribution;
 
 const MODEL: &str = "markov2";
 
@@ -123,8 +122,9 @@ pub fn simulate_dry_wet<R: rand::Rng + ?Sized>(chain: &DryWetChain, n: usize, we
     out
 }
 
-/// Simulate `n` precipitation amounts: occurrence from the chain, wet amounts from Ga(shape, rate)
-/// (eq. 2.34), dry amounts 0. Wet amounts are drawn unconditionally (not truncated at the threshold).
+/// Simulate `n` precipitation amounts: occurrence from the chain, wet amounts from the amount
+/// distribution (eq. 2.34; truncated at its `lower`, the wet threshold, when the fit was: then every
+/// simulated wet hour is wet again under the same threshold), dry amounts 0.
 pub fn simulate_precipitation<R: rand::Rng + ?Sized>(
     chain: &DryWetChain,
     amount: &GammaFit,
@@ -132,11 +132,7 @@ pub fn simulate_precipitation<R: rand::Rng + ?Sized>(
     wet0: bool,
     rng: &mut R,
 ) -> Result<Vec<f64>, EstimateError> {
-    let dist = rand_distr::Gamma::new(amount.shape, 1.0 / amount.rate).map_err(|e| EstimateError::InvalidInput {
-        model: MODEL,
-        what: "amount",
-        detail: format!("shape {} rate {}: {e}", amount.shape, amount.rate),
-    })?;
+    let dist = amount.sampler().map_err(|e| EstimateError::InvalidInput { model: MODEL, what: "amount", detail: e.to_string() })?;
     let states = simulate_dry_wet(chain, n, wet0, rng);
     Ok(states.into_iter().map(|w| if w { dist.sample(rng) } else { 0.0 }).collect())
 }

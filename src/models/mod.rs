@@ -19,6 +19,7 @@ pub mod season;
 pub mod sinusoid;
 pub mod special;
 pub mod traffic;
+pub mod unitroot;
 pub mod var;
 pub mod weather;
 pub mod wind;

@@ -57,6 +57,30 @@ pub struct SeasonShares {
     pub n: [usize; 4],
 }
 
+impl SeasonShares {
+    /// Draw a season from the stationary distribution (the primary model's sampler, Fig. 2.3): one
+    /// uniform u on [0, sum of the positive finite shares), the first season whose cumulative share
+    /// exceeds u. DJF when no share is positive.
+    pub fn sample<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> Season {
+        let ok = |x: f64| x.is_finite() && x > 0.0;
+        let tot: f64 = self.share.iter().copied().filter(|&x| ok(x)).sum();
+        if !(tot > 0.0) {
+            return Season::Djf;
+        }
+        let u = rand::RngExt::random::<f64>(rng) * tot;
+        let mut acc = 0.0;
+        for (i, &x) in self.share.iter().enumerate() {
+            if ok(x) {
+                acc += x;
+                if u < acc {
+                    return Season::ALL[i];
+                }
+            }
+        }
+        self.share.iter().rposition(|&x| ok(x)).map_or(Season::Djf, |i| Season::ALL[i])
+    }
+}
+
 /// Share of samples (hours, for an hourly record) per season. Errors on an empty input.
 pub fn fit_season_shares(seasons: &[Season]) -> Result<SeasonShares, EstimateError> {
     if seasons.is_empty() {

@@ -1,4 +1,6 @@
-//! Special functions needed by the estimators: log-gamma, digamma, trigamma.
+//! Special functions needed by the estimators: log-gamma, digamma, trigamma, the regularized incomplete
+//! gamma functions P(a, x) and Q(a, x) (left-truncated Gamma amounts), the standard normal CDF (unit-root
+//! test p-values).
 //!
 //! Digamma and trigamma use the recurrence psi(x) = psi(x + 1) - 1/x to shift the argument to x >= 10
 //! and then the asymptotic (Bernoulli) series; the truncation error there is below 1e-16 relative.
@@ -70,9 +72,98 @@ pub fn trigamma(x: f64) -> f64 {
     acc + 1.0 / x + 0.5 * x2 + series / x
 }
 
+/// Regularized incomplete gamma functions (P(a, x), Q(a, x)) = (gamma(a, x), Gamma(a, x)) / Gamma(a) for
+/// a > 0, x >= 0: the series of gamma(a, x) for x < a + 1, else the continued fraction of Gamma(a, x)
+/// by the modified Lentz method (Press et al., Numerical Recipes, 3rd ed., Sect. 6.2, eq. 6.2.5 and
+/// 6.2.7), each iterated to machine precision; the smaller of P and Q is accurate to about 1e-14
+/// relative, the other is 1 minus it. NaN for a <= 0, x < 0 or NaN input.
+pub fn gamma_pq(a: f64, x: f64) -> (f64, f64) {
+    if !(a > 0.0) || !(x >= 0.0) || !a.is_finite() {
+        return (f64::NAN, f64::NAN);
+    }
+    if x == 0.0 {
+        return (0.0, 1.0);
+    }
+    if x.is_infinite() {
+        return (1.0, 0.0);
+    }
+    let ln_pre = a * x.ln() - x - ln_gamma(a);
+    if x < a + 1.0 {
+        // gamma(a, x) = e^-x x^a sum_n x^n / (a (a+1) ... (a+n)).
+        let (mut ap, mut del) = (a, 1.0 / a);
+        let mut sum = del;
+        for _ in 0..10_000 {
+            ap += 1.0;
+            del *= x / ap;
+            sum += del;
+            if del.abs() < sum.abs() * 1e-17 {
+                break;
+            }
+        }
+        let p = (ln_pre.exp() * sum).min(1.0);
+        (p, 1.0 - p)
+    } else {
+        let tiny = 1e-300;
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / tiny;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..10_000 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < tiny {
+                d = tiny;
+            }
+            c = b + an / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            d = 1.0 / d;
+            let del = d * c;
+            h *= del;
+            if (del - 1.0).abs() < 1e-16 {
+                break;
+            }
+        }
+        let q = (ln_pre.exp() * h).min(1.0);
+        (1.0 - q, q)
+    }
+}
+
+/// Standard normal CDF Phi(z) = erfc(-z / sqrt 2) / 2, with erfc(t) = Q(1/2, t^2) for t >= 0 (accurate in
+/// both tails: Phi(-8) = 6.2e-16 to 1e-13 relative).
+pub fn normal_cdf(z: f64) -> f64 {
+    if z.is_nan() {
+        return f64::NAN;
+    }
+    let t = z / std::f64::consts::SQRT_2;
+    let erfc_abs = gamma_pq(0.5, t * t).1; // erfc(|t|)
+    if z < 0.0 { 0.5 * erfc_abs } else { 1.0 - 0.5 * erfc_abs }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn incomplete_gamma_and_normal_cdf() {
+        // a = 1: Q(1, x) = e^-x; a = 1/2: P = erf(sqrt x); a = 3: Q = e^-x (1 + x + x^2/2).
+        for x in [1e-3, 0.1, 0.9, 1.5, 2.0, 7.0, 30.0, 200.0] {
+            let (p, q) = gamma_pq(1.0, x);
+            assert!((q / (-x).exp() - 1.0).abs() < 1e-13, "{x} {q}");
+            assert!((p + q - 1.0).abs() < 1e-15);
+            let q3 = gamma_pq(3.0, x).1;
+            let want = (-x).exp() * (1.0 + x + x * x / 2.0);
+            assert!((q3 / want - 1.0).abs() < 1e-12, "{x} {q3} {want}");
+        }
+        // Reference values (scipy.special.gammaincc, ndtr).
+        assert!((gamma_pq(0.7, 0.3).1 - 0.579_582_631_124_706_1).abs() < 1e-14, "{}", gamma_pq(0.7, 0.3).1);
+        assert!((normal_cdf(1.96) - 0.975_002_104_851_779_5).abs() < 1e-14);
+        assert!((normal_cdf(-8.0) / 6.220_960_574_271_74e-16 - 1.0).abs() < 1e-12, "{}", normal_cdf(-8.0));
+        assert_eq!(normal_cdf(0.0), 0.5);
+        assert!(gamma_pq(0.0, 1.0).0.is_nan() && gamma_pq(1.0, -1.0).1.is_nan());
+    }
 
     #[test]
     fn known_values() {

@@ -3,9 +3,17 @@
 //! (eq. 2.31-2.34) and wind (eq. 2.35-2.36).
 //!
 //! Per season (Fig. 2.3): the AR(1) residual parameters of temperature and humidity, precipitation and
-//! wind. Over the whole record: the deterministic sinusoids (as the thesis says) and the pressure ARIMA
-//! (eq. 2.30 lists no seasonal dependence; a per-season fit is possible with
-//! [`crate::models::arima::fit_arima`] on a copy with other seasons set to NaN).
+//! wind. Over the whole record: the deterministic sinusoids (as the thesis says) and the pressure ARIMA.
+//! The pressure ARIMA is not fitted per season (a choice, issue 13): eq. (2.30) lists no seasonal
+//! dependence, its d is chosen by a unit-root test on the whole record
+//! ([`crate::models::arima::choose_d`]), and with d = 0 the level is mean-reverting with a time scale of
+//! days to weeks, so a season's 2,200 hours hold only a few dozen independent excursions, too few for a
+//! 7-parameter grid search per season; four fits would also cost four times the slowest estimator of the
+//! weather sOC. (It is possible with [`crate::models::arima::fit_arima`] on a copy with other seasons set
+//! to NaN.)
+//!
+//! Precipitation amounts are wet-hour amounts, i.e. at least the wet threshold; the Gamma is fitted
+//! left-truncated at that threshold and simulated the same way ([`crate::models::gamma`]).
 //! Gaps are never interpolated: AR/VAR fits pool the gap-free runs, the ARIMA Kalman filter skips
 //! missing steps, Markov counts skip pairs with a missing value.
 
@@ -13,7 +21,7 @@ use crate::models::EstimateError;
 use crate::models::ar1::{Ar1, fit_ols_segments};
 use crate::models::arima::{ArimaSelection, Criterion, select_arima};
 use crate::models::fit::{Fit, PerSeason, UsedUnit};
-use crate::models::gamma::{GammaFit, fit_gamma};
+use crate::models::gamma::{GammaFit, fit_gamma_truncated};
 use crate::models::markov2::{DEFAULT_WET_THRESHOLD_MM, DryWetChain, fit_dry_wet_segments, is_wet};
 use crate::models::season::{Season, SeasonShares, finite_runs, fit_season_shares, season_runs};
 use crate::models::sinusoid::{Sinusoids, fit_sinusoids};
@@ -69,7 +77,7 @@ impl Default for WeatherConfig {
             arima_max_q: 3,
             arima_criterion: Criterion::Bic,
             var_maxlags: 8,
-            wind_representation: WindRepresentation::SpeedRelativeDirection,
+            wind_representation: WindRepresentation::Components,
             min_run_len: 3,
         }
     }
@@ -82,6 +90,20 @@ pub struct SinusoidAr1 {
     pub deterministic: Sinusoids,
     /// AR(1) of the residual per season.
     pub residual: PerSeason<Fit<Ar1>>,
+}
+
+impl SinusoidAr1 {
+    /// The sampler of temperature or humidity (eq. 2.27-2.29) at local hours `t_h` (hours since
+    /// 1970-01-01 local, one value per hour) in `season`: the deterministic sinusoids plus the season's
+    /// AR(1) residual started from its stationary distribution N(c / (1 - phi), sigma_e^2 / (1 - phi^2)).
+    /// `None` when the season's residual was not fitted.
+    pub fn simulate<R: rand::Rng + ?Sized>(&self, season: Season, t_h: &[f64], rng: &mut R) -> Option<Vec<f64>> {
+        let a = self.residual.get(season).params()?;
+        let z: f64 = rand_distr::Distribution::sample(&rand_distr::StandardNormal, rng);
+        let x0 = a.mean() + a.variance().max(0.0).sqrt() * z;
+        let r = crate::models::ar1::simulate(a, t_h.len(), x0, rng);
+        Some(t_h.iter().zip(&r).map(|(&t, e)| self.deterministic.eval(t) + e).collect())
+    }
 }
 
 /// Precipitation of one season (eq. 2.31-2.34).
@@ -165,7 +187,7 @@ pub fn fit_weather_soc(rec: &WeatherRecord<'_>, cfg: &WeatherConfig) -> Result<W
             Ok(occurrence) => {
                 let wet: Vec<f64> = segs.iter().flat_map(|s| s.iter().copied()).filter(|&v| is_wet(v, cfg.wet_threshold_mm) == Some(true)).collect();
                 let n_used = (occurrence.f_h11 + occurrence.f_h12 + occurrence.f_h21 + occurrence.f_h22) as usize;
-                let amount = Fit::from_result(fit_gamma(&wet), UsedUnit::Samples, |g| g.n);
+                let amount = Fit::from_result(fit_gamma_truncated(&wet, cfg.wet_threshold_mm), UsedUnit::Samples, |g| g.n);
                 Fit::Fitted { params: Precipitation { occurrence, amount }, n_used: n_used as u64, unit: UsedUnit::Transitions }
             }
             Err(e) => Fit::NotFitted { reason: e.to_string() },
@@ -192,4 +214,60 @@ pub fn fit_weather_soc(rec: &WeatherRecord<'_>, cfg: &WeatherConfig) -> Result<W
         precipitation,
         wind,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::sinusoid::Harmonic;
+    use rand::SeedableRng;
+    use rand::rngs::StdRng;
+
+    /// The temperature/humidity sampler round trip (issue 10): the Newark 2013 humidity model (mean 63 %,
+    /// daily amplitude 11.8 %, annual 2.9 %, seasonal AR(1) residuals with phi 0.94-0.97 and stationary
+    /// s.d. 15-20 %) is sampled for 30,000 hours per season and refitted with the estimator's own steps
+    /// (`fit_sinusoids` with the annual harmonic, then the AR(1) by OLS on the residual). Bounds, 4
+    /// standard errors each: phi 4 sqrt((1 - phi^2) / n); sigma_e^2 4 sigma_e^2 sqrt(2 / n); the mean
+    /// 4 sigma_Y sqrt((1 + phi) / (n (1 - phi))); a harmonic amplitude 4 sqrt(2 sigma_Y^2 / n_eff),
+    /// n_eff = n (1 - phi) / (1 + phi) (the AR(1) spectrum is largest at frequency 0, so this bounds the
+    /// s.e. at the daily and annual frequencies from above).
+    #[test]
+    fn sinusoid_ar1_sampler_round_trip() {
+        let det = Sinusoids {
+            mean: 63.07,
+            daily: Harmonic { amplitude: 11.77, phase_rad: 1.021 },
+            annual: Some(Harmonic { amplitude: 2.90, phase_rad: -2.791 }),
+            n: 0,
+        };
+        let res = [(0.1149, 0.9698, 21.52), (-0.0819, 0.9685, 24.47), (0.0804, 0.9446, 23.71), (-0.1170, 0.9613, 19.98)];
+        let residual = PerSeason::from_fn(|s| {
+            let (c, phi, sigma2_e) = res[s.index()];
+            Fit::Fitted { params: Ar1 { c, phi, sigma2_e, n: 0 }, n_used: 0, unit: UsedUnit::Samples }
+        });
+        let model = SinusoidAr1 { deterministic: det, residual };
+        let n = 30_000usize;
+        let nf = n as f64;
+        let t_h: Vec<f64> = (0..n).map(|k| 376_000.0 + k as f64).collect();
+        for s in Season::ALL {
+            let a = *model.residual.get(s).params().unwrap();
+            let mut rng = StdRng::seed_from_u64(40 + s.index() as u64);
+            let x = model.simulate(s, &t_h, &mut rng).unwrap();
+            let fit = fit_sinusoids(&t_h, &x, true).unwrap();
+            let r = fit_ols_segments(&[&fit.residuals(&t_h, &x)]).unwrap();
+            let sd_y = a.variance().sqrt();
+            let n_eff = nf * (1.0 - a.phi) / (1.0 + a.phi);
+            let se_amp = (2.0 * a.variance() / n_eff).sqrt();
+            assert!((r.phi - a.phi).abs() < 4.0 * ((1.0 - a.phi * a.phi) / nf).sqrt(), "{s:?} phi {} vs {}", r.phi, a.phi);
+            assert!((r.sigma2_e / a.sigma2_e - 1.0).abs() < 4.0 * (2.0 / nf).sqrt(), "{s:?} sigma2 {} vs {}", r.sigma2_e, a.sigma2_e);
+            let want_mean = det.mean + a.mean();
+            assert!((fit.mean - want_mean).abs() < 4.0 * sd_y / n_eff.sqrt(), "{s:?} mean {} vs {want_mean}", fit.mean);
+            assert!((fit.daily.amplitude - det.daily.amplitude).abs() < 4.0 * se_amp, "{s:?} daily {:?}", fit.daily);
+            let ann = fit.annual.unwrap();
+            assert!((ann.amplitude - 2.90).abs() < 4.0 * se_amp, "{s:?} annual {ann:?} se {se_amp}");
+        }
+        // A season whose residual was not fitted has no sampler.
+        let mut missing = model.clone();
+        *missing.residual.get_mut(Season::Jja) = Fit::NotFitted { reason: "test".into() };
+        assert!(missing.simulate(Season::Jja, &t_h[..10], &mut StdRng::seed_from_u64(1)).is_none());
+    }
 }

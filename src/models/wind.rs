@@ -2,15 +2,20 @@
 //! circular direction is first expressed relative to the mean direction mu_Theta (the "intermediate
 //! step" of the thesis, after Erdem and Shi 2011 and Fisher 1993).
 //!
-//! Choice (default [`WindRepresentation::SpeedRelativeDirection`]): the thesis parameter set is
-//! mu_Theta, c_w, Sigma_w and Phi_wj (6 + 4p parameters, Table 2.1), which is this form. mu_Theta is the
-//! mean resultant angle of the unit direction vectors (Fisher 1993, eq. 2.9); the modelled direction
-//! is Theta - mu_Theta wrapped to (-180, 180] deg, so that the linear VAR never sees the 0/360 jump
-//! (as long as the directions are concentrated enough; the mean resultant length R is reported to judge
-//! that: R near 0 means no preferred direction). Calm hours (speed 0, direction undefined) get the
-//! relative direction 0. The alternative [`WindRepresentation::Components`] models the wind vector
-//! (u, v) = V (sin Theta, cos Theta) (east and north components of the from-direction), which has no
-//! wrap-around at all (Erdem and Shi's component approach) but no mu_Theta; it is offered as an option.
+//! Choice (default [`WindRepresentation::Components`], issue 13): the VAR runs on the wind vector
+//! (u, v) = V (sin Theta, cos Theta), the east and north components of the from-direction (Erdem and
+//! Shi's component approach). A vector has no seam: a wind veering from 170 to 190 deg is a small change
+//! of (u, v), and a calm hour is the zero vector, not a direction. The thesis form,
+//! [`WindRepresentation::SpeedRelativeDirection`] ([speed, Theta - mu_Theta wrapped to (-180, 180]],
+//! parameters mu_Theta, c_w, Sigma_w, Phi_wj, Table 2.1), treats a circular variable as linear: at low
+//! mean resultant length R the wrapped direction jumps by ~360 deg whenever it crosses the seam opposite
+//! mu_Theta, and calm hours (direction undefined) must be given some direction. For Newark 2013 (R = 0.30)
+//! 1.9 % of hourly pairs cross the seam; those jumps and the calm hours put ~2,500 of the ~3,000 deg^2
+//! variance of hourly direction changes, where the real changes have ~560: a VAR fitted to that, and
+//! simulated, invents the jumps. The thesis form is kept as an option for concentrated records and is
+//! refused below [`MIN_RESULTANT_LENGTH`] (the error says to use `Components`). mu_Theta (Fisher 1993,
+//! eq. 2.9: the mean resultant angle of the unit direction vectors, calm hours excluded) and R are
+//! reported for both. Simulation: (u, v) from the VAR, speed = |(u, v)|, direction = atan2(u, v).
 //!
 //! Units: speed m/s, directions deg clockwise from north, the direction the wind blows from.
 
@@ -19,13 +24,27 @@ use crate::models::var::{Var, fit_var_segments, select_order_aic, simulate_var};
 use std::ops::Range;
 
 /// How the wind is put into the VAR.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum WindRepresentation {
-    /// [speed m/s, direction relative to the mean direction, deg in (-180, 180]] (thesis eq. 2.35).
+    /// [speed m/s, direction relative to the mean direction, deg in (-180, 180]] (thesis eq. 2.35);
+    /// refused when R < [`MIN_RESULTANT_LENGTH`].
     SpeedRelativeDirection,
-    /// [u, v] = speed (sin dir, cos dir), m/s.
+    /// [u, v] = speed (sin dir, cos dir), m/s (the default: no seam, calm = the zero vector).
+    #[default]
     Components,
 }
+
+/// Smallest mean resultant length R at which [`WindRepresentation::SpeedRelativeDirection`] is fitted.
+/// R = 0.5 is a circular standard deviation sqrt(-2 ln R) of 68 deg; for a wrapped normal of that spread
+/// about 1 % of the directions lie beyond the seam at mu_Theta +- 180 deg (2.6 s.d.), and the share of
+/// hourly pairs crossing it grows quickly below (Newark 2013, R = 0.30: 1.9 % of pairs). Below, the
+/// linear VAR on the wrapped direction is mostly artefact.
+pub const MIN_RESULTANT_LENGTH: f64 = 0.5;
+
+/// Hours simulated and discarded before the first returned hour of [`simulate_wind`], so the series
+/// starts from the VAR's stationary distribution (the largest companion eigenvalue of an hourly wind VAR
+/// is ~0.9-0.97: 0.97^500 < 1e-6).
+pub const WIND_BURN_IN: usize = 500;
 
 /// Fitted wind model.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -119,6 +138,16 @@ pub fn fit_wind(
     let sp: Vec<f64> = idx.iter().map(|&i| speed_mps[i]).collect();
     let di: Vec<f64> = idx.iter().map(|&i| dir[i]).collect();
     let (mean_dir, r_len) = mean_direction_deg(&di, &sp).ok_or(EstimateError::TooFewSamples { model: "wind", needed: 1, got: 0 })?;
+    if repr == WindRepresentation::SpeedRelativeDirection && !(r_len >= MIN_RESULTANT_LENGTH) {
+        return Err(EstimateError::InvalidInput {
+            model: "wind",
+            what: "wind_representation",
+            detail: format!(
+                "mean resultant length R = {r_len:.3} < {MIN_RESULTANT_LENGTH}: the directions have no clear mean, and a linear VAR on \
+                 the direction relative to {mean_dir:.1} deg would model jumps across the +-180 deg seam; use wind_representation = \"Components\""
+            ),
+        });
+    }
     let (a, b) = var_variables(speed_mps, dir, repr, mean_dir);
     let both: Vec<f64> = a.iter().zip(&b).map(|(x, y)| if y.is_finite() { *x } else { f64::NAN }).collect();
     let mut runs = Vec::new();
@@ -132,12 +161,14 @@ pub fn fit_wind(
     Ok(WindModel { representation: repr, mean_direction_deg: mean_dir, mean_resultant_length: r_len, var, aic_by_order: aics, n_used })
 }
 
-/// Simulate `n` hours of (speed m/s, direction deg in [0, 360)) from the model, starting at the VAR
-/// mean. Negative simulated speeds are clipped to 0 (the Gaussian VAR does not know speed >= 0).
+/// Simulate `n` hours of (speed m/s, direction deg in [0, 360)) from the model, from its stationary
+/// distribution (the VAR is started at its mean and run [`WIND_BURN_IN`] hours first). Components: speed
+/// |(u, v)|, direction atan2(u, v). Speed and relative direction: negative simulated speeds are clipped
+/// to 0 (the Gaussian VAR does not know speed >= 0).
 pub fn simulate_wind<R: rand::Rng + ?Sized>(model: &WindModel, n: usize, rng: &mut R) -> Result<(Vec<f64>, Vec<f64>), EstimateError> {
     let start = model.var.mean().unwrap_or_else(|| model.var.c.clone());
-    let y = simulate_var(&model.var, n, &start, rng)?;
-    let (a, b) = (&y[0], &y[1]);
+    let y = simulate_var(&model.var, n + WIND_BURN_IN, &start, rng)?;
+    let (a, b) = (&y[0][WIND_BURN_IN..], &y[1][WIND_BURN_IN..]);
     Ok(match model.representation {
         WindRepresentation::SpeedRelativeDirection => {
             a.iter().zip(b).map(|(&v, &r)| (v.max(0.0), (r + model.mean_direction_deg).rem_euclid(360.0))).unzip()
@@ -194,5 +225,42 @@ mod tests {
         }
         let e = fit_wind(&[1.0; 10], None, std::slice::from_ref(&(0..10)), WindRepresentation::Components, 2).unwrap_err();
         assert!(matches!(e, EstimateError::InvalidInput { what: "dir_deg", .. }));
+    }
+
+    #[test]
+    fn components_round_trip_and_low_r_refused() {
+        // A vector VAR(1) whose mean (1, 0.5) m/s is small against its spread (s.d. ~2.3 m/s): directions
+        // of every sector, R ~ 0.2, calm-like weak hours. Components recovers Phi within 4 s.e.
+        // sqrt((1 - phi^2) / n) (n = 30000: 0.012 for phi 0.9); the thesis form is refused.
+        let truth = WindModel {
+            representation: WindRepresentation::Components,
+            mean_direction_deg: 0.0,
+            mean_resultant_length: 0.0,
+            var: Var {
+                p: 1,
+                c: vec![0.1, 0.05],
+                phi: vec![vec![vec![0.9, 0.0], vec![0.0, 0.9]]],
+                sigma_u: vec![vec![1.0, 0.2], vec![0.2, 1.0]],
+                sigma_u_mle: vec![vec![1.0, 0.2], vec![0.2, 1.0]],
+                m: 0,
+                spectral_radius: 0.9,
+                aic: 0.0,
+            },
+            aic_by_order: vec![],
+            n_used: 0,
+        };
+        let mut rng = StdRng::seed_from_u64(9);
+        let (s, d) = simulate_wind(&truth, 30_000, &mut rng).unwrap();
+        assert!(s.iter().all(|v| *v >= 0.0) && d.iter().all(|v| (0.0..360.0).contains(v)));
+        let whole = 0..s.len();
+        let all = std::slice::from_ref(&whole);
+        let fit = fit_wind(&s, Some(&d), all, WindRepresentation::Components, 4).unwrap();
+        assert!(fit.mean_resultant_length < 0.5, "{fit:?}");
+        let se = 4.0 * ((1.0 - 0.81) / 30_000f64).sqrt();
+        for (r, c, want) in [(0, 0, 0.9), (1, 1, 0.9), (0, 1, 0.0), (1, 0, 0.0)] {
+            assert!((fit.var.phi[0][r][c] - want).abs() < se, "phi[{r}][{c}] {fit:?}");
+        }
+        let e = fit_wind(&s, Some(&d), all, WindRepresentation::SpeedRelativeDirection, 4).unwrap_err();
+        assert!(e.to_string().contains("Components"), "{e}");
     }
 }

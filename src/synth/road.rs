@@ -334,8 +334,3 @@ pub fn mirror_road(r: &SampledRoad) -> SampledRoad {
         absent: r.absent.clone(),
     }
 }
-
-/// Exposure-weighted index draw, shared with the mission sampler.
-pub(crate) fn draw_index(w: &[f64], rng: &mut StdRng) -> usize {
-    draw_weighted(w, rng)
-}

@@ -429,32 +429,44 @@ fn weather_round_trip() {
     let f = crate::models::ar1::fit_ols(&resid).unwrap();
     assert!((f.phi - a.phi).abs() < 4.0 * ((1.0 - a.phi * a.phi) / nf).sqrt(), "temperature phi {} vs {}", f.phi, a.phi);
     assert!((f.sigma2_e - a.sigma2_e).abs() < 4.0 * a.sigma2_e * (2.0 / nf).sqrt(), "temperature sigma2 {} vs {}", f.sigma2_e, a.sigma2_e);
-    // Pressure ARIMA(2,1,2): likelihood-ratio test of the truth against the refit, 2 (ll_fit - ll_truth) ~
-    // chi^2(5) (ar, ma, sigma2): below 20.5 (p = 0.001).
+    // Pressure ARIMA: likelihood-ratio test of the truth against the refit at the same order,
+    // 2 (ll_fit - ll_truth) ~ chi^2(k) with k the free parameters (ar, ma, sigma2 and the mean for d = 0):
+    // below the chi^2(k) 0.999 quantile.
     let b = &soc.pressure.params().unwrap().best;
     let y = w.pressure_hpa.as_ref().unwrap();
     let fit = crate::models::arima::fit_arima(y, b.p, b.d, b.q).unwrap();
-    let ll_truth = crate::models::arima::loglike(y, b.d, 0.0, &b.ar, &b.ma, b.sigma2_e).unwrap();
+    let ll_truth = crate::models::arima::loglike(y, b.d, b.mean.unwrap_or(0.0), &b.ar, &b.ma, b.sigma2_e).unwrap();
     let lr = 2.0 * (fit.loglike - ll_truth);
-    assert!((-1e-6..20.5).contains(&lr), "pressure LR {lr}: fit {fit:?}");
-    // Precipitation: the dry/wet chain (wet = amount > 0, so the Gamma's mass below the 0.1 mm threshold
-    // does not blur the states) within 4 binomial s.e.; Gamma shape within 4 asymptotic s.e.
-    // sqrt(alpha / (n (alpha psi'(alpha) - 1))), rate within 4 s.e. beta sqrt(psi'(alpha) / (n (alpha psi'(alpha) - 1))).
+    let k = b.p + b.q + 1 + usize::from(b.d == 0);
+    let chi2_999 = [10.83, 13.82, 16.27, 18.47, 20.52, 22.46, 24.32, 26.12][k - 1];
+    assert!((-1e-6..chi2_999).contains(&lr), "pressure LR {lr} (k {k}): fit {fit:?}");
+    // Precipitation: the dry/wet chain at the sOC's wet threshold (every sampled wet hour is at least the
+    // threshold: the amounts are sampled left-truncated there, as they were fitted) within 4 binomial s.e.;
+    // the truncated Gamma refit: shape and rate within 4 asymptotic s.e. of the truncated MLE (observed
+    // information at the truth, `GammaFit::observed_se`).
     let pr = soc.precipitation.get(Season::Jja).params().unwrap();
     let p = w.precip_mm.as_ref().unwrap();
-    let ch = crate::models::markov2::fit_dry_wet_segments(&[p], f64::MIN_POSITIVE).unwrap();
+    let g = pr.amount.params().unwrap();
+    assert!(g.lower == pr.occurrence.wet_threshold_mm && g.lower > 0.0, "{g:?}");
+    assert!(p.iter().all(|&x| x == 0.0 || x >= g.lower), "a sampled wet hour below the threshold");
+    let ch = crate::models::markov2::fit_dry_wet_segments(&[p], g.lower).unwrap();
     let (p11, p22) = (pr.occurrence.p_h11, pr.occurrence.p_h22);
     let (n1, n2) = ((ch.f_h11 + ch.f_h12) as f64, (ch.f_h21 + ch.f_h22) as f64);
     assert!((ch.p_h11 - p11).abs() < 4.0 * (p11 * (1.0 - p11) / n1).sqrt(), "p11 {} vs {p11}", ch.p_h11);
     assert!((ch.p_h22 - p22).abs() < 4.0 * (p22 * (1.0 - p22) / n2).sqrt(), "p22 {} vs {p22}", ch.p_h22);
-    let g = pr.amount.params().unwrap();
     let wet: Vec<f64> = p.iter().copied().filter(|x| *x > 0.0).collect();
-    let gf = crate::models::gamma::fit_gamma(&wet).unwrap();
-    let tg = crate::models::special::trigamma(g.shape);
-    let den = wet.len() as f64 * (g.shape * tg - 1.0);
-    let (se, se_rate) = ((g.shape / den).sqrt(), g.rate * (tg / den).sqrt());
+    let gf = crate::models::gamma::fit_gamma_truncated(&wet, g.lower).unwrap();
+    let (se, se_rate) = g.observed_se(&wet).unwrap();
     assert!((gf.shape - g.shape).abs() < 4.0 * se, "gamma shape {} vs {} (se {se})", gf.shape, g.shape);
     assert!((gf.rate - g.rate).abs() < 4.0 * se_rate, "gamma rate {} vs {} (se {se_rate})", gf.rate, g.rate);
+    // Humidity: synth's series is the model's sampler (`SinusoidAr1::simulate`, round-tripped in
+    // `models::weather::tests::sinusoid_ar1_sampler_round_trip`) on the same stream, clipped to [0, 100] %.
+    let hm = soc.humidity.params().unwrap();
+    let raw = hm.simulate(Season::Jja, &t_h, &mut super::rng::stream(3, 0, super::rng::Stream::Humidity)).unwrap();
+    let rh = w.rh_pct.as_ref().unwrap();
+    assert!(raw.iter().zip(rh).all(|(r, h)| r.clamp(0.0, 100.0) == *h));
+    let clipped = raw.iter().filter(|r| !(0.0..=100.0).contains(*r)).count();
+    eprintln!("humidity: {clipped} of {n} sampled hours clipped to [0, 100] %");
     // Wind: the station's 10 m series refits to the truth (mean direction within 1 deg, VAR diagonal
     // within 4 s.e. sqrt((1 - phi^2) / n)); the vehicle-height speed is the log-profile factor times it.
     let (v10, dir) = (w.wind_speed_10m_mps.as_ref().unwrap(), w.wind_dir_deg.as_ref().unwrap());

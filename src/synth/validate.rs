@@ -287,6 +287,10 @@ pub fn validate_weather(w: &WeatherSoc) -> Result<(), SynthError> {
             if let Some(g) = params.amount.params() {
                 v.positive(&format!("{f}.amount.shape"), g.shape);
                 v.positive(&format!("{f}.amount.rate"), g.rate);
+                v.nonneg(&format!("{f}.amount.lower"), g.lower);
+                if g.sampler().is_err() {
+                    v.fail(format!("{f}.amount"), format!("shape {} rate {} lower {}: no Gamma to sample", g.shape, g.rate, g.lower));
+                }
             }
         }
         if let WFit::Fitted { params, .. } = w.wind.get(*s) {

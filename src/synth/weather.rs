@@ -3,17 +3,21 @@
 //! own simulators.
 //!
 //! * Season (primary, Fig. 2.3): fixed by the start time when a reference mission fixes it; otherwise
-//!   drawn from the seasonal distribution, and the start moved to a day drawn uniformly within that season
+//!   drawn from the seasonal distribution (`SeasonShares::sample`), and the start moved to a day drawn uniformly within that season
 //!   (same year and time of day as the base start). Constant over the mission; every secondary model uses
 //!   that season's parameters.
-//! * Temperature and humidity: the fitted sinusoids (eq. 2.27-2.28) evaluated at local time plus the
-//!   season's AR(1) residual (eq. 2.29) started from its stationary distribution; humidity clipped to
-//!   [0, 100] %.
+//! * Temperature and humidity: `SinusoidAr1::simulate`, the fitted sinusoids (eq. 2.27-2.28) evaluated at
+//!   local time plus the season's AR(1) residual (eq. 2.29) started from its stationary distribution;
+//!   humidity clipped to [0, 100] %.
+//! * Pressure d: chosen by the ADF unit-root test at estimation; hourly pressure gives d = 0, sampled from
+//!   the stationary ARIMA around its mean.
 //! * Pressure: `simulate_arima` (eq. 2.30); for d = 1 the differences are integrated from a start level,
 //!   `pressure_start_hpa` (default the ISA sea-level 1013.25 hPa: the sOC of a d = 1 model has no level).
-//! * Precipitation: dry/wet chain started from its stationary wet share, Gamma amounts (eq. 2.31-2.34).
-//! * Wind: the season's VAR converted back to speed and direction (eq. 2.35-2.36, `simulate_wind`), at the
-//!   station's 10 m. Reduced to the vehicle's height `h` by the logarithmic profile of a neutral surface
+//! * Precipitation: dry/wet chain started from its stationary wet share, Gamma amounts (eq. 2.31-2.34)
+//!   left-truncated at the wet threshold as they were fitted (every sampled wet hour is wet again).
+//! * Wind: the season's VAR (default on the wind vector (u, v); or on speed and direction relative to the
+//!   mean direction) converted back to speed and direction (eq. 2.35-2.36, `simulate_wind`, from its
+//!   stationary distribution), at the station's 10 m. Reduced to the vehicle's height `h` by the logarithmic profile of a neutral surface
 //!   layer, `v(h) = v(10 m) ln(h / z0) / ln(10 m / z0)`, with roughness length `z0` (default 0.03 m, the
 //!   Davenport-Wieringa class "open": flat open land, grass, isolated obstacles; WMO Guide No. 8, Annex 5)
 //!   and `h` default 2 m (about half the height of a 4 m semi-trailer). The velocity vector is the air's
@@ -24,13 +28,12 @@ use rand::RngExt;
 
 use super::SynthError;
 use super::rng::{Stream, stream};
-use crate::models::ar1;
 use crate::models::arima::simulate_arima;
 use crate::models::fit::Fit;
 use crate::models::markov2::simulate_precipitation;
 use crate::models::season::{Season, civil_from_unix_s};
 use crate::models::traffic::{TrafficSoc, simulate_density};
-use crate::models::weather::{SinusoidAr1, WeatherSoc};
+use crate::models::weather::WeatherSoc;
 use crate::models::wind::simulate_wind;
 
 /// Settings of the weather sampler.
@@ -107,8 +110,7 @@ pub fn season_and_start(soc: Option<&WeatherSoc>, utc_offset_s: i64, base_start_
         return (Some(Season::from_unix_s(base_start_s, utc_offset_s)), base_start_s);
     }
     let mut rng = stream(seed, index, Stream::Season);
-    let k = super::road::draw_index(&shares.share, &mut rng);
-    let season = Season::ALL[k];
+    let season = shares.sample(&mut rng);
     let local = base_start_s + utc_offset_s;
     let (year, _, _) = civil_from_unix_s(local);
     let jan1 = crate::models::season::unix_s_from_civil(year, 1, 1, 0);
@@ -120,14 +122,6 @@ pub fn season_and_start(soc: Option<&WeatherSoc>, utc_offset_s: i64, base_start_
     }
     let day = days[rng.random_range(0..days.len())];
     (Some(season), day + tod - utc_offset_s)
-}
-
-fn sinusoid_ar1(m: &SinusoidAr1, season: Season, t_h: &[f64], rng: &mut rand::rngs::StdRng) -> Option<Vec<f64>> {
-    let a = m.residual.get(season).params()?;
-    let z: f64 = rand_distr::Distribution::sample(&rand_distr::StandardNormal, rng);
-    let x0 = a.mean() + a.variance().max(0.0).sqrt() * z;
-    let r = ar1::simulate(a, t_h.len(), x0, rng);
-    Some(t_h.iter().zip(&r).map(|(&t, e)| m.deterministic.eval(t) + e).collect())
 }
 
 /// Sample `hours` hourly values from the hour containing `start_s` (Unix s), local offset `utc_offset_s`.
@@ -150,7 +144,7 @@ pub fn sample_weather(
     for (name, f, tag) in [("temperature", &soc.temperature, Stream::Temperature), ("humidity", &soc.humidity, Stream::Humidity)] {
         let mut rng = stream(seed, index, tag);
         let v = match f.params() {
-            Some(m) => match sinusoid_ar1(m, season, &t_h, &mut rng) {
+            Some(m) => match m.simulate(season, &t_h, &mut rng) {
                 Some(v) => Some(v),
                 None => {
                     w.absent.push(format!("weather.{name}.residual.{sname}: {}", reason(m.residual.get(season))));

@@ -7,7 +7,8 @@ use crate::support::weather as common;
 
 use opcycle::models::ar1::{Ar1, fit_ols, fit_ols_segments, fit_yule_walker, simulate};
 use opcycle::models::arima::{Arima, fit_arima, simulate_arima};
-use opcycle::models::gamma::{GammaFit, fit_gamma, simulate_gamma};
+use opcycle::models::gamma::{GammaFit, fit_gamma, fit_gamma_truncated, simulate_gamma};
+use opcycle::models::unitroot::adf_test;
 use opcycle::models::season::finite_runs;
 use opcycle::models::var::{Var, fit_var, select_order_aic, simulate_var};
 use opcycle::models::wind::{WindRepresentation, mean_direction_deg, var_variables};
@@ -52,6 +53,12 @@ fn run_python(cases: &Map<String, Value>) -> Value {
     serde_json::from_str(&text).unwrap()
 }
 
+/// A random walk (unit root: the ADF test must not reject it at this seed) of n steps.
+fn simulate_ar1_walk(rng: &mut StdRng, n: usize) -> Vec<f64> {
+    let walk = Ar1 { c: 0.0, phi: 1.0, sigma2_e: 1.0, n: 0 };
+    simulate(&walk, n, 0.0, rng)
+}
+
 fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
@@ -79,7 +86,7 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     cases.insert("ar1seg_ewr_temp".into(), json!({"kind": "ar1seg", "segments": segs.iter().map(|s| jv(s)).collect::<Vec<_>>()}));
 
     // ---- Gamma: synthetic and wet hours (>= 0.1 mm) of both records.
-    let g = GammaFit { shape: 0.7, rate: 1.6, n: 0 };
+    let g = GammaFit { shape: 0.7, rate: 1.6, n: 0, lower: 0.0 };
     let mut gamma_series: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     gamma_series.insert("gamma_synth".into(), simulate_gamma(&g, 3000, &mut rng).unwrap());
     let wet = |x: &[f64]| x.iter().copied().filter(|v| v.is_finite() && *v >= 0.1).collect::<Vec<f64>>();
@@ -87,6 +94,32 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     gamma_series.insert("gamma_ewr".into(), wet(&ewr.precip_mm));
     for (k, x) in &gamma_series {
         cases.insert(k.clone(), json!({"kind": "gamma", "x": jv(x)}));
+    }
+
+    // ---- Left-truncated Gamma at the 0.1 mm wet threshold (the weather sOC's amount model): synthetic
+    // (drawn truncated) and the wet hours of both records, against a scipy maximisation of the same
+    // likelihood written with scipy.stats.gamma.logpdf / logsf.
+    let tg = GammaFit { shape: 0.7, rate: 1.6, n: 0, lower: 0.1 };
+    let mut tgamma_series: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    tgamma_series.insert("tgamma_synth".into(), simulate_gamma(&tg, 3000, &mut rng).unwrap());
+    tgamma_series.insert("tgamma_jok".into(), wet(&jok.precip_mm));
+    tgamma_series.insert("tgamma_ewr".into(), wet(&ewr.precip_mm));
+    let mut tgamma_fits = BTreeMap::new();
+    for (k, x) in &tgamma_series {
+        let fit = fit_gamma_truncated(x, 0.1).unwrap_or_else(|e| panic!("{k}: {e}"));
+        cases.insert(k.clone(), json!({"kind": "tgamma", "x": jv(x), "lower": 0.1, "ours": [fit.shape, fit.rate]}));
+        tgamma_fits.insert(k.clone(), fit);
+    }
+
+    // ---- ADF unit-root test (chooses the pressure d): the longest gap-free runs of both pressure
+    // records and a synthetic random walk, against statsmodels adfuller(regression="c", autolag="AIC").
+    let mut adf_series: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    adf_series.insert("adf_ewr_pressure".into(), longest_finite(&ewr.pressure_hpa));
+    adf_series.insert("adf_jok_pressure".into(), longest_finite(&jok.pressure_hpa));
+    let steps = simulate_ar1_walk(&mut rng, 3000);
+    adf_series.insert("adf_synth_walk".into(), steps);
+    for (k, x) in &adf_series {
+        cases.insert(k.clone(), json!({"kind": "adf", "x": jv(x)}));
     }
 
     // ---- VAR: synthetic VAR(2) and EWR wind (speed, direction relative to the mean) on its
@@ -179,6 +212,34 @@ fn estimators_agree_with_statsmodels_and_scipy() {
         let r = &res[k];
         assert!(rel(gf.shape, f(&r["shape"])) < 1e-8, "{k} shape {} {}", gf.shape, r["shape"]);
         assert!(rel(1.0 / gf.rate, f(&r["scale"])) < 1e-8, "{k} scale");
+    }
+
+    for (k, fit) in &tgamma_fits {
+        let r = &res[k];
+        eprintln!("{k}: ours shape {} rate {} | scipy shape {} rate {}", fit.shape, fit.rate, r["shape"], r["rate"]);
+        // Both are numerical maxima of the same smooth 2-parameter likelihood: 1e-5 relative.
+        assert!(rel(fit.shape, f(&r["shape"])) < 1e-5, "{k} truncated shape {} {}", fit.shape, r["shape"]);
+        assert!(rel(fit.rate, f(&r["rate"])) < 1e-5, "{k} truncated rate {} {}", fit.rate, r["rate"]);
+        // Our log-likelihood (with ln Q) is scipy's at the same parameters, and no worse than scipy's optimum.
+        let x = &tgamma_series[k];
+        let ll = fit.loglike(x);
+        assert!(rel(ll, -f(&r["nll_at_ours"])) < 1e-10, "{k} loglike {ll} vs scipy {}", r["nll_at_ours"]);
+        assert!(ll >= -f(&r["nll"]) - 1e-8 * ll.abs(), "{k} loglike {ll} below scipy's optimum {}", r["nll"]);
+    }
+
+    for (k, x) in &adf_series {
+        let r = &res[k];
+        let t = adf_test(x, None).unwrap();
+        eprintln!("{k}: ours {t:?} | statsmodels {r}");
+        assert_eq!(t.runs, 1, "{k}");
+        assert_eq!(t.lags as u64, r["usedlag"].as_u64().unwrap(), "{k} lags");
+        assert_eq!(t.nobs as u64, r["nobs"].as_u64().unwrap(), "{k} nobs");
+        assert!(rel(t.statistic, f(&r["stat"])) < 1e-8, "{k} statistic {} {}", t.statistic, r["stat"]);
+        let p = f(&r["pvalue"]);
+        assert!(rel(t.p_value, p) < 1e-8 || (t.p_value - p).abs() < 1e-300, "{k} p {} {p}", t.p_value);
+        for (i, c) in ["1%", "5%", "10%"].iter().enumerate() {
+            assert!(rel(t.critical_values[i], f(&r["crit"][c])) < 1e-12, "{k} crit {c}");
+        }
     }
 
     for (k, (fit, p_sel, aics)) in &var_fits {

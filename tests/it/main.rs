@@ -32,3 +32,4 @@ mod untrusted;
 mod vecto_topography;
 mod view;
 mod vin_ingest;
+mod weather_simulation;

@@ -40,7 +40,10 @@ fn nyc_weather_soc() {
         assert!(p.amount.params().is_some());
     }
     let pr = soc.pressure.params().expect("pressure");
-    assert_eq!(pr.best.d, 1);
+    // d by the ADF test: hourly pressure rejects a unit root by far (issue 13: p ~ 1e-15).
+    let t = pr.unit_root.as_ref().expect("d chosen by the test");
+    assert!(t.p_value < 1e-6, "{t:?}");
+    assert_eq!(pr.best.d, 0);
     assert!(pr.best.n_missing > 900);
     // JSON round trip (human-editable output).
     let js = serde_json::to_string_pretty(&soc).unwrap();

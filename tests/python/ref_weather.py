@@ -15,6 +15,8 @@ try:
     from statsmodels.tsa.ar_model import AutoReg
     from statsmodels.tsa.arima.model import ARIMA
     from statsmodels.tsa.api import VAR
+    from statsmodels.tsa.stattools import adfuller
+    from scipy.optimize import minimize
 except ImportError as e:  # pragma: no cover
     sys.stderr.write(f"ref_weather.py: missing python module: {e}. Install numpy scipy statsmodels "
                      f"(e.g. /work/scratch/venv) and set OPCYCLE_PYTHON.\n")
@@ -67,6 +69,30 @@ def gamma(case):
     return {"shape": a, "scale": scale}
 
 
+def tgamma(case):
+    """Gamma left-truncated at `lower`: maximise sum logpdf(x) - n logsf(lower) (Nelder-Mead, then BFGS)."""
+    x = arr(case["x"])
+    tau = case["lower"]
+
+    def nll(p):
+        a, b = np.exp(p)
+        return -(scipy.stats.gamma.logpdf(x, a, scale=1 / b).sum() - len(x) * scipy.stats.gamma.logsf(tau, a, scale=1 / b))
+
+    a0, _, s0 = scipy.stats.gamma.fit(x, floc=0)
+    r = minimize(nll, np.log([a0, 1 / s0]), method="Nelder-Mead",
+                 options={"xatol": 1e-12, "fatol": 1e-12, "maxiter": 20000, "maxfev": 40000})
+    r2 = minimize(nll, r.x, method="BFGS", options={"gtol": 1e-10})
+    if r2.fun < r.fun:
+        r = r2
+    a, b = np.exp(r.x)
+    return {"shape": float(a), "rate": float(b), "nll": float(r.fun), "nll_at_ours": float(nll(np.log(case["ours"])))}
+
+
+def adf(case):
+    stat, p, usedlag, nobs, crit, icbest = adfuller(arr(case["x"]), regression="c", autolag="AIC", result_object=False)
+    return {"stat": stat, "pvalue": p, "usedlag": int(usedlag), "nobs": int(nobs), "crit": crit, "icbest": icbest}
+
+
 def arima(case):
     y = arr(case["y"])
     p, d, q = case["order"]
@@ -92,7 +118,7 @@ def main():
     d = sys.argv[1]
     with open(f"{d}/cases.json") as f:
         cases = json.load(f)
-    fns = {"ar1": ar1, "ar1seg": ar1seg, "var": var, "gamma": gamma, "arima": arima}
+    fns = {"ar1": ar1, "ar1seg": ar1seg, "var": var, "gamma": gamma, "tgamma": tgamma, "adf": adf, "arima": arima}
     out = {name: fns[c["kind"]](c) for name, c in cases.items()}
     with open(f"{d}/results.json", "w") as f:
         json.dump(out, f)

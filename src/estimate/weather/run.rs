@@ -134,7 +134,8 @@ pub struct WeatherArgs {
 /// The weather sOC file: what was read, what was (not) fitted and why, and the parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WeatherSocFile {
-    /// Format tag, `opcycle.soc.weather/2`.
+    /// Format tag, `opcycle.soc.weather/3` (3: the pressure d from the ADF test in `unit_root`, the
+    /// amount Gamma's truncation point `lower`, wind `Components` by default).
     pub format: String,
     /// Input file name.
     pub input: String,
@@ -157,7 +158,7 @@ pub struct WeatherSocFile {
 }
 
 /// Format tag of [`WeatherSocFile`].
-pub const WEATHER_FORMAT: &str = "opcycle.soc.weather/2";
+pub const WEATHER_FORMAT: &str = "opcycle.soc.weather/3";
 
 /// The hourly record assembled from an input, before fitting.
 pub struct HourlyRecord {

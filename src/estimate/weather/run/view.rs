@@ -60,8 +60,12 @@ pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
             let b = &params.best;
             let tried = params.candidates.len();
             let failed = params.candidates.iter().filter(|c| c.value.is_none()).count();
+            let d_by = match &params.unit_root {
+                Some(t) => format!("d = {} by the ADF test (statistic {:.2}, p {:.2e}, {} lags)", b.d, t.statistic, t.p_value, t.lags),
+                None => format!("d = {} given", b.d),
+            };
             ok.push(format!(
-                "pressure: ARIMA({},{},{}) chosen by {:?} among {tried} candidates ({failed} failed), sigma2_e {:.5} hPa^2, from {} hours ({} missing) (eq. 2.30)",
+                "pressure: ARIMA({},{},{}) chosen by {:?} among {tried} candidates ({failed} failed), {d_by}, sigma2_e {:.5} hPa^2, from {} hours ({} missing) (eq. 2.30)",
                 b.p, b.d, b.q, params.criterion, b.sigma2_e, b.n_obs, b.n_missing
             ));
         }
@@ -79,10 +83,11 @@ pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
                 ));
                 match &params.amount {
                     Fit::Fitted { params: g, n_used, .. } => ok.push(format!(
-                        "precipitation {} amount: Gamma shape {:.4}, rate {:.4} 1/mm from {n_used} wet hours (eq. 2.34)",
+                        "precipitation {} amount: Gamma shape {:.4}, rate {:.4} 1/mm, truncated at {} mm, from {n_used} wet hours (eq. 2.34)",
                         season_name(s),
                         g.shape,
-                        g.rate
+                        g.rate,
+                        g.lower
                     )),
                     Fit::NotFitted { reason } => no.push(format!("precipitation {} amount: {reason}", season_name(s))),
                 }
@@ -92,8 +97,8 @@ pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
     }
     per_season(&soc.wind, "wind VAR", "eq. 2.35-2.36", &mut ok, &mut no, |w| {
         format!(
-            "order {} by AIC, mean direction {:.1} deg (R {:.3}), spectral radius {:.4}",
-            w.var.p, w.mean_direction_deg, w.mean_resultant_length, w.var.spectral_radius
+            "{:?}, order {} by AIC, mean direction {:.1} deg (R {:.3}), spectral radius {:.4}",
+            w.representation, w.var.p, w.mean_direction_deg, w.mean_resultant_length, w.var.spectral_radius
         )
     });
     (ok, no)
