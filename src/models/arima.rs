@@ -270,7 +270,8 @@ pub const UNIT_ROOT_LEVEL: f64 = 0.05;
 /// constant, AIC lag choice, gap-free runs pooled): d = 0 when its p-value is below [`UNIT_ROOT_LEVEL`],
 /// else d = 1 (issue 13: the earlier rule "lag-1 coefficient above 0.98" always chose d = 1 for hourly
 /// pressure, whose simulation then wandered off: 30-day changes with s.d. 41 hPa against the record's 10).
-/// Hourly sea-level pressure rejects a unit root by far (Newark 2013: p ~ 1e-15): d = 0.
+/// Hourly sea-level pressure rejects a unit root (Newark 2013: statistic -4.31, p 4.2e-4; Jokioinen
+/// 2013-2017: -14.2, p 1.7e-26): d = 0.
 pub fn choose_d(y: &[f64]) -> Result<(usize, crate::models::unitroot::AdfTest), EstimateError> {
     let t = crate::models::unitroot::adf_test(y, None)?;
     Ok((usize::from(!(t.p_value < UNIT_ROOT_LEVEL)), t))

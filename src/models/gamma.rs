@@ -6,6 +6,13 @@
 //! f(x) / Q(alpha, beta tau) on x >= tau (Q the regularized upper incomplete gamma function), so that a
 //! simulated wet hour is never below the threshold and a refit of simulated data returns the same
 //! parameters. `lower` = 0 is the plain Gamma (scipy `gamma.fit(x, floc=0)`).
+//!
+//! Rounded records: amounts recorded in steps of the threshold itself (Jokioinen: 0.1 mm) pile up at the
+//! threshold, and the truncated maximum likelihood then lies at the boundary shape -> 0 (reported as a
+//! shape of ~1e-8): the limit law, density proportional to x^-1 e^(-beta x) on x >= tau, is what is
+//! sampled, and it reproduces the record's wet-amount quantiles within one recording step
+//! (`tests/it/weather_simulation.rs`). A likelihood that knows the rounding (interval-censored counts)
+//! would identify the shape; it is not implemented.
 
 use crate::models::optim::bfgs;
 use crate::models::special::gamma_pq;

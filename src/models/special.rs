@@ -101,34 +101,48 @@ pub fn gamma_pq(a: f64, x: f64) -> (f64, f64) {
             }
         }
         let p = (ln_pre.exp() * sum).min(1.0);
-        (p, 1.0 - p)
-    } else {
-        let tiny = 1e-300;
-        let mut b = x + 1.0 - a;
-        let mut c = 1.0 / tiny;
-        let mut d = 1.0 / b;
-        let mut h = d;
-        for i in 1..10_000 {
-            let an = -(i as f64) * (i as f64 - a);
-            b += 2.0;
-            d = an * d + b;
-            if d.abs() < tiny {
-                d = tiny;
-            }
-            c = b + an / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            d = 1.0 / d;
-            let del = d * c;
-            h *= del;
-            if (del - 1.0).abs() < 1e-16 {
-                break;
+        if p > 0.5 {
+            // Q = 1 - P would lose digits (small shapes: P -> 1); the continued fraction converges for
+            // every x > 0 (slowly for small x) and gives Q to full relative precision.
+            if let Some(h) = upper_fraction(a, x) {
+                let q = (ln_pre.exp() * h).min(1.0);
+                return (1.0 - q, q);
             }
         }
-        let q = (ln_pre.exp() * h).min(1.0);
+        (p, 1.0 - p)
+    } else {
+        let q = (ln_pre.exp() * upper_fraction(a, x).unwrap_or(f64::NAN)).min(1.0);
         (1.0 - q, q)
     }
+}
+
+/// Continued fraction of Gamma(a, x) e^x x^-a (modified Lentz); `None` when it has not converged in
+/// 100,000 terms.
+fn upper_fraction(a: f64, x: f64) -> Option<f64> {
+    let tiny = 1e-300;
+    let mut b = x + 1.0 - a;
+    let mut c = 1.0 / tiny;
+    let mut d = 1.0 / if b.abs() < tiny { tiny } else { b };
+    let mut h = d;
+    for i in 1..100_000 {
+        let an = -(i as f64) * (i as f64 - a);
+        b += 2.0;
+        d = an * d + b;
+        if d.abs() < tiny {
+            d = tiny;
+        }
+        c = b + an / c;
+        if c.abs() < tiny {
+            c = tiny;
+        }
+        d = 1.0 / d;
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < 1e-16 {
+            return Some(h);
+        }
+    }
+    None
 }
 
 /// Standard normal CDF Phi(z) = erfc(-z / sqrt 2) / 2, with erfc(t) = Q(1/2, t^2) for t >= 0 (accurate in
@@ -157,7 +171,8 @@ mod tests {
             let want = (-x).exp() * (1.0 + x + x * x / 2.0);
             assert!((q3 / want - 1.0).abs() < 1e-12, "{x} {q3} {want}");
         }
-        // Reference values (scipy.special.gammaincc, ndtr).
+        // Reference values (scipy.special.gammaincc, ndtr); a tiny shape, where Q = 1 - P loses digits.
+        assert!((gamma_pq(5e-8, 0.09).1 / 9.593_723_574_300_497e-8 - 1.0).abs() < 1e-8, "{}", gamma_pq(5e-8, 0.09).1);
         assert!((gamma_pq(0.7, 0.3).1 - 0.579_582_631_124_706_1).abs() < 1e-14, "{}", gamma_pq(0.7, 0.3).1);
         assert!((normal_cdf(1.96) - 0.975_002_104_851_779_5).abs() < 1e-14);
         assert!((normal_cdf(-8.0) / 6.220_960_574_271_74e-16 - 1.0).abs() < 1e-12, "{}", normal_cdf(-8.0));

@@ -187,7 +187,15 @@ pub fn adf_test(y: &[f64], max_lags: Option<usize>) -> Result<AdfTest, EstimateE
     if !statistic.is_finite() {
         return Err(singular());
     }
-    Ok(AdfTest { statistic, p_value: mackinnon_p(statistic), lags, max_lags: maxlag, nobs: rows, critical_values: mackinnon_crit(rows), runs: runs.len() })
+    Ok(AdfTest {
+        statistic,
+        p_value: mackinnon_p(statistic),
+        lags,
+        max_lags: maxlag,
+        nobs: rows,
+        critical_values: mackinnon_crit(rows),
+        runs: runs.len(),
+    })
 }
 
 #[cfg(test)]
@@ -206,14 +214,20 @@ mod tests {
         let (mut rw_rej, mut ar_rej) = (0, 0);
         for _ in 0..40 {
             let e: Vec<f64> = (0..2000).map(|_| StandardNormal.sample(&mut rng)).collect();
-            let rw: Vec<f64> = e.iter().scan(0.0, |s, v| {
-                *s += v;
-                Some(*s)
-            }).collect();
-            let ar: Vec<f64> = e.iter().scan(0.0, |s, v| {
-                *s = 0.9 * *s + v;
-                Some(*s)
-            }).collect();
+            let rw: Vec<f64> = e
+                .iter()
+                .scan(0.0, |s, v| {
+                    *s += v;
+                    Some(*s)
+                })
+                .collect();
+            let ar: Vec<f64> = e
+                .iter()
+                .scan(0.0, |s, v| {
+                    *s = 0.9 * *s + v;
+                    Some(*s)
+                })
+                .collect();
             rw_rej += usize::from(adf_test(&rw, None).unwrap().p_value < 0.05);
             ar_rej += usize::from(adf_test(&ar, None).unwrap().p_value < 0.05);
         }
@@ -221,10 +235,13 @@ mod tests {
         assert_eq!(ar_rej, 40);
         // Gaps: a NaN splits the record; no row spans it (fewer rows than without the gap).
         let e: Vec<f64> = (0..600).map(|_| StandardNormal.sample(&mut rng)).collect();
-        let mut y: Vec<f64> = e.iter().scan(0.0, |s, v| {
-            *s = 0.5 * *s + v;
-            Some(*s)
-        }).collect();
+        let mut y: Vec<f64> = e
+            .iter()
+            .scan(0.0, |s, v| {
+                *s = 0.5 * *s + v;
+                Some(*s)
+            })
+            .collect();
         let full = adf_test(&y, Some(4)).unwrap();
         y[300] = f64::NAN;
         let gap = adf_test(&y, Some(4)).unwrap();

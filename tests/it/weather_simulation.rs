@@ -149,7 +149,12 @@ fn pressure_checks(c: &mut Checks, soc: &WeatherSoc, y: &[f64], seed: u64) {
         }
     }
     let rec = stats(y);
-    let names = ["pressure within-30-day s.d., hPa", "pressure 30-day change s.d., hPa", "pressure lag-1 change variance, hPa^2", "pressure 24-h change s.d., hPa"];
+    let names = [
+        "pressure within-30-day s.d., hPa",
+        "pressure 30-day change s.d., hPa",
+        "pressure lag-1 change variance, hPa^2",
+        "pressure 24-h change s.d., hPa",
+    ];
     for (k, name) in names.iter().enumerate() {
         let v: Vec<f64> = reps.iter().map(|s| s[k]).collect();
         c.within(name, rec[k], &v, 0.0);
@@ -165,13 +170,8 @@ fn precipitation_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, o
         let g = params.amount.params().expect("amount fitted");
         let tau = params.occurrence.wet_threshold_mm;
         assert_eq!(g.lower, tau, "the amount Gamma is truncated at the wet threshold");
-        let rec: Vec<f64> = w
-            .t_s
-            .iter()
-            .zip(&w.precip_mm)
-            .filter(|(t, v)| v.is_finite() && Season::from_unix_s(**t, off_s) == s)
-            .map(|(_, v)| *v)
-            .collect();
+        let rec: Vec<f64> =
+            w.t_s.iter().zip(&w.precip_mm).filter(|(t, v)| v.is_finite() && Season::from_unix_s(**t, off_s) == s).map(|(_, v)| *v).collect();
         let stats = |x: &[f64]| {
             let mut wet: Vec<f64> = x.iter().copied().filter(|v| *v >= tau).collect();
             wet.sort_by(f64::total_cmp);
@@ -196,8 +196,10 @@ fn precipitation_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, o
             let v: Vec<f64> = reps.iter().map(|x| x[k]).collect();
             c.within(&format!("{sn} precipitation {name}"), rs[k], &v, if k == 0 { 0.0 } else { step_mm });
         }
+        // KS on like quantities: the simulated amounts rounded to the record's step first.
         let wet = |x: &[f64]| x.iter().copied().filter(|v| *v >= tau).collect::<Vec<f64>>();
-        c.ks(&format!("{sn} precipitation wet amounts"), &wet(&rec), &wet(&one));
+        let rounded: Vec<f64> = wet(&one).iter().map(|v| (v / step_mm).round() * step_mm).collect();
+        c.ks(&format!("{sn} precipitation wet amounts (rounded)"), &wet(&rec), &rounded);
     }
 }
 
@@ -208,8 +210,10 @@ fn wind_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, off_s: i64
     // lowest non-calm speed is 3 kn = 1.54 m/s, and below it (calm) the direction is undefined.
     const MOVING: f64 = 1.5;
     let change_var = |sp: &[f64], di: &[f64]| {
-        let d: Vec<f64> =
-            (1..sp.len()).filter(|&t| sp[t] >= MOVING && sp[t - 1] >= MOVING && di[t].is_finite() && di[t - 1].is_finite()).map(|t| wrap_deg(di[t] - di[t - 1])).collect();
+        let d: Vec<f64> = (1..sp.len())
+            .filter(|&t| sp[t] >= MOVING && sp[t - 1] >= MOVING && di[t].is_finite() && di[t - 1].is_finite())
+            .map(|t| wrap_deg(di[t] - di[t - 1]))
+            .collect();
         d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64
     };
     for s in Season::ALL {
