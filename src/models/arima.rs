@@ -272,9 +272,16 @@ pub const UNIT_ROOT_LEVEL: f64 = 0.05;
 /// pressure, whose simulation then wandered off: 30-day changes with s.d. 41 hPa against the record's 10).
 /// Hourly sea-level pressure rejects a unit root (Newark 2013: statistic -4.31, p 4.2e-4; Jokioinen
 /// 2013-2017: -14.2, p 1.7e-26): d = 0.
-pub fn choose_d(y: &[f64]) -> Result<(usize, crate::models::unitroot::AdfTest), EstimateError> {
-    let t = crate::models::unitroot::adf_test(y, None)?;
-    Ok((usize::from(!(t.p_value < UNIT_ROOT_LEVEL)), t))
+///
+/// When the test cannot be computed (fewer than 10 observed samples, or collinear regressors, e.g. a
+/// series that is a deterministic function of time), d = 1 (the conservative choice: no claim of
+/// stationarity) and the test is `None`; infinite values are an error.
+pub fn choose_d(y: &[f64]) -> Result<(usize, Option<crate::models::unitroot::AdfTest>), EstimateError> {
+    match crate::models::unitroot::adf_test(y, None) {
+        Ok(t) => Ok((usize::from(!(t.p_value < UNIT_ROOT_LEVEL)), Some(t))),
+        Err(e @ EstimateError::NonFinite { .. }) => Err(e),
+        Err(_) => Ok((1, None)),
+    }
 }
 
 /// One candidate of the order-selection grid.
@@ -297,7 +304,8 @@ pub struct ArimaSelection {
     pub best: Arima,
     /// Criterion used.
     pub criterion: Criterion,
-    /// The unit-root test that chose d ([`choose_d`]; `None` when d was given).
+    /// The unit-root test that chose d ([`choose_d`]; `None` when d was given, or when the test could
+    /// not be computed and d = 1 was taken).
     pub unit_root: Option<crate::models::unitroot::AdfTest>,
     /// All candidates tried.
     pub candidates: Vec<Candidate>,
@@ -309,10 +317,7 @@ pub struct ArimaSelection {
 pub fn select_arima(y: &[f64], max_p: usize, max_q: usize, d: Option<usize>, criterion: Criterion) -> Result<ArimaSelection, EstimateError> {
     let (d, unit_root) = match d {
         Some(d) => (d, None),
-        None => {
-            let (d, t) = choose_d(y)?;
-            (d, Some(t))
-        }
+        None => choose_d(y)?,
     };
     let mut best: Option<Arima> = None;
     let mut candidates = Vec::new();
