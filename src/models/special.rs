@@ -1,6 +1,7 @@
-//! Special functions needed by the estimators: log-gamma, digamma, trigamma; the standard normal CDF (and
-//! its logarithm, accurate far into the lower tail) and quantile function (truncated log-normals of the
-//! curviness model).
+//! Special functions needed by the estimators: log-gamma, digamma, trigamma; the regularized incomplete
+//! gamma functions P(a, x) and Q(a, x) (left-truncated Gamma amounts); the standard normal CDF (and its
+//! logarithm, accurate far into the lower tail) and quantile function (truncated log-normals of the
+//! curviness model, unit-root test p-values, bootstrap intervals).
 //!
 //! Digamma and trigamma use the recurrence psi(x) = psi(x + 1) - 1/x to shift the argument to x >= 10
 //! and then the asymptotic (Bernoulli) series; the truncation error there is below 1e-16 relative.
@@ -181,11 +182,103 @@ pub fn norm_ppf(p: f64) -> f64 {
     let e = if x < -5.0 { (ln_norm_cdf(x) - p.ln()) * p } else { norm_cdf(x) - p };
     let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
     x - u / (1.0 + 0.5 * x * u)
+/// Regularized incomplete gamma functions (P(a, x), Q(a, x)) = (gamma(a, x), Gamma(a, x)) / Gamma(a) for
+/// a > 0, x >= 0: the series of gamma(a, x) for x < a + 1, else the continued fraction of Gamma(a, x)
+/// by the modified Lentz method (Press et al., Numerical Recipes, 3rd ed., Sect. 6.2, eq. 6.2.5 and
+/// 6.2.7), each iterated to machine precision; the smaller of P and Q is accurate to about 1e-14
+/// relative, the other is 1 minus it. NaN for a <= 0, x < 0 or NaN input.
+pub fn gamma_pq(a: f64, x: f64) -> (f64, f64) {
+    if !(a > 0.0) || !(x >= 0.0) || !a.is_finite() {
+        return (f64::NAN, f64::NAN);
+    }
+    if x == 0.0 {
+        return (0.0, 1.0);
+    }
+    if x.is_infinite() {
+        return (1.0, 0.0);
+    }
+    let ln_pre = a * x.ln() - x - ln_gamma(a);
+    if x < a + 1.0 {
+        // gamma(a, x) = e^-x x^a sum_n x^n / (a (a+1) ... (a+n)).
+        let (mut ap, mut del) = (a, 1.0 / a);
+        let mut sum = del;
+        for _ in 0..10_000 {
+            ap += 1.0;
+            del *= x / ap;
+            sum += del;
+            if del.abs() < sum.abs() * 1e-17 {
+                break;
+            }
+        }
+        let p = (ln_pre.exp() * sum).min(1.0);
+        if p > 0.5 {
+            // Q = 1 - P would lose digits (small shapes: P -> 1); the continued fraction converges for
+            // every x > 0 (slowly for small x) and gives Q to full relative precision.
+            if let Some(h) = upper_fraction(a, x) {
+                let q = (ln_pre.exp() * h).min(1.0);
+                return (1.0 - q, q);
+            }
+        }
+        (p, 1.0 - p)
+    } else {
+        let q = (ln_pre.exp() * upper_fraction(a, x).unwrap_or(f64::NAN)).min(1.0);
+        (1.0 - q, q)
+    }
+}
+
+/// Continued fraction of Gamma(a, x) e^x x^-a (modified Lentz); `None` when it has not converged in
+/// 100,000 terms.
+fn upper_fraction(a: f64, x: f64) -> Option<f64> {
+    let tiny = 1e-300;
+    let mut b = x + 1.0 - a;
+    let mut c = 1.0 / tiny;
+    let mut d = 1.0 / if b.abs() < tiny { tiny } else { b };
+    let mut h = d;
+    for i in 1..100_000 {
+        let an = -(i as f64) * (i as f64 - a);
+        b += 2.0;
+        d = an * d + b;
+        if d.abs() < tiny {
+            d = tiny;
+        }
+        c = b + an / c;
+        if c.abs() < tiny {
+            c = tiny;
+        }
+        d = 1.0 / d;
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < 1e-16 {
+            return Some(h);
+        }
+    }
+    None
+}
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn incomplete_gamma_and_norm_cdf() {
+        // a = 1: Q(1, x) = e^-x; a = 1/2: P = erf(sqrt x); a = 3: Q = e^-x (1 + x + x^2/2).
+        for x in [1e-3, 0.1, 0.9, 1.5, 2.0, 7.0, 30.0, 200.0] {
+            let (p, q) = gamma_pq(1.0, x);
+            assert!((q / (-x).exp() - 1.0).abs() < 1e-13, "{x} {q}");
+            assert!((p + q - 1.0).abs() < 1e-15);
+            let q3 = gamma_pq(3.0, x).1;
+            let want = (-x).exp() * (1.0 + x + x * x / 2.0);
+            assert!((q3 / want - 1.0).abs() < 1e-12, "{x} {q3} {want}");
+        }
+        // Reference values (scipy.special.gammaincc, ndtr); a tiny shape, where Q = 1 - P loses digits.
+        assert!((gamma_pq(5e-8, 0.09).1 / 9.593_723_574_300_497e-8 - 1.0).abs() < 1e-8, "{}", gamma_pq(5e-8, 0.09).1);
+        assert!((gamma_pq(0.7, 0.3).1 - 0.579_582_631_124_706_1).abs() < 1e-14, "{}", gamma_pq(0.7, 0.3).1);
+        assert!((norm_cdf(1.96) - 0.975_002_104_851_779_5).abs() < 1e-14);
+        assert!((norm_cdf(-8.0) / 6.220_960_574_271_74e-16 - 1.0).abs() < 1e-12, "{}", norm_cdf(-8.0));
+        assert_eq!(norm_cdf(0.0), 0.5);
+        assert!(gamma_pq(0.0, 1.0).0.is_nan() && gamma_pq(1.0, -1.0).1.is_nan());
+    }
 
     #[test]
     fn known_values() {
