@@ -33,6 +33,7 @@ fn settings() -> SynthSettings {
         default_speed_kmh: 80.0,
         weather: WeatherSettings::default(),
         track_every: 10,
+        traffic_road_types: Default::default(),
         customer: "bench".into(),
         vehicle: "synth".into(),
         log: "bench-synth".into(),
@@ -42,7 +43,7 @@ fn settings() -> SynthSettings {
 fn write_stage(doc: &SynthDoc, dir: &std::path::Path) -> usize {
     let series: Vec<Series<'_>> = doc.series.iter().map(|s| Series { topic: &s.topic, t_ns: &s.t_ns, values: &s.values }).collect();
     let dest = dir.join(format!("{}.oc.mcap", doc.oc.summary.id.stem()));
-    write_doc(&dest, &doc.oc, &doc.grid_extra, &series, Default::default()).expect("write");
+    write_doc(&dest, &doc.oc, &doc.grid_extra, &series, doc.traffic.as_ref(), Default::default()).expect("write");
     std::fs::metadata(&dest).map(|m| m.len() as usize).unwrap_or(0)
 }
 

@@ -154,22 +154,51 @@ pub fn fit_road_type(
     })
 }
 
-/// Simulate densities at times `t_h` (assumed `model.step_h` apart): sinusoid + AR(1) residual
-/// started at 0. Negative densities are clipped to 0.
+/// Simulate densities at times `t_h` (local hours, ascending): sinusoid + AR(1) residual (eq.
+/// 2.37-2.38). Negative densities are clipped to 0.
+///
+/// * The residual starts from its stationary distribution N(mu, sigma_e^2 / (1 - phi^2)) with
+///   mu = c / (1 - phi), as a record sampled at an arbitrary time would (issue 13: a start at 0 made
+///   the first hours of every dOC calmer than the record).
+/// * Time gaps are respected: two samples `k = round(dt / step_h)` steps apart are joined by the
+///   AR(1) stepped k times, in closed form `r' = mu + phi^k (r - mu) + sqrt(sigma_e^2 (1 - phi^2k) /
+///   (1 - phi^2)) e` (one normal draw per sample), so an overnight gap in the time axis loses the
+///   memory of the evening as the record's AR(1) would. `k = 0` (a repeated time) keeps the residual.
+/// * A non-stationary residual (|phi| >= 1, refused by synth's validation) starts at 0 and is stepped
+///   k single steps.
 pub fn simulate_density<R: rand::Rng + ?Sized>(model: &DensityModel, t_h: &[f64], rng: &mut R) -> Vec<f64> {
     let a = &model.residual;
     let sd = a.sigma2_e.max(0.0).sqrt();
+    let stationary = a.phi.abs() < 1.0;
+    let mu = if stationary { a.mean() } else { 0.0 };
     let mut r = 0.0;
-    t_h.iter()
-        .enumerate()
-        .map(|(k, &t)| {
-            if k > 0 {
+    let mut out = Vec::with_capacity(t_h.len());
+    for (i, &t) in t_h.iter().enumerate() {
+        if i == 0 {
+            if stationary {
                 let e: f64 = StandardNormal.sample(rng);
-                r = a.c + a.phi * r + sd * e;
+                r = mu + a.variance().max(0.0).sqrt() * e;
             }
-            (model.deterministic.eval(t) + r).max(0.0)
-        })
-        .collect()
+        } else {
+            let dt = t - t_h[i - 1];
+            let k = if dt.is_finite() && dt > 0.0 { (dt / model.step_h).round().max(1.0) } else { 0.0 };
+            if k > 0.0 {
+                if stationary {
+                    let pk = a.phi.powi(k.min(i32::MAX as f64) as i32);
+                    let v = a.variance().max(0.0) * (1.0 - pk * pk).max(0.0);
+                    let e: f64 = StandardNormal.sample(rng);
+                    r = mu + pk * (r - mu) + v.sqrt() * e;
+                } else {
+                    for _ in 0..(k as u64).min(1_000_000) {
+                        let e: f64 = StandardNormal.sample(rng);
+                        r = a.c + a.phi * r + sd * e;
+                    }
+                }
+            }
+        }
+        out.push((model.deterministic.eval(t) + r).max(0.0));
+    }
+    out
 }
 
 #[cfg(test)]
@@ -212,5 +241,84 @@ mod tests {
             assert!((fit.deterministic.daily.amplitude - 8.0).abs() < 0.5, "{fit:?}");
             assert!((fit.deterministic.mean - 20.0).abs() < 0.5);
         }
+    }
+
+    fn flat(phi: f64, sigma2_e: f64, c: f64) -> DensityModel {
+        DensityModel {
+            // A high flat mean keeps every draw far from the clip at 0 (100 veh/km against a residual
+            // sd of 2.3), so the output minus 100 is the residual itself.
+            deterministic: Sinusoids { mean: 100.0, daily: Harmonic { amplitude: 0.0, phase_rad: 0.0 }, annual: None, n: 0 },
+            residual: Ar1 { c, phi, sigma2_e, n: 0 },
+            step_h: 1.0 / 12.0,
+        }
+    }
+
+    /// Sample mean, variance and the correlation of two columns over seeds.
+    fn moments(pairs: &[(f64, f64)]) -> (f64, f64, f64, f64) {
+        let n = pairs.len() as f64;
+        let (ma, mb) = (pairs.iter().map(|p| p.0).sum::<f64>() / n, pairs.iter().map(|p| p.1).sum::<f64>() / n);
+        let va = pairs.iter().map(|p| (p.0 - ma).powi(2)).sum::<f64>() / (n - 1.0);
+        let vb = pairs.iter().map(|p| (p.1 - mb).powi(2)).sum::<f64>() / (n - 1.0);
+        let cab = pairs.iter().map(|p| (p.0 - ma) * (p.1 - mb)).sum::<f64>() / (n - 1.0);
+        (ma, va, vb, cab / (va * vb).sqrt())
+    }
+
+    /// Known truth: the first sample of a simulated record is a draw from the stationary distribution
+    /// N(c / (1 - phi), sigma_e^2 / (1 - phi^2)) = N(2, 5.263) for phi 0.9, sigma_e^2 1, c 0.2.
+    /// Over N = 4,000 seeds the sample variance has standard error var sqrt(2 / (N - 1)) = 0.118
+    /// (normal data) and the sample mean sqrt(var / N) = 0.036; both are asserted within 4 SE (a false
+    /// alarm about once in 16,000 runs; the seeds are fixed, so the test is deterministic). A start at
+    /// 0 (the old simulator) gives variance 0 and mean 0, 45 and 55 SE away.
+    #[test]
+    fn density_starts_from_the_stationary_distribution() {
+        let m = flat(0.9, 1.0, 0.2);
+        let n = 4000;
+        let pairs: Vec<(f64, f64)> = (0..n)
+            .map(|seed| {
+                let mut rng = StdRng::seed_from_u64(seed);
+                let x = simulate_density(&m, &[1000.0, 1000.0 + 1.0 / 12.0], &mut rng);
+                (x[0] - 100.0, x[1] - 100.0)
+            })
+            .collect();
+        let (mean, var0, var1, rho) = moments(&pairs);
+        let (mu, v) = (m.residual.mean(), m.residual.variance());
+        let (se_v, se_m) = (v * (2.0 / (n as f64 - 1.0)).sqrt(), (v / n as f64).sqrt());
+        println!("stationary start: first-sample mean {mean:.3} (truth {mu:.3}, SE {se_m:.3}), variance {var0:.3} (truth {v:.3}, SE {se_v:.3}); lag-1 variance {var1:.3}, correlation {rho:.3} (truth 0.9)");
+        assert!((mean - mu).abs() < 4.0 * se_m, "mean {mean} vs {mu}");
+        assert!((var0 - v).abs() < 4.0 * se_v, "variance {var0} vs {v}");
+        assert!((var1 - v).abs() < 4.0 * se_v, "variance after one step {var1} vs {v}");
+        // SE of a sample correlation ~ (1 - rho^2) / sqrt(N) = 0.003.
+        assert!((rho - 0.9).abs() < 4.0 * (1.0 - 0.81) / (n as f64).sqrt(), "lag-1 correlation {rho}");
+    }
+
+    /// Known truth: two samples k = 10 steps apart (a 50-minute gap in a 5-minute record) are
+    /// correlated phi^10 = 0.349, not phi = 0.9 as a simulator stepping once per sample would make
+    /// them; the second sample is still stationary. N = 4,000 seeds: SE of the correlation
+    /// (1 - rho^2) / sqrt(N) = 0.014, of the variance 0.118 as above; asserted within 4 SE. A negative
+    /// phi checks that phi^k keeps its sign (phi^3 = -0.343).
+    #[test]
+    fn density_respects_time_gaps() {
+        let n = 4000;
+        for (phi, k) in [(0.9f64, 10i32), (-0.7, 3)] {
+            let m = flat(phi, 1.0, 0.0);
+            let pairs: Vec<(f64, f64)> = (0..n)
+                .map(|seed| {
+                    let mut rng = StdRng::seed_from_u64(10_000 + seed);
+                    let x = simulate_density(&m, &[500.0, 500.0 + k as f64 / 12.0], &mut rng);
+                    (x[0] - 100.0, x[1] - 100.0)
+                })
+                .collect();
+            let (_, _, var1, rho) = moments(&pairs);
+            let truth = phi.powi(k);
+            let v = m.residual.variance();
+            let se_rho = (1.0 - truth * truth) / (n as f64).sqrt();
+            println!("gap of {k} steps, phi {phi}: correlation {rho:.3} (truth {truth:.3}, SE {se_rho:.3}), variance {var1:.3} (truth {v:.3})");
+            assert!((rho - truth).abs() < 4.0 * se_rho, "phi {phi}, gap {k}: correlation {rho} vs {truth}");
+            assert!((var1 - v).abs() < 4.0 * v * (2.0 / (n as f64 - 1.0)).sqrt(), "variance after the gap {var1} vs {v}");
+        }
+        // A repeated time keeps the residual.
+        let m = flat(0.9, 1.0, 0.0);
+        let x = simulate_density(&m, &[1.0, 1.0], &mut StdRng::seed_from_u64(3));
+        assert_eq!(x[0], x[1]);
     }
 }

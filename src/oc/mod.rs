@@ -15,7 +15,7 @@ pub mod time;
 
 pub use events::{Event, EventKind};
 pub use mission::{DEFAULT_MISSION_STOP_MIN_S, MissionId, MissionSummary};
-pub use series::{DistanceGrid, DocSeries, GridSignal, TimeSeries};
+pub use series::{DistanceGrid, DocSeries, DocTraffic, DocTrafficRoadType, GridSignal, TimeSeries};
 pub use signal::{CanFrame, GnssFix, Signal};
 
 /// Everything ingest extracts for one mission: the dOC of a real mission.

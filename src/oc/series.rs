@@ -132,6 +132,46 @@ impl DistanceGrid {
     }
 }
 
-/// Series over time by topic, as a dOC carries them beyond the grid and time tables (a synthetic
-/// dOC's weather, traffic and PTO): (log times in ns, ascending; values).
-pub type DocSeries = std::collections::BTreeMap<String, (Vec<u64>, Vec<f64>)>;
+/// What a dOC carries beyond the grid and time tables (a synthetic dOC's weather, traffic and PTO):
+/// the series over time by topic, and the traffic model that turns its density series into a
+/// stream speed.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DocSeries {
+    /// Series by topic: (log times in ns, ascending; values).
+    pub topics: std::collections::BTreeMap<String, (Vec<u64>, Vec<f64>)>,
+    /// The traffic model (None: the dOC carries none, so no traffic can be applied).
+    pub traffic: Option<DocTraffic>,
+}
+
+impl DocSeries {
+    /// The series of `topic`.
+    pub fn get(&self, topic: &str) -> Option<&(Vec<u64>, Vec<f64>)> {
+        self.topics.get(topic)
+    }
+}
+
+/// The traffic model a synthetic dOC carries (thesis Sect. 2.3.4): per traffic road type, its
+/// fundamental diagram and the road-type codes of the grid (`road_type_code`, the road sOC's class
+/// indices, eq. 2.21) on which its density series `/traffic/<name>/density_veh_per_km` applies.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DocTraffic {
+    /// Name of the fundamental diagram (`greenshields`, eq. 2.39).
+    pub diagram: String,
+    /// The road sOC's road-type class names, in code order (for reading; codes index them).
+    pub classes: Vec<String>,
+    /// One per traffic road type that applies somewhere.
+    pub road_types: Vec<DocTrafficRoadType>,
+}
+
+/// One traffic road type of [`DocTraffic`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct DocTrafficRoadType {
+    /// Topic segment of its density series (`/traffic/<name>/density_veh_per_km`).
+    pub name: String,
+    /// Free-flow speed v_f, km/h.
+    pub free_flow_speed_kmph: f64,
+    /// Jam density (the thesis' rho_c of eq. 2.39), veh/km/lane.
+    pub jam_density_veh_per_km: f64,
+    /// Road-type codes (class indices) it applies on.
+    pub road_type_codes: Vec<u32>,
+}

@@ -349,14 +349,11 @@ pub fn desired_profile(truck: &Truck, route: &SimRoute, step_m: f64) -> Profile 
                 w = Limit::Curve;
             }
         }
-        if let Some(t) = &route.traffic {
-            let rho = t.density_veh_per_km.get(i).copied().unwrap_or(f64::NAN);
-            if rho.is_finite() {
-                let ve = (t.diagram.speed_kmph(rho) / 3.6).max(floor);
-                if ve < v {
-                    v = ve;
-                    w = Limit::Traffic;
-                }
+        if let Some(vt) = route.traffic.as_ref().and_then(|t| t.stream_speed_kmph(i)) {
+            let ve = (vt / 3.6).max(floor);
+            if ve < v {
+                v = ve;
+                w = Limit::Traffic;
             }
         }
         raw.push(v);
@@ -519,6 +516,9 @@ pub struct SimSummary {
     pub share_power_limited: f64,
     /// Share of distance more than 1 m/s below the desired speed.
     pub share_below_desired: f64,
+    /// Share of the route's distance where the traffic stream (eq. 2.39) set the raw desired speed
+    /// (below the legal and curve speeds); 0 without traffic.
+    pub share_traffic_limited: f64,
     /// Number of standstills at stops.
     pub stops: usize,
     /// Energy per term.
@@ -861,6 +861,7 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
         payload_end_kg: payload,
         share_power_limited: d_lim / s,
         share_below_desired: d_below / s,
+        share_traffic_limited: prof.raw_why.iter().filter(|w| **w == Limit::Traffic).count() as f64 / prof.raw_why.len().max(1) as f64,
         stops: n_stops,
         energy: e,
         max_step_residual_j: max_res,

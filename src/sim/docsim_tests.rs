@@ -232,9 +232,9 @@ fn sensitivities_have_the_right_sign() {
     // 500 m on Greenshields v_f 90 km/h, k_j 120 veh/km: stop-and-go between 80 and 22.5 km/h.
     let mut tr = base_r.clone();
     let dens: Vec<f64> = (0..tr.grade_pct.len()).map(|i| if (i / 50) % 2 == 0 { 5.0 } else { 90.0 }).collect();
-    tr.traffic = Some(RouteTraffic {
-        density_veh_per_km: dens,
-        diagram: Greenshields {
+    tr.traffic = Some(RouteTraffic::uniform(
+        dens,
+        Greenshields {
             free_flow_speed_kmph: 90.0,
             jam_density_veh_per_km: 120.0,
             capacity_density_veh_per_km: 60.0,
@@ -242,7 +242,7 @@ fn sensitivities_have_the_right_sign() {
             speed_residual_sd_kmph: 0.0,
             n: 0,
         },
-    });
+    ));
     let jam = run(&t, &tr, 0.5, Some(19_300.0));
     assert!(jam.summary.l_per_100km > base * 1.2, "traffic: {} vs {base}", jam.summary.l_per_100km);
     assert!(jam.trace.iter().any(|x| x.limit == Limit::Traffic as u8));
@@ -320,11 +320,11 @@ fn a_docs_wind_rain_and_pto_series_reach_the_route_and_cost_fuel() {
     // Passing times 0.5 s per grid point; a head wind (heading 0 = north, air moving south) from
     // grid point 100 on, rain from point 200, 20 kW PTO throughout.
     let grid_t: Vec<u64> = (0..n as u64).map(|k| k * 500_000_000).collect();
-    let mut s = DocSeries::new();
-    s.insert("/weather/wind_east_mps".into(), (vec![0, grid_t[100]], vec![0.0, 0.0]));
-    s.insert("/weather/wind_north_mps".into(), (vec![0, grid_t[100]], vec![0.0, -8.0]));
-    s.insert("/weather/precipitation_mm_per_h".into(), (vec![grid_t[200]], vec![2.0]));
-    s.insert("/mission/pto_power_kw".into(), (vec![0], vec![20.0]));
+    let mut s = DocSeries::default();
+    s.topics.insert("/weather/wind_east_mps".into(), (vec![0, grid_t[100]], vec![0.0, 0.0]));
+    s.topics.insert("/weather/wind_north_mps".into(), (vec![0, grid_t[100]], vec![0.0, -8.0]));
+    s.topics.insert("/weather/precipitation_mm_per_h".into(), (vec![grid_t[200]], vec![2.0]));
+    s.topics.insert("/mission/pto_power_kw".into(), (vec![0], vec![20.0]));
     let mut r = base.clone();
     r.apply_series(&grid_t, &s);
     let w = r.wind_en_mps.as_ref().expect("wind applied");
@@ -333,7 +333,8 @@ fn a_docs_wind_rain_and_pto_series_reach_the_route_and_cost_fuel() {
     let p = r.precip_mm_h.as_ref().expect("rain applied");
     assert_eq!((p[199], p[200]), (2.0, 2.0), "before its first sample a series holds its first value");
     assert_eq!(r.pto_w.as_ref().unwrap()[0], 20_000.0);
-    assert_eq!(r.notes.len(), 3, "{:?}", r.notes);
+    assert_eq!(r.notes.len(), 4, "{:?}", r.notes);
+    assert!(r.traffic.is_none() && r.notes[3] == "traffic not applied: the dOC carries no traffic model", "{:?}", r.notes);
     let calm = run(&t, &base, 0.5, None).summary.fuel_l;
     let windy = run(&t, &r, 0.5, None).summary.fuel_l;
     assert!(windy > calm * 1.05, "head wind, wet road and PTO cost fuel: {calm} -> {windy}");
@@ -341,4 +342,55 @@ fn a_docs_wind_rain_and_pto_series_reach_the_route_and_cost_fuel() {
     let mut r2 = base.clone();
     r2.apply_series(&grid_t[..10], &s);
     assert!(r2.wind_en_mps.is_none() && r2.notes[0].contains("not applied"));
+}
+
+/// The dOC's traffic model places each density series on the grid points of its road-type codes, at
+/// each point's passing time, with its own diagram; other codes stay free flow.
+#[test]
+fn a_docs_traffic_reaches_the_grid_points_of_its_road_types() {
+    use crate::oc::{DocSeries, DocTraffic, DocTrafficRoadType};
+    let t = truck();
+    let mut r = SimRoute::uniform(5000.0, 10.0, 22.0, 0.0);
+    let n = r.grade_pct.len();
+    // Codes: urban (0) on the first 100 points, motorway (2) on the next 200, rural (1) after.
+    r.road_type_code = (0..n).map(|i| if i < 100 { 0.0 } else if i < 300 { 2.0 } else { 1.0 }).collect();
+    let grid_t: Vec<u64> = (0..n as u64).map(|k| k * 1_000_000_000).collect();
+    let mut s = DocSeries::default();
+    // Motorway density 10 veh/km until t = 200 s, then 80; urban 40 throughout.
+    s.topics.insert("/traffic/mainline/density_veh_per_km".into(), (vec![0, 200_000_000_000], vec![10.0, 80.0]));
+    s.topics.insert("/traffic/city/density_veh_per_km".into(), (vec![0], vec![40.0]));
+    s.traffic = Some(DocTraffic {
+        diagram: "greenshields".into(),
+        classes: vec!["urban".into(), "rural".into(), "motorway".into()],
+        road_types: vec![
+            DocTrafficRoadType { name: "mainline".into(), free_flow_speed_kmph: 100.0, jam_density_veh_per_km: 100.0, road_type_codes: vec![2] },
+            DocTrafficRoadType { name: "city".into(), free_flow_speed_kmph: 50.0, jam_density_veh_per_km: 80.0, road_type_codes: vec![0] },
+        ],
+    });
+    let free = r.clone();
+    r.apply_series(&grid_t, &s);
+    let tr = r.traffic.as_ref().expect("traffic applied");
+    // Exact up to float rounding of 1 - rho / rho_jam.
+    let at = |i: usize| tr.stream_speed_kmph(i).unwrap_or(f64::NAN);
+    assert!((at(50) - 25.0).abs() < 1e-12, "urban: 50 (1 - 40/80), got {}", at(50));
+    assert!((at(150) - 90.0).abs() < 1e-12, "motorway before 200 s: 100 (1 - 10/100), got {}", at(150));
+    assert!((at(250) - 20.0).abs() < 1e-12, "motorway after 200 s: 100 (1 - 80/100), got {}", at(250));
+    assert_eq!(tr.stream_speed_kmph(400), None, "rural: no traffic road type, free flow");
+    assert!(r.notes.iter().any(|x| x.contains("mainline on 200 of") && x.contains("city on 100 of")), "{:?}", r.notes);
+    let a = run(&t, &free, 0.5, None).summary;
+    let b = run(&t, &r, 0.5, None).summary;
+    assert!(b.trip_time_s > a.trip_time_s * 1.2, "traffic slows the truck: {} -> {} s", a.trip_time_s, b.trip_time_s);
+    // A model without any road type on this grid: not applied, and said so.
+    let mut s2 = s.clone();
+    if let Some(t) = s2.traffic.as_mut() {
+        t.road_types.iter_mut().for_each(|x| x.road_type_codes = vec![7]);
+    }
+    let mut r2 = free.clone();
+    r2.apply_series(&grid_t, &s2);
+    assert!(r2.traffic.is_none() && r2.notes.iter().any(|x| x.starts_with("traffic not applied: no grid point")), "{:?}", r2.notes);
+    // Density series without a model: not applied, and said so.
+    s2.traffic = None;
+    let mut r3 = free;
+    r3.apply_series(&grid_t, &s2);
+    assert!(r3.traffic.is_none() && r3.notes.iter().any(|x| x.contains("no traffic model (opcycle.traffic")), "{:?}", r3.notes);
 }

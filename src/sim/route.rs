@@ -39,13 +39,45 @@ pub struct RoutePoint {
     pub payload_change_kg: f64,
 }
 
-/// Traffic stream along the route: density per grid point and the fundamental diagram (eq. 2.39).
+/// Traffic stream along the route: density and fundamental diagram per grid point (eq. 2.39).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RouteTraffic {
     /// Density, veh/km/lane, per grid point (piecewise constant; NaN: free flow).
     pub density_veh_per_km: Vec<f64>,
-    /// Greenshields diagram.
-    pub diagram: Greenshields,
+    /// Per grid point: the index into `diagrams` of the diagram that applies there.
+    pub diagram_of: Vec<u16>,
+    /// The Greenshields diagrams (one per traffic road type).
+    pub diagrams: Vec<Greenshields>,
+}
+
+impl RouteTraffic {
+    /// One diagram for every grid point.
+    pub fn uniform(density_veh_per_km: Vec<f64>, diagram: Greenshields) -> RouteTraffic {
+        RouteTraffic { diagram_of: vec![0; density_veh_per_km.len()], density_veh_per_km, diagrams: vec![diagram] }
+    }
+
+    /// Speed of the traffic stream at grid point `i`, km/h (None: free flow there).
+    #[inline]
+    pub fn stream_speed_kmph(&self, i: usize) -> Option<f64> {
+        let rho = *self.density_veh_per_km.get(i)?;
+        if !rho.is_finite() {
+            return None;
+        }
+        let d = self.diagrams.get(*self.diagram_of.get(i)? as usize)?;
+        Some(d.speed_kmph(rho))
+    }
+}
+
+/// A Greenshields diagram from its two parameters (v_f km/h, jam density veh/km/lane), as a dOC carries it.
+pub fn greenshields(free_flow_speed_kmph: f64, jam_density_veh_per_km: f64) -> Greenshields {
+    Greenshields {
+        free_flow_speed_kmph,
+        jam_density_veh_per_km,
+        capacity_density_veh_per_km: jam_density_veh_per_km / 2.0,
+        capacity_veh_per_h: free_flow_speed_kmph * jam_density_veh_per_km / 4.0,
+        speed_residual_sd_kmph: f64::NAN,
+        n: 0,
+    }
 }
 
 /// The route the simulator drives.
@@ -63,6 +95,8 @@ pub struct SimRoute {
     pub speed_limit_mps: Vec<f64>,
     /// Heading, rad clockwise from north, per grid point (NaN: unknown).
     pub heading_rad: Vec<f64>,
+    /// Road-type code (the road model's class index, eq. 2.21), per grid point (NaN: unknown).
+    pub road_type_code: Vec<f64>,
     /// Ambient temperature, deg C, per grid point.
     pub temp_c: Vec<f64>,
     /// Pressure, kPa, per grid point.
@@ -281,6 +315,7 @@ impl SimRoute {
             curvature_1pm: curv,
             speed_limit_mps: limit,
             heading_rad: heading,
+            road_type_code: rt,
             temp_c: temp,
             pressure_kpa: pres,
             wind_en_mps: None,
@@ -296,11 +331,15 @@ impl SimRoute {
 
     /// Applies the series over time a dOC carries beyond the mission OC contract (a synthetic dOC's
     /// `/weather/wind_east_mps`, `/weather/wind_north_mps`, `/weather/precipitation_mm_per_h`,
-    /// `/mission/pto_power_kw`; see `mcapio::synth`), each sampled at every grid point's passing
-    /// time `grid_t_ns` (the last sample at or before it: the series are piecewise constant over
-    /// their step). A series that is absent leaves its field as it was (calm, dry, no PTO). Adds a
-    /// note per series applied. Traffic density is not applied: the dOC does not carry the
-    /// fundamental diagram it needs.
+    /// `/mission/pto_power_kw`, `/traffic/<road type>/density_veh_per_km`; see `mcapio::synth`), each
+    /// sampled at every grid point's passing time `grid_t_ns` (the last sample at or before it: the
+    /// series are piecewise constant over their step). A series that is absent leaves its field as it
+    /// was (calm, dry, no PTO, free flow). Adds a note per series applied.
+    ///
+    /// Traffic (thesis Sect. 2.3.4, eq. 2.39): at grid point i of road-type code c, the density series
+    /// of the traffic road type the dOC's traffic model (`series.traffic`) maps c to, with that road
+    /// type's diagram; a grid point whose code no road type claims (or that has none) is free flow. The
+    /// notes say whether traffic was applied, on how many grid points, or why not.
     pub fn apply_series(&mut self, grid_t_ns: &[u64], series: &DocSeries) {
         let n = self.grade_pct.len();
         if grid_t_ns.len() != n {
@@ -337,6 +376,64 @@ impl SimRoute {
             self.pto_w = Some(p.into_iter().map(|kw| kw * 1000.0).collect());
             self.notes.push("PTO power from the dOC's /mission/pto_power_kw".into());
         }
+        self.apply_traffic(grid_t_ns, series, &sample);
+    }
+
+    fn apply_traffic(&mut self, grid_t_ns: &[u64], series: &DocSeries, sample: &dyn Fn(&str) -> Option<Vec<f64>>) {
+        let n = grid_t_ns.len();
+        let has_density = series.topics.keys().any(|k| k.starts_with("/traffic/"));
+        let Some(t) = &series.traffic else {
+            self.notes.push(if has_density {
+                "traffic not applied: the dOC has density series but no traffic model (opcycle.traffic metadata)".into()
+            } else {
+                "traffic not applied: the dOC carries no traffic model".into()
+            });
+            return;
+        };
+        if t.diagram != "greenshields" {
+            self.notes.push(format!("traffic not applied: fundamental diagram {:?} is not known (greenshields)", t.diagram));
+            return;
+        }
+        let mut density = vec![f64::NAN; n];
+        let mut diagram_of = vec![0u16; n];
+        let mut diagrams = Vec::new();
+        let mut used = Vec::new();
+        for r in &t.road_types {
+            let topic = format!("/traffic/{}/density_veh_per_km", r.name);
+            let ok = r.free_flow_speed_kmph.is_finite() && r.free_flow_speed_kmph > 0.0 && r.jam_density_veh_per_km.is_finite() && r.jam_density_veh_per_km > 0.0;
+            let Some(d) = sample(&topic).filter(|_| ok && diagrams.len() < u16::MAX as usize) else {
+                self.notes.push(format!("traffic of road type {} not applied: no {topic} series or no usable diagram", r.name));
+                continue;
+            };
+            let k = diagrams.len() as u16;
+            diagrams.push(greenshields(r.free_flow_speed_kmph, r.jam_density_veh_per_km));
+            let mut on = 0usize;
+            let mut sum = 0.0;
+            for i in 0..n {
+                let c = self.road_type_code.get(i).copied().unwrap_or(f64::NAN);
+                if c.is_finite() && c >= 0.0 && r.road_type_codes.contains(&(c.round() as u32)) && density[i].is_nan() {
+                    density[i] = d[i];
+                    diagram_of[i] = k;
+                    on += 1;
+                    sum += d[i];
+                }
+            }
+            if on > 0 {
+                used.push(format!(
+                    "{} on {on} of {n} grid points (mean density {:.1} veh/km/lane; Greenshields v_f {:.1} km/h, jam density {:.1} veh/km/lane)",
+                    r.name,
+                    sum / on as f64,
+                    r.free_flow_speed_kmph,
+                    r.jam_density_veh_per_km
+                ));
+            }
+        }
+        if used.is_empty() {
+            self.notes.push("traffic not applied: no grid point's road type has a traffic road type in the dOC's traffic model".into());
+            return;
+        }
+        self.notes.push(format!("traffic from the dOC's /traffic/*/density_veh_per_km: {}", used.join("; ")));
+        self.traffic = Some(RouteTraffic { density_veh_per_km: density, diagram_of, diagrams });
     }
 
     /// A flat, straight, calm route at ISA conditions with a constant speed limit (tests, benchmarks).
@@ -349,6 +446,7 @@ impl SimRoute {
             curvature_1pm: vec![0.0; n],
             speed_limit_mps: vec![limit_mps; n],
             heading_rad: vec![0.0; n],
+            road_type_code: vec![f64::NAN; n],
             temp_c: vec![DEFAULT_TEMP_C; n],
             pressure_kpa: vec![DEFAULT_PRESSURE_KPA; n],
             wind_en_mps: None,

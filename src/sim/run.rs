@@ -227,6 +227,7 @@ fn summary_metadata(doc: &Path, truck: &Truck, res: &SimResult, notes: &[String]
     put("mean_speed_kmh", format!("{}", s.mean_speed_kmh));
     put("share_power_limited", format!("{}", s.share_power_limited));
     put("share_below_desired", format!("{}", s.share_below_desired));
+    put("share_traffic_limited", format!("{}", s.share_traffic_limited));
     put("payload_start_kg", format!("{}", s.payload_start_kg));
     put("payload_end_kg", format!("{}", s.payload_end_kg));
     put("stops", format!("{}", s.stops));

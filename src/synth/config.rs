@@ -1,10 +1,13 @@
 //! The `[synth]` table of a pipeline TOML: every setting of `opcycle synth` (command-line options
 //! override it). `validate()` checks ranges without I/O and names the key.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use super::core::SynthSettings;
 use super::route::RouteOrigin;
+use super::traffic::TrafficRoadTypes;
 use super::weather::WeatherSettings;
 
 /// `[synth]`.
@@ -43,6 +46,10 @@ pub struct SynthConfig {
     pub roughness_length_m: f64,
     /// One GNSS track point per this many grid points (the map view).
     pub track_every: usize,
+    /// Detector road type of the traffic sOC -> the road sOC's road-type class names it applies on
+    /// (`[synth.traffic_road_types]`, e.g. `mainline = ["motorway"]`; `synth::traffic`). Empty: each
+    /// traffic road type applies on the class of the same name.
+    pub traffic_road_types: TrafficRoadTypes,
 }
 
 impl Default for SynthConfig {
@@ -64,6 +71,7 @@ impl Default for SynthConfig {
             vehicle_height_m: 2.0,
             roughness_length_m: 0.03,
             track_every: 10,
+            traffic_road_types: TrafficRoadTypes::new(),
         }
     }
 }
@@ -122,6 +130,18 @@ impl SynthConfig {
         if self.track_every == 0 {
             return e("track_every", "must be at least 1".into());
         }
+        // Classes against the sOCs: `synth::traffic::resolve_traffic_map`, once the sOCs are read.
+        let mut named: BTreeMap<&str, &str> = BTreeMap::new();
+        for (detector, classes) in &self.traffic_road_types {
+            if detector.trim().is_empty() || classes.is_empty() || classes.iter().any(|c| c.trim().is_empty()) {
+                return e("traffic_road_types", format!("{detector:?} = {classes:?}: need a detector road type and at least one class name"));
+            }
+            for c in classes {
+                if let Some(other) = named.insert(c, detector) {
+                    return e("traffic_road_types", format!("class {c:?} is named by both {other:?} and {detector:?}: one density series per class"));
+                }
+            }
+        }
         Ok(())
     }
 
@@ -141,6 +161,7 @@ impl SynthConfig {
                 roughness_length_m: self.roughness_length_m,
             },
             track_every: self.track_every,
+            traffic_road_types: self.traffic_road_types.clone(),
             customer: customer.to_string(),
             vehicle: vehicle.to_string(),
             log: log.to_string(),
@@ -162,5 +183,13 @@ mod tests {
         assert_eq!(bad.validate().unwrap_err().field, "vehicle_height_m");
         let bad = SynthConfig { distance_km: Some(f64::NAN), ..Default::default() };
         assert_eq!(bad.validate().unwrap_err().field, "distance_km");
+        let c: SynthConfig = toml::from_str("[traffic_road_types]\nmainline = [\"motorway\"]\narterial = [\"urban\", \"rural\"]\n").unwrap();
+        assert!(c.validate().is_ok());
+        assert_eq!(c.traffic_road_types["arterial"], ["urban", "rural"]);
+        let c: SynthConfig = toml::from_str("[traffic_road_types]\nmainline = [\"motorway\"]\nramp = [\"motorway\"]\n").unwrap();
+        let err = c.validate().unwrap_err();
+        assert!(err.field == "traffic_road_types" && err.detail.contains("motorway"), "{err}");
+        let c: SynthConfig = toml::from_str("[traffic_road_types]\nmainline = []\n").unwrap();
+        assert_eq!(c.validate().unwrap_err().field, "traffic_road_types");
     }
 }

@@ -13,13 +13,14 @@ use super::SynthError;
 use super::mission::{SampledMission, mirror_mission, reference_mission, sample_mission, sample_pto};
 use super::road::{SampledRoad, mirror_road, sample_road};
 use super::route::{Route, RouteOrigin, integrate_route};
+use super::traffic::{TrafficRoadTypes, doc_traffic, resolve_traffic_map, topic_name};
 use super::weather::{SampledWeather, WeatherSettings, sample_traffic, sample_weather, season_and_start};
 use crate::models::mission::MissionSoc;
 use crate::models::road::{PointEventKind, RoadSoc};
 use crate::models::season::Season;
 use crate::models::traffic::TrafficSoc;
 use crate::models::weather::WeatherSoc;
-use crate::oc::{DistanceGrid, Event, EventKind, GnssFix, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
+use crate::oc::{DistanceGrid, DocTraffic, Event, EventKind, GnssFix, GridSignal, MissionId, MissionOc, MissionSummary, TimeSeries};
 
 /// A sign's standstill mark below this is a pass, not a stop, s (below any logged standstill).
 pub const MIN_STOP_S: f64 = 1.0;
@@ -60,6 +61,8 @@ pub struct SynthSettings {
     pub weather: WeatherSettings,
     /// One GNSS track point per this many grid points.
     pub track_every: usize,
+    /// Detector road type -> road-model class names (`[synth] traffic_road_types`; empty: same names).
+    pub traffic_road_types: TrafficRoadTypes,
     /// Identity written into the dOCs: customer, vehicle, log stem.
     pub customer: String,
     /// Vehicle.
@@ -113,6 +116,8 @@ pub struct SynthDoc {
     pub grid_extra: Vec<(String, Vec<f64>)>,
     /// Series over time.
     pub series: Vec<TimeTopic>,
+    /// The traffic model that applies the `/traffic/...` density series (None: no traffic).
+    pub traffic: Option<DocTraffic>,
     /// Absent models, `part.model: reason`.
     pub absent: Vec<String>,
     /// Report figures.
@@ -316,14 +321,16 @@ fn assemble(
             }
         }
     }
+    let mut traffic = None;
     match (inp.traffic, season) {
         (Some((tr, off)), Some(s)) => {
+            let map = resolve_traffic_map(inp.road, tr, &set.traffic_road_types)?;
             let (ts, ab) = sample_traffic(tr, s, off, start_s, duration_s, set.seed, index);
             absent.extend(ab);
+            traffic = doc_traffic(tr, &map, &ts, road.road_type.as_deref(), &mut absent);
             for x in ts {
-                let name: String = x.road_type.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
                 series.push(TimeTopic {
-                    topic: format!("/traffic/{name}/density_veh_per_km"),
+                    topic: format!("/traffic/{}/density_veh_per_km", topic_name(&x.road_type)),
                     t_ns: x.t_s.iter().map(|&v| ns(v)).collect(),
                     values: x.density_veh_per_km,
                 });
@@ -477,5 +484,5 @@ fn assemble(
         events,
         track,
     };
-    Ok(SynthDoc { index, mirror, oc, grid_extra, series, absent, stats })
+    Ok(SynthDoc { index, mirror, oc, grid_extra, series, traffic, absent, stats })
 }

@@ -2,7 +2,7 @@
 //! reference missions into many statistically equivalent ones.
 //!
 //! The pure core ([`core::synthesize`]) samples the road ([`road`]), the mission ([`mission`]), the route
-//! ([`route`]), weather and traffic ([`weather`]) of dOC `i` from streams seeded by `(seed, i)` only
+//! ([`route`]), weather and traffic ([`weather`], road types placed by [`traffic`]) of dOC `i` from streams seeded by `(seed, i)` only
 //! ([`rng`]) and assembles the same [`crate::oc::MissionOc`] ingest produces. [`validate`] refuses sOC
 //! documents no simulator should run on (NaN, |phi| >= 1, negative variances, probabilities not summing to
 //! 1), naming the field. `config` is the `[synth]` table, `run` the stage runner.
@@ -15,6 +15,7 @@ pub mod rng;
 pub mod road;
 pub mod route;
 pub mod run;
+pub mod traffic;
 pub mod truth;
 pub mod validate;
 pub mod weather;

@@ -16,6 +16,7 @@ use serde::Serialize;
 
 use super::config::{SynthConfig, SynthConfigError};
 use super::core::{DocStats, SynthDoc, SynthInputs, synthesize};
+use super::traffic::resolve_traffic_map;
 use super::validate::{json_error_field, validate_mission, validate_road, validate_traffic, validate_weather};
 use crate::estimate::road::RoadSocDocument;
 use crate::estimate::traffic::run::TrafficSocFile;
@@ -261,7 +262,7 @@ pub fn write_one(doc: &SynthDoc, out: &Path, vdri: bool, prov: &BTreeMap<String,
     p.insert("index".into(), doc.index.to_string());
     p.insert("mirror".into(), doc.mirror.to_string());
     p.insert("absent".into(), doc.absent.join("\n"));
-    write_doc(&dest, &doc.oc, &doc.grid_extra, &series, p).map_err(|e| e.to_string())?;
+    write_doc(&dest, &doc.oc, &doc.grid_extra, &series, doc.traffic.as_ref(), p).map_err(|e| e.to_string())?;
     let mut outs = vec![dest];
     if vdri {
         let v = out.join(format!("{}.vdri", crate::io::paths::component(&stem)));
@@ -283,6 +284,10 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
     let customer = doc.sources.first().map_or("synth".to_string(), |s| s.customer.clone());
     let log = format!("{}-synth", crate::io::paths::component(&doc.name));
     let set = cfg.settings(&customer, "synth", &log);
+    if let (Some(t), Some(p)) = (&loaded.traffic, &args.traffic) {
+        // Checked once, before any dOC is drawn: the classes named must exist in both sOCs.
+        resolve_traffic_map(&doc.road, &t.soc, &cfg.traffic_road_types).map_err(|e| invalid(p, e))?;
+    }
     let inp = SynthInputs {
         road: &doc.road,
         mission: &doc.mission,

@@ -24,6 +24,7 @@ pub(crate) fn settings(seed: u64, distance_m: f64) -> SynthSettings {
         default_speed_kmh: 80.0,
         weather: WeatherSettings::default(),
         track_every: 10,
+        traffic_road_types: Default::default(),
         customer: "c".into(),
         vehicle: "v".into(),
         log: "truth-synth".into(),
@@ -277,7 +278,18 @@ fn runner_byte_identical_across_threads_and_readable() {
     let dir = tmp("run");
     let road = dir.join("truth.road.soc.json");
     crate::io::atomic::write_json(&road, &document()).unwrap();
-    let cfg = super::config::SynthConfig::default();
+    let mut cfg = super::config::SynthConfig::default();
+    // The ADOT detector road type on the refit sOC's motorway class (the classes name it; an unknown
+    // class is refused before anything is written).
+    cfg.traffic_road_types.insert("mainline".into(), vec!["freeway".into()]);
+    {
+        let a = args(&road, &dir.join("refused"));
+        let loaded = super::run::load(&a).unwrap();
+        let e = super::run::run(&a, &a.apply(&cfg), &loaded).err().expect("an unknown class is refused").to_string();
+        assert!(e.contains("traffic_adot_mainline.json") && e.contains("\"freeway\"") && e.contains("urban, rural, motorway"), "{e}");
+        assert!(!dir.join("refused").exists(), "nothing written");
+    }
+    cfg.traffic_road_types.insert("mainline".into(), vec!["motorway".into()]);
     let mut outs = Vec::new();
     for threads in [1usize, 2] {
         let out = dir.join(format!("out{threads}"));
@@ -316,6 +328,13 @@ fn runner_byte_identical_across_threads_and_readable() {
     ] {
         assert!(topics.contains(t), "missing {t}: {topics:?}");
     }
+    // The traffic model the sim reads: the ADOT diagram on the motorway code.
+    let ser = crate::mcapio::synth::read_series(&first).unwrap();
+    let tr = ser.traffic.clone().expect("opcycle.traffic metadata");
+    assert_eq!((tr.diagram.as_str(), tr.classes.len(), tr.road_types.len()), ("greenshields", 3, 1));
+    assert_eq!((tr.road_types[0].name.as_str(), tr.road_types[0].road_type_codes.as_slice()), ("mainline", &[2u32][..]));
+    assert!((tr.road_types[0].free_flow_speed_kmph - 128.36128697752915).abs() < 1e-12, "{tr:?}");
+    assert!(ser.get("/traffic/mainline/density_veh_per_km").is_some_and(|(t, v)| !t.is_empty() && t.len() == v.len()));
     // The VECTO cycle imports back to the same grid.
     let vdri = std::fs::read_to_string(first.with_file_name(first.file_name().unwrap().to_string_lossy().replace(".oc.mcap", ".vdri"))).unwrap();
     let pts = crate::formats::vecto::parse_vdri(&vdri).unwrap();

@@ -309,6 +309,14 @@ pub fn validate_traffic(t: &TrafficSoc) -> Result<(), SynthError> {
     use crate::models::season::Season;
     let mut v = V { err: None };
     for (i, rt) in t.road_types.iter().enumerate() {
+        if t.road_types[..i].iter().any(|r| r.road_type == rt.road_type) {
+            v.fail(format!("soc.road_types[{i}].road_type"), format!("{:?} appears twice", rt.road_type));
+        }
+        if let WFit::Fitted { params, .. } = &rt.fundamental {
+            let f = format!("soc.road_types[{i}].fundamental");
+            v.positive(&format!("{f}.free_flow_speed_kmph"), params.free_flow_speed_kmph);
+            v.positive(&format!("{f}.jam_density_veh_per_km"), params.jam_density_veh_per_km);
+        }
         for (k, s) in Season::ALL.iter().enumerate() {
             if let WFit::Fitted { params, .. } = rt.density.get(*s) {
                 let f = format!("soc.road_types[{i}].density.{}", SEASONS[k]);

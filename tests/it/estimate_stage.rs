@@ -304,3 +304,40 @@ fn mcap_topics_as_input_match_csv() {
     assert!((pm["sigma2_e"].as_f64().unwrap() - pc["sigma2_e"].as_f64().unwrap()).abs() < 1e-7);
     assert!(m["soc"]["precipitation"]["djf"]["reason"].as_str().unwrap().starts_with("absent"));
 }
+
+/// Issue 13: a traffic record without timestamps (a speed-density scatter) gives the fundamental
+/// diagram alone and reports the density time-series model not fitted, instead of refusing the file.
+/// Known truth: the ADOT mainline file read without its time columns is the same set of (density,
+/// speed) pairs as the timed fit, so the least-squares diagram must equal the shipped sOC's to 1e-9
+/// relative (the same sums in the same order; the margin as in `same`).
+#[test]
+fn an_untimed_speed_density_scatter_fits_the_diagram_alone() {
+    let dir = tmp("traffic-scatter");
+    let toml = dir.join("scatter.toml");
+    std::fs::write(
+        &toml,
+        "[estimate.traffic]\n\n[estimate.traffic.csv.columns]\ndensity = { column = \"Density\", unit = \"veh/mi\" }\nspeed = { column = \"Speed\", unit = \"mph\" }\n",
+    )
+    .unwrap();
+    let input = format!("mainline={}", crate::support::data().join("traffic/adot_fd/adot_formatted_data_6am_8pm_main.csv").display());
+    let o = opcycle(&["estimate", "traffic", &input, "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "scatter"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let got = read_json(&dir.join("scatter.json"));
+    let shipped = read_json(&manifest().join("examples/soc/traffic_adot_mainline.json"));
+    let (g, s) = (&got["soc"]["road_types"][0], &shipped["soc"]["road_types"][0]);
+    same(&g["fundamental"], &s["fundamental"], "fundamental");
+    assert_eq!(got["road_inputs"][0]["untimed"], true);
+    assert_eq!(got["road_inputs"][0]["samples"], shipped["road_inputs"][0]["samples"]);
+    for season in ["djf", "mam", "jja", "son"] {
+        assert_eq!(g["density"][season]["status"], "not_fitted", "{season}");
+        assert!(g["density"][season]["reason"].as_str().unwrap().contains("no timestamps"), "{}", g["density"][season]);
+    }
+    assert!(got["not_fitted"].as_array().unwrap().iter().any(|x| x.as_str().unwrap().contains("density DJF: the record has no timestamps")));
+    // It reads back as a traffic sOC, and synth accepts it (the density stays absent in the dOCs).
+    let f: opcycle::estimate::traffic::run::TrafficSocFile = serde_json::from_value(got.clone()).unwrap();
+    opcycle::synth::validate::validate_traffic(&f.soc).unwrap();
+    // A time format without columns is refused, naming the key.
+    std::fs::write(&toml, "[estimate.traffic]\n\n[estimate.traffic.csv]\ntime = { columns = [], format = \"%s\" }\n\n[estimate.traffic.csv.columns]\ndensity = { column = \"Density\", unit = \"veh/mi\" }\nspeed = { column = \"Speed\", unit = \"mph\" }\n").unwrap();
+    let o = opcycle(&["estimate", "traffic", &input, "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "bad"]);
+    assert!(!o.status.success() && text(&o).contains("time.columns"), "{}", text(&o));
+}

@@ -314,6 +314,60 @@ fn bad_pipelines_and_logs_are_reported_not_panicked_on() {
     assert_eq!(rep["customers"].as_array().unwrap().len(), 1, "the good logs carry on");
 }
 
+/// Issue 11's "a dOC the truck cannot climb ... a fleet run carries on": a truck whose engine gives 4 %
+/// of the small engine's full-load torque (104 Nm, about 7 kN at the wheel in first gear: no launch on
+/// a grade above about 1.5 % at 40 t) beside the small truck itself. Its runs on hilly dOCs fail, each
+/// one failure line naming the dOC file and the point (grade and distance); the other truck's runs all
+/// complete, and the run exits 1 (partial), not 2.
+#[test]
+fn a_doc_the_truck_cannot_climb_is_a_failure_line_and_the_fleet_run_carries_on() {
+    let d = tmpdir("fleet-climb");
+    let r = repo();
+    let small = r.join("pipelines/vehicles/pair_small_engine_2600nm.toml");
+    let text_v = std::fs::read_to_string(&small).unwrap();
+    let mut weak = String::new();
+    for line in text_v.lines() {
+        if let Some(rest) = line.strip_prefix("full_load = ") {
+            let pts: Vec<Vec<f64>> = serde_json::from_str(rest).unwrap();
+            let scaled: Vec<Vec<f64>> = pts.iter().map(|p| vec![p[0], p[1] * 0.04, p[2]]).collect();
+            weak.push_str(&format!("full_load = {}\n", serde_json::to_string(&scaled).unwrap()));
+        } else if line.starts_with("name = ") {
+            weak.push_str("name = \"weak_engine\"\n");
+        } else {
+            weak.push_str(line);
+            weak.push('\n');
+        }
+    }
+    let wp = d.join("weak_engine.toml");
+    std::fs::write(&wp, weak).unwrap();
+    opcycle::sim::run::load_vehicle(&wp).unwrap_or_else(|e| panic!("the weak truck must load: {e}"));
+    let p = small_pipeline(&d, 1, Some([small.as_path(), wp.as_path()]));
+    let out = d.join("out");
+    let o = opcycle(&["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()], None);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "partial, not a configuration error: {t}");
+    let rep = report(&out);
+    let f = rep["failures"].as_array().unwrap();
+    let sims: Vec<&serde_json::Value> = f.iter().filter(|x| x["stage"] == "sim").collect();
+    assert!(!sims.is_empty(), "{f:?}");
+    assert_eq!(sims.len(), f.len(), "only sim runs fail: {f:?}");
+    for x in &sims {
+        let (input, reason) = (x["input"].as_str().unwrap(), x["reason"].as_str().unwrap());
+        assert!(input.ends_with("@ weak_engine"), "{x}");
+        let doc = input.split(" @ ").next().unwrap();
+        assert!(reason.contains(doc) && doc.ends_with(".oc.mcap"), "the reason names the dOC file: {x}");
+        assert!(reason.contains("cannot climb the") && reason.contains(" % grade at ") && reason.contains(" m: "), "and the point: {x}");
+    }
+    println!("{} weak-engine run(s) failed, e.g. {}", sims.len(), sims[0]["reason"]);
+    // The other truck: every dOC of every set simulated.
+    for c in rep["customers"].as_array().unwrap() {
+        for s in c["sets"].as_array().unwrap() {
+            let dist = s["fuel"]["distributions"].as_array().unwrap().iter().find(|x| x["vehicle"] == "pair_small_engine_2600nm").unwrap();
+            assert_eq!(dist["n"].as_u64().unwrap(), 1, "{}: {dist}", s["set"]);
+        }
+    }
+}
+
 fn walk(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];

@@ -24,6 +24,7 @@ mod ref_road;
 mod road_soc;
 mod samplegen;
 mod sim_doc;
+mod sim_traffic;
 mod sim_vecto;
 mod soc_real_data;
 mod synth_viewer;

@@ -36,6 +36,7 @@ fn synth_outputs_open_in_rerun() {
         default_speed_kmh: 80.0,
         weather: WeatherSettings::default(),
         track_every: 10,
+        traffic_road_types: Default::default(),
         customer: "c".into(),
         vehicle: "v".into(),
         log: "viewer-synth".into(),
@@ -45,7 +46,7 @@ fn synth_outputs_open_in_rerun() {
     for d in &docs {
         let dest = dir.join(format!("{}.oc.mcap", d.oc.summary.id.stem()));
         let series: Vec<Series<'_>> = d.series.iter().map(|s| Series { topic: &s.topic, t_ns: &s.t_ns, values: &s.values }).collect();
-        write_doc(&dest, &d.oc, &d.grid_extra, &series, Default::default()).unwrap();
+        write_doc(&dest, &d.oc, &d.grid_extra, &series, d.traffic.as_ref(), Default::default()).unwrap();
         let got = viewer::check_viewer(
             &dest,
             &[

@@ -44,8 +44,10 @@ fn zero() -> String {
     "0".into()
 }
 
-/// Where the time of a CSV row comes from.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Where the time of a CSV row comes from. Left out of a table (the default: no columns), the rows
+/// have no time: only a stage that accepts an untimed record (`estimate traffic`: a speed-density
+/// scatter) takes it, through [`validate_csv_untimed`]; [`validate_csv`] refuses it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CsvTime {
     /// Columns joined with single spaces before parsing, e.g. `["date", "time"]`.
@@ -75,7 +77,8 @@ pub struct CsvSource<V> {
     /// Field delimiter (default `,`).
     #[serde(default = "comma")]
     pub delimiter: char,
-    /// Time of each row.
+    /// Time of each row (left out: none; see [`CsvTime`]).
+    #[serde(default)]
     pub time: CsvTime,
     /// Missing-value markers of every column (default `["NA", "NaN", "nan", "-999"]`; an empty field is always missing).
     #[serde(default = "default_missing")]
@@ -150,6 +153,21 @@ pub fn validate_csv<V>(c: &CsvSource<V>, table: &str) -> Result<(), StageError> 
     }
     if !(c.time.utc_offset_h.abs() <= 14.0) {
         return Err(cfg("time.utc_offset_h", format!("{} h is not a UTC offset (-14..14)", c.time.utc_offset_h)));
+    }
+    if c.delimiter == '"' || c.delimiter == '\n' {
+        return Err(cfg("delimiter", "cannot be a quote or a line break".into()));
+    }
+    Ok(())
+}
+
+/// Checks a CSV source whose rows have no time (`time` left out): the delimiter, and no half-given time.
+pub fn validate_csv_untimed<V>(c: &CsvSource<V>, table: &str) -> Result<(), StageError> {
+    let cfg = |field: &str, problem: String| StageError::Config { table: table.to_string(), field: field.to_string(), problem };
+    if !c.time.columns.is_empty() {
+        return validate_csv(c, table);
+    }
+    if !c.time.format.is_empty() {
+        return Err(cfg("time.columns", "a time format without columns: name the columns, or leave `time` out for a record without time".into()));
     }
     if c.delimiter == '"' || c.delimiter == '\n' {
         return Err(cfg("delimiter", "cannot be a quote or a line break".into()));

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::csv::{iso_utc, parse_time, split_line, strip_bom};
 use super::mapping::resolved_range;
-pub use super::mapping::{CsvColumn, CsvSource, CsvTime, Mapping, RowFilter, TopicField, validate_csv, validate_mapping};
+pub use super::mapping::{CsvColumn, CsvSource, CsvTime, Mapping, RowFilter, TopicField, validate_csv, validate_csv_untimed, validate_mapping};
 use super::units::Quantity;
 use crate::estimate::StageError;
 use crate::mcapio::soc::{FieldReadError, read_fields};
@@ -81,13 +81,15 @@ struct Cleaner {
     hi: f64,
     first_bad: Option<String>,
     first_unparseable: Option<String>,
+    /// The rows have times (else `t_s` is the line number and is not printed as a time).
+    timed: bool,
 }
 
 impl Cleaner {
     fn new(m: &dyn Mapping, q: Quantity) -> Cleaner {
         let (factor, offset) = q.conversion(m.unit()).unwrap_or((f64::NAN, 0.0));
         let (lo, hi) = resolved_range(m, q);
-        Cleaner { factor, offset, lo, hi, first_bad: None, first_unparseable: None }
+        Cleaner { factor, offset, lo, hi, first_bad: None, first_unparseable: None, timed: true }
     }
 
     fn value(&mut self, raw: f64, rep: &mut VarReport, at: &str, t_s: f64) -> f64 {
@@ -97,7 +99,8 @@ impl Cleaner {
         }
         rep.implausible += 1;
         if self.first_bad.is_none() {
-            self.first_bad = Some(format!("{at} ({}): {raw} {} = {v:.4} {}", iso_utc(t_s), rep.source_unit(), rep.unit));
+            let when = if self.timed { format!(" ({})", iso_utc(t_s)) } else { String::new() };
+            self.first_bad = Some(format!("{at}{when}: {raw} {} = {v:.4} {}", rep.source_unit(), rep.unit));
         }
         f64::NAN
     }
@@ -185,7 +188,10 @@ pub fn read_csv<V>(path: &Path, src: &CsvSource<V>, vars: &[VarSpec<'_, CsvColum
         .iter()
         .map(|v| RawVar { name: v.name, quantity: v.quantity, samples: Vec::new(), report: VarReport::new(v.name, v.map, v.quantity) })
         .collect();
-    let mut cleaners: Vec<Cleaner> = vars.iter().map(|v| Cleaner::new(v.map, v.quantity)).collect();
+    // A record without time (`time` left out, accepted by `validate_csv_untimed` only): each row's
+    // `t_s` is its line number, so rows keep their order and the samples of a row stay together.
+    let timed = !time_cols.is_empty();
+    let mut cleaners: Vec<Cleaner> = vars.iter().map(|v| Cleaner { timed, ..Cleaner::new(v.map, v.quantity) }).collect();
     let mut prev: Option<(f64, String)> = None;
     for (i, line) in lines {
         let lineno = i + 1;
@@ -205,13 +211,17 @@ pub fn read_csv<V>(path: &Path, src: &CsvSource<V>, vars: &[VarSpec<'_, CsvColum
         {
             continue;
         }
-        let ttext = time_cols.iter().map(|&c| f[c].trim()).collect::<Vec<_>>().join(" ");
-        let t_local = parse_time(&ttext, &src.time.format).ok_or_else(|| StageError::BadLine {
-            path: path.to_path_buf(),
-            line: lineno,
-            detail: format!("time `{ttext}` does not match the format `{}`", src.time.format),
-        })?;
-        let t = t_local - offset_s;
+        let t = if timed {
+            let ttext = time_cols.iter().map(|&c| f[c].trim()).collect::<Vec<_>>().join(" ");
+            let t_local = parse_time(&ttext, &src.time.format).ok_or_else(|| StageError::BadLine {
+                path: path.to_path_buf(),
+                line: lineno,
+                detail: format!("time `{ttext}` does not match the format `{}`", src.time.format),
+            })?;
+            t_local - offset_s
+        } else {
+            lineno as f64
+        };
         let at = format!("line {lineno}");
         order_check(path, prev.take(), t, &at)?;
         prev = Some((t, at.clone()));

@@ -1,6 +1,10 @@
 //! `opcycle estimate traffic`: detector records (CSV or MCAP topics), one road type each, become
 //! the traffic part T_s of the sOC (thesis Sect. 2.3.4, eq. 2.37-2.39): density per road type and
 //! season (mean, daily sinusoid, AR(1) residual) and the Greenshields diagram per road type.
+//!
+//! A CSV record without timestamps (`time` left out of `[estimate.traffic.csv]`: a speed-density
+//! scatter, as fundamental-diagram studies publish them) gives the fundamental diagram alone; its
+//! density time-series model is reported not fitted (issue 13), instead of the file being refused.
 
 pub mod view;
 
@@ -12,11 +16,17 @@ use crate::estimate::StageError;
 use crate::estimate::records::csv::iso_utc;
 use crate::estimate::records::grid::common_times;
 use crate::estimate::records::series::{
-    CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv, validate_mapping,
+    CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv_untimed,
+    validate_mapping,
 };
 use crate::estimate::records::units::Quantity;
 use crate::models::season::{Season, civil_from_unix_s};
-use crate::models::traffic::{RoadTypeTraffic, TrafficSoc, fit_road_type};
+use crate::models::fit::{Fit, PerSeason, UsedUnit};
+use crate::models::traffic::{RoadTypeTraffic, TrafficSoc, fit_greenshields, fit_road_type};
+
+/// Why an untimed record has no density model.
+pub const UNTIMED_DENSITY: &str =
+    "the record has no timestamps (a speed-density scatter): the density time series (eq. 2.37-2.38) cannot be fitted";
 
 /// The traffic variables (per lane) and where each comes from. Density may be left out when
 /// flow and speed are given (density = flow / speed), speed when flow and density are.
@@ -86,7 +96,8 @@ impl TrafficStageConfig {
             });
         }
         if let Some(c) = &self.csv {
-            validate_csv(c, "estimate.traffic.csv")?;
+            // `time` left out: an untimed speed-density scatter (the diagram alone).
+            validate_csv_untimed(c, "estimate.traffic.csv")?;
             check_columns(&c.columns, "estimate.traffic.csv.columns")?;
         }
         if let Some(c) = &self.mcap {
@@ -149,6 +160,10 @@ pub struct RoadInput {
     pub inputs: Vec<VarReport>,
     /// Data warnings.
     pub warnings: Vec<String>,
+    /// The record has no timestamps (a speed-density scatter): `step_s` is 0, `first_utc` and
+    /// `last_utc` empty, and only the fundamental diagram is fitted. Written only when true.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub untimed: bool,
 }
 
 /// The traffic sOC file.
@@ -188,6 +203,7 @@ pub struct RoadRecord {
 /// Reads one road type's input.
 pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<RoadRecord, StageError> {
     let is_mcap = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    let untimed = !is_mcap && cfg.csv.as_ref().is_some_and(|c| c.time.columns.is_empty());
     let (vars, mut warnings): (Vec<RawVar>, Vec<String>) = if is_mcap {
         let m = cfg.mcap.as_ref().ok_or_else(|| StageError::NoMapping { path: path.to_path_buf(), table: "estimate.traffic.mcap".into() })?;
         read_mcap(path, &m.specs())?
@@ -216,6 +232,27 @@ pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<Ro
     } else {
         None
     };
+    if untimed {
+        if n < 2 {
+            return Err(StageError::Unusable { path: path.to_path_buf(), detail: "fewer than two samples".into() });
+        }
+        let input = RoadInput {
+            road_type: road.to_string(),
+            input: path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+            samples: n,
+            step_s: 0.0,
+            first_utc: String::new(),
+            last_utc: String::new(),
+            time_jumps: 0,
+            longest_jump_h: 0.0,
+            derived,
+            inputs: vars.into_iter().map(|v| v.report).collect(),
+            warnings,
+            untimed: true,
+        };
+        // Row numbers stand in for the times; no season or local time is derived from them.
+        return Ok(RoadRecord { t_h: vec![f64::NAN; n], seasons: vec![Season::Djf; n], t_s, cols, input });
+    }
     let d: Vec<f64> = t_s.windows(2).map(|w| w[1] - w[0]).collect();
     let samples: Vec<crate::estimate::records::series::Sample> =
         t_s.iter().map(|&t| crate::estimate::records::series::Sample { t_s: t, v: 0.0, at: 0 }).collect();
@@ -241,12 +278,20 @@ pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<Ro
         derived,
         inputs: vars.into_iter().map(|v| v.report).collect(),
         warnings,
+        untimed: false,
     };
     Ok(RoadRecord { t_s, cols, t_h, seasons, input })
 }
 
 /// Fits one road type.
 pub fn fit_road(path: &Path, rec: &RoadRecord) -> Result<RoadTypeTraffic, StageError> {
+    if rec.input.untimed {
+        return Ok(RoadTypeTraffic {
+            road_type: rec.input.road_type.clone(),
+            fundamental: Fit::from_result(fit_greenshields(&rec.cols[0], &rec.cols[1]), UsedUnit::Samples, |g| g.n),
+            density: PerSeason::from_fn(|_| Fit::not_fitted(UNTIMED_DENSITY)),
+        });
+    }
     fit_road_type(&rec.input.road_type, &rec.t_h, &rec.seasons, &rec.cols[0], &rec.cols[1], rec.input.step_s / 3600.0)
         .map_err(|source| StageError::Estimate { path: path.to_path_buf(), source })
 }

@@ -683,6 +683,11 @@ pub fn simulate(s: &Setup, m: &Manifest, plans: &[CustomerPlan], env: &Environme
                 let doc = read_doc(Path::new(&set.soc))?;
                 crate::synth::validate::validate_road(&doc.road).map_err(|e| format!("{}: {e}", set.soc))?;
                 crate::synth::validate::validate_mission(&doc.mission).map_err(|e| format!("{}: {e}", set.soc))?;
+                if let Some(t) = &traffic {
+                    // [synth] traffic_road_types against this set's road classes, once per set.
+                    crate::synth::traffic::resolve_traffic_map(&doc.road, &t.soc, &s.pipeline.synth.traffic_road_types)
+                        .map_err(|e| format!("{}: {e}", set.soc))?;
+                }
                 let reference = crate::mcapio::contract::read_mission(Path::new(&set.mission)).map_err(|e| e.to_string())?;
                 Ok(SetInputs { doc, reference })
             })())

@@ -60,11 +60,14 @@ pub fn mcap_contents(recs: &[&RoadRecord], file: &TrafficSocFile) -> SocMcap {
             series.push(ScalarSeries { topic: format!("{base}/{name}"), points: t_ns.iter().copied().zip(values).collect() })
         };
         push("density/observed", rec.cols[0].clone());
-        let det: Vec<f64> =
-            rec.t_h.iter().zip(&rec.seasons).map(|(&t, &s)| rt.density.get(s).params().map_or(f64::NAN, |m| m.deterministic.eval(t))).collect();
-        let resid: Vec<f64> = rec.cols[0].iter().zip(&det).map(|(x, d)| x - d).collect();
-        push("density/deterministic", det);
-        push("density/residual", resid);
+        // An untimed record (a scatter) is logged at its row numbers (ns) and has no density model.
+        if !rec.input.untimed {
+            let det: Vec<f64> =
+                rec.t_h.iter().zip(&rec.seasons).map(|(&t, &s)| rt.density.get(s).params().map_or(f64::NAN, |m| m.deterministic.eval(t))).collect();
+            let resid: Vec<f64> = rec.cols[0].iter().zip(&det).map(|(x, d)| x - d).collect();
+            push("density/deterministic", det);
+            push("density/residual", resid);
+        }
         push("speed/observed", rec.cols[1].clone());
         if let Some(g) = rt.fundamental.params() {
             push("speed/greenshields", rec.cols[0].iter().map(|&k| if k.is_finite() { g.speed_kmph(k) } else { f64::NAN }).collect());

@@ -1,0 +1,150 @@
+//! Traffic end to end (thesis Sect. 2.3.4, eq. 2.37-2.39, issue 11/13): a road sOC (the known-truth
+//! one of `synth::truth`, classes urban/rural/motorway) and a traffic sOC whose detector road type is
+//! mapped onto its rural and motorway classes (`[synth] traffic_road_types`) go through `synth` (the
+//! core and the runner's writer) into dOC files, and `opcycle sim` drives them. The same dOCs (same
+//! seed: same road, mission, weather, density stream) with three traffic sOCs:
+//!
+//! * none: the sim output says traffic was not applied;
+//! * the real ADOT mainline sOC (`examples/soc/traffic_adot_mainline.json`: v_f 128 km/h, jam density
+//!   57.5 veh/km/lane, mean density about 7): its stream speed (about 110 km/h) is above the truck's
+//!   legal speeds, so it hardly slows the truck;
+//! * a congested copy: the same diagram and seasons, density mean 35 veh/km/lane (stream speed about
+//!   50 km/h) and stop-and-go waves (residual AR(1) phi 0.5 per 5-min step, stationary sd 14 veh/km):
+//!   fuel and trip time rise.
+
+use crate::support::logs as common;
+
+use opcycle::estimate::traffic::run::TrafficSocFile;
+use opcycle::estimate::weather::run::WeatherSocFile;
+use opcycle::models::fit::Fit;
+use opcycle::sim::config::SimConfig;
+use opcycle::sim::run::{SimArgs, run};
+use opcycle::synth::config::SynthConfig;
+use opcycle::synth::core::{SynthInputs, synthesize};
+use std::path::{Path, PathBuf};
+
+fn root() -> &'static str {
+    env!("CARGO_MANIFEST_DIR")
+}
+
+fn congested(t: &TrafficSocFile) -> TrafficSocFile {
+    let mut c = t.clone();
+    for rt in &mut c.soc.road_types {
+        for s in opcycle::models::season::Season::ALL {
+            if let Fit::Fitted { params, .. } = rt.density.get_mut(s) {
+                params.deterministic.mean = 35.0;
+                params.deterministic.daily.amplitude = 0.0;
+                // Stationary variance sigma_e^2 / (1 - phi^2) = 147 / 0.75 = 196 (sd 14 veh/km).
+                params.residual.c = 0.0;
+                params.residual.phi = 0.5;
+                params.residual.sigma2_e = 147.0;
+            }
+        }
+    }
+    c
+}
+
+/// Synthesises `n` dOCs with `traffic` into `dir` (through the runner's writer) and returns the dOCs'
+/// absent lists.
+fn synth_into(dir: &Path, traffic: Option<&TrafficSocFile>, n: u64) -> Vec<Vec<String>> {
+    std::fs::create_dir_all(dir).unwrap();
+    let (road, mission) = opcycle::synth::truth::truth();
+    let w: WeatherSocFile = serde_json::from_str(&std::fs::read_to_string(format!("{}/examples/soc/weather_jokioinen.json", root())).unwrap()).unwrap();
+    let mut cfg = SynthConfig { seed: 11, distance_km: Some(30.0), ..Default::default() };
+    cfg.traffic_road_types.insert("mainline".into(), vec!["rural".into(), "motorway".into()]);
+    cfg.validate().unwrap();
+    let set = cfg.settings("c", "synth", "traffic");
+    if let Some(t) = traffic {
+        opcycle::synth::traffic::resolve_traffic_map(&road, &t.soc, &cfg.traffic_road_types).unwrap();
+    }
+    let inp = SynthInputs {
+        road: &road,
+        mission: &mission,
+        weather: Some((&w.soc, (w.local_utc_offset_h * 3600.0).round() as i64)),
+        traffic: traffic.map(|t| (&t.soc, (t.local_utc_offset_h * 3600.0).round() as i64)),
+        reference: None,
+    };
+    (0..n)
+        .map(|i| {
+            let d = synthesize(&inp, &set, i, false).unwrap().remove(0);
+            opcycle::synth::run::write_one(&d, dir, false, &Default::default()).unwrap();
+            d.absent
+        })
+        .collect()
+}
+
+#[test]
+fn congested_traffic_slows_a_simulated_truck_end_to_end() {
+    let dir = common::tmpdir("sim-traffic");
+    let adot: TrafficSocFile =
+        serde_json::from_str(&std::fs::read_to_string(format!("{}/examples/soc/traffic_adot_mainline.json", root())).unwrap()).unwrap();
+    let jam = congested(&adot);
+    let n = 4;
+    let cases: [(&str, Option<&TrafficSocFile>); 3] = [("none", None), ("adot", Some(&adot)), ("congested", Some(&jam))];
+    let mut res: Vec<Vec<(f64, f64, Vec<String>)>> = Vec::new();
+    for (name, t) in cases {
+        let docs = dir.join(name).join("docs");
+        let absent = synth_into(&docs, t, n);
+        if t.is_some() {
+            // Every dOC has urban cells and the mapping leaves them free: said in the absent list.
+            assert!(absent.iter().all(|a| a.iter().any(|x| x.contains("class(es) urban"))), "{absent:?}");
+        }
+        let out = dir.join(name).join("sim");
+        let args = SimArgs {
+            inputs: vec![docs],
+            vehicle: vec![PathBuf::from(format!("{}/pipelines/vehicles/vecto_40t_long_haul.toml", root()))],
+            out: out.clone(),
+            payload_kg: Some(19_300.0),
+            pipeline: None,
+        };
+        run(&args, &SimConfig::default()).unwrap();
+        let rep: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("sim-report.json")).unwrap()).unwrap();
+        let mut runs: Vec<(String, f64, f64, Vec<String>)> = rep["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                assert!(r["error"].is_null(), "{r}");
+                let notes = r["notes"].as_array().unwrap().iter().map(|x| x.as_str().unwrap().to_string()).collect();
+                (r["doc"].as_str().unwrap().to_string(), r["l_per_100km"].as_f64().unwrap(), r["trip_time_s"].as_f64().unwrap(), notes)
+            })
+            .collect();
+        runs.sort_by(|a, b| a.0.cmp(&b.0));
+        assert_eq!(runs.len(), n as usize);
+        res.push(runs.into_iter().map(|(_, f, t, notes)| (f, t, notes)).collect());
+    }
+    for (k, (name, _)) in cases.iter().enumerate() {
+        for (f, t, notes) in &res[k] {
+            let applied = notes.iter().find(|x| x.starts_with("traffic"));
+            println!("{name}: {f:.2} l/100km, {t:.0} s; {}", applied.map_or("(no traffic note)", |s| s.as_str()));
+            if *name == "none" {
+                assert!(notes.iter().any(|x| x == "traffic not applied: the dOC carries no traffic model"), "{notes:?}");
+            } else {
+                assert!(notes.iter().any(|x| x.starts_with("traffic from the dOC's /traffic/*/density_veh_per_km: mainline on")), "{notes:?}");
+            }
+        }
+    }
+    let mean = |k: usize, j: usize| res[k].iter().map(|r| if j == 0 { r.0 } else { r.1 }).sum::<f64>() / n as f64;
+    let pct = |a: f64, b: f64| 100.0 * (b - a) / a;
+    println!(
+        "mean over {n} dOCs (30 km, 40 t truck at 19.3 t payload): none {:.2} l/100km {:.0} s; ADOT {:.2} l/100km {:.0} s ({:+.2} %, {:+.2} %); congested {:.2} l/100km {:.0} s ({:+.1} %, {:+.1} % against ADOT)",
+        mean(0, 0),
+        mean(0, 1),
+        mean(1, 0),
+        mean(1, 1),
+        pct(mean(0, 0), mean(1, 0)),
+        pct(mean(0, 1), mean(1, 1)),
+        mean(2, 0),
+        mean(2, 1),
+        pct(mean(1, 0), mean(2, 0)),
+        pct(mean(1, 1), mean(2, 1)),
+    );
+    // Paired per dOC (same road, weather and density stream): congestion raises fuel and trip time on
+    // every dOC. The sizes are the model's, not a tolerance: about half the route at a 50 km/h stream
+    // with waves of +-14 veh/km (+-31 km/h).
+    for i in 0..n as usize {
+        let (free, jam) = (&res[1][i], &res[2][i]);
+        assert!(jam.0 > free.0, "dOC {i}: fuel {} -> {} l/100km", free.0, jam.0);
+        assert!(jam.1 > free.1 * 1.1, "dOC {i}: trip time {} -> {} s", free.1, jam.1);
+    }
+}
