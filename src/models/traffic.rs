@@ -265,14 +265,14 @@ mod tests {
 
     /// Known truth: the first sample of a simulated record is a draw from the stationary distribution
     /// N(c / (1 - phi), sigma_e^2 / (1 - phi^2)) = N(2, 5.263) for phi 0.9, sigma_e^2 1, c 0.2.
-    /// Over N = 4,000 seeds the sample variance has standard error var sqrt(2 / (N - 1)) = 0.118
-    /// (normal data) and the sample mean sqrt(var / N) = 0.036; both are asserted within 4 SE (a false
+    /// Over N = 20,000 seeds the sample variance has standard error var sqrt(2 / (N - 1)) = 0.053
+    /// (normal data) and the sample mean sqrt(var / N) = 0.016; both are asserted within 4 SE (a false
     /// alarm about once in 16,000 runs; the seeds are fixed, so the test is deterministic). A start at
-    /// 0 (the old simulator) gives variance 0 and mean 0, 45 and 55 SE away.
+    /// 0 (the old simulator) gives variance 0 and mean 0, 100 and 120 SE away.
     #[test]
     fn density_starts_from_the_stationary_distribution() {
         let m = flat(0.9, 1.0, 0.2);
-        let n = 4000;
+        let n = 20_000;
         let pairs: Vec<(f64, f64)> = (0..n)
             .map(|seed| {
                 let mut rng = StdRng::seed_from_u64(seed);
@@ -287,18 +287,19 @@ mod tests {
         assert!((mean - mu).abs() < 4.0 * se_m, "mean {mean} vs {mu}");
         assert!((var0 - v).abs() < 4.0 * se_v, "variance {var0} vs {v}");
         assert!((var1 - v).abs() < 4.0 * se_v, "variance after one step {var1} vs {v}");
-        // SE of a sample correlation ~ (1 - rho^2) / sqrt(N) = 0.003.
+        // SE of a sample correlation ~ (1 - rho^2) / sqrt(N) = 0.0013.
         assert!((rho - 0.9).abs() < 4.0 * (1.0 - 0.81) / (n as f64).sqrt(), "lag-1 correlation {rho}");
     }
 
     /// Known truth: two samples k = 10 steps apart (a 50-minute gap in a 5-minute record) are
     /// correlated phi^10 = 0.349, not phi = 0.9 as a simulator stepping once per sample would make
-    /// them; the second sample is still stationary. N = 4,000 seeds: SE of the correlation
-    /// (1 - rho^2) / sqrt(N) = 0.014, of the variance 0.118 as above; asserted within 4 SE. A negative
-    /// phi checks that phi^k keeps its sign (phi^3 = -0.343).
+    /// them; the second sample is still stationary. N = 20,000 seeds: SE of the correlation
+    /// (1 - rho^2) / sqrt(N) = 0.0062, of the variance 0.053 as above; asserted within 4 SE (one step
+    /// per sample would give 0.9, 90 SE away). A negative phi checks that phi^k keeps its sign
+    /// (phi^3 = -0.343).
     #[test]
     fn density_respects_time_gaps() {
-        let n = 4000;
+        let n = 20_000;
         for (phi, k) in [(0.9f64, 10i32), (-0.7, 3)] {
             let m = flat(phi, 1.0, 0.0);
             let pairs: Vec<(f64, f64)> = (0..n)
