@@ -734,8 +734,11 @@ pub fn simulate(truck: &Truck, route: &SimRoute, opts: &SimOptions) -> Result<Si
     let prof = desired_profile(truck, route, opts.profile_step_m);
     let stops: Vec<_> = prof.stops.iter().map(|&k| route.points[k]).collect();
     let total_stop_s: f64 = stops.iter().map(|p| p.duration_s).sum();
-    let mean_lim = route.speed_limit_mps.iter().sum::<f64>() / route.speed_limit_mps.len() as f64;
-    let max_time = 3.0 * route.length_m / mean_lim.max(1.0) + total_stop_s + 3600.0;
+    // A truck that cannot get on: three times the time the raw desired speed (legal, curve and traffic
+    // speeds; at least 1 m/s) would take, plus the stops and an hour. The traffic stream can set the
+    // desired speed down to `min_traffic_kmh`, so the legal speeds alone would cut a jam short.
+    let t_desired: f64 = prof.raw.iter().map(|v| prof.ds / v.max(1.0)).sum();
+    let max_time = 3.0 * t_desired + total_stop_s + 3600.0;
 
     let mut payload = payload0;
     let (mut v, mut s, mut gear, mut since) = (0.0f64, 0.0f64, 0u8, 0.0f64);

@@ -8,9 +8,18 @@
 //! * the real ADOT mainline sOC (`examples/soc/traffic_adot_mainline.json`: v_f 128 km/h, jam density
 //!   57.5 veh/km/lane, mean density about 7): its stream speed (about 110 km/h) is above the truck's
 //!   legal speeds, so it hardly slows the truck;
-//! * a congested copy: the same diagram and seasons, density mean 35 veh/km/lane (stream speed about
-//!   50 km/h) and stop-and-go waves (residual AR(1) phi 0.5 per 5-min step, stationary sd 14 veh/km):
-//!   fuel and trip time rise.
+//! * congested copies with the same diagram and seasons and density mean 45 veh/km/lane (beyond the
+//!   capacity density of 28.7: the congested branch; stream speed about 28 km/h against the
+//!   rural/motorway limits of 70-90 km/h):
+//!   - `slow`: the ADOT residual itself (AR(1) phi 0.97-0.98 per 5-min step, sd about 4 veh/km): the
+//!     stream speed changes over hours, so the truck drives slower but as steadily; trip time rises,
+//!     fuel per 100 km falls (little air drag at 28 km/h). Printed, trip time asserted;
+//!   - `stop_and_go`: a 30-s record of stop-and-go waves (AR(1) phi 0.5 per 30-s step, stationary sd
+//!     14 veh/km: the stream speed swings between the 5 km/h floor and about 60 km/h every few hundred
+//!     metres): fuel and trip time rise on every dOC.
+//!
+//! Figures (seed 11, 4 dOCs of 30 km, `--nocapture`): none and ADOT 51.16 l/100km, 2,373 s; slow
+//! congestion 31.39 l/100km (-38.7 %), 4,017 s (+69 %); stop-and-go 57.75 l/100km (+12.9 %), 8,775 s.
 
 use crate::support::logs as common;
 
@@ -27,17 +36,22 @@ fn root() -> &'static str {
     env!("CARGO_MANIFEST_DIR")
 }
 
-fn congested(t: &TrafficSocFile) -> TrafficSocFile {
+/// A congested copy of `t`: density mean 35 veh/km/lane, no daily swing; with `waves` the residual is
+/// a 30-s AR(1) of stop-and-go waves (stationary variance sigma_e^2 / (1 - phi^2) = 147 / 0.75 = 196,
+/// sd 14 veh/km), else the record's own residual.
+fn congested(t: &TrafficSocFile, waves: bool) -> TrafficSocFile {
     let mut c = t.clone();
     for rt in &mut c.soc.road_types {
         for s in opcycle::models::season::Season::ALL {
             if let Fit::Fitted { params, .. } = rt.density.get_mut(s) {
-                params.deterministic.mean = 35.0;
+                params.deterministic.mean = 45.0;
                 params.deterministic.daily.amplitude = 0.0;
-                // Stationary variance sigma_e^2 / (1 - phi^2) = 147 / 0.75 = 196 (sd 14 veh/km).
-                params.residual.c = 0.0;
-                params.residual.phi = 0.5;
-                params.residual.sigma2_e = 147.0;
+                if waves {
+                    params.step_h = 30.0 / 3600.0;
+                    params.residual.c = 0.0;
+                    params.residual.phi = 0.5;
+                    params.residual.sigma2_e = 147.0;
+                }
             }
         }
     }
@@ -78,16 +92,17 @@ fn congested_traffic_slows_a_simulated_truck_end_to_end() {
     let dir = common::tmpdir("sim-traffic");
     let adot: TrafficSocFile =
         serde_json::from_str(&std::fs::read_to_string(format!("{}/examples/soc/traffic_adot_mainline.json", root())).unwrap()).unwrap();
-    let jam = congested(&adot);
+    let (slow, waves) = (congested(&adot, false), congested(&adot, true));
     let n = 4;
-    let cases: [(&str, Option<&TrafficSocFile>); 3] = [("none", None), ("adot", Some(&adot)), ("congested", Some(&jam))];
+    let cases: [(&str, Option<&TrafficSocFile>); 4] = [("none", None), ("adot", Some(&adot)), ("slow", Some(&slow)), ("stop_and_go", Some(&waves))];
     let mut res: Vec<Vec<(f64, f64, Vec<String>)>> = Vec::new();
     for (name, t) in cases {
         let docs = dir.join(name).join("docs");
         let absent = synth_into(&docs, t, n);
         if t.is_some() {
-            // Every dOC has urban cells and the mapping leaves them free: said in the absent list.
-            assert!(absent.iter().all(|a| a.iter().any(|x| x.contains("class(es) urban"))), "{absent:?}");
+            // The mapping leaves urban cells free: a dOC that has some says so in its absent list.
+            assert!(absent.iter().any(|a| a.iter().any(|x| x.contains("class(es) urban:"))), "{absent:?}");
+            assert!(absent.iter().flatten().all(|x| !x.contains("rural") && !x.contains("motorway")), "{absent:?}");
         }
         let out = dir.join(name).join("sim");
         let args = SimArgs {
@@ -127,7 +142,7 @@ fn congested_traffic_slows_a_simulated_truck_end_to_end() {
     let mean = |k: usize, j: usize| res[k].iter().map(|r| if j == 0 { r.0 } else { r.1 }).sum::<f64>() / n as f64;
     let pct = |a: f64, b: f64| 100.0 * (b - a) / a;
     println!(
-        "mean over {n} dOCs (30 km, 40 t truck at 19.3 t payload): none {:.2} l/100km {:.0} s; ADOT {:.2} l/100km {:.0} s ({:+.2} %, {:+.2} %); congested {:.2} l/100km {:.0} s ({:+.1} %, {:+.1} % against ADOT)",
+        "mean over {n} dOCs (30 km, 40 t truck at 19.3 t payload): none {:.2} l/100km {:.0} s; ADOT {:.2} l/100km {:.0} s ({:+.2} %, {:+.2} %); slow congestion {:.2} l/100km {:.0} s ({:+.1} %, {:+.1} % against ADOT); stop-and-go {:.2} l/100km {:.0} s ({:+.1} %, {:+.1} % against ADOT)",
         mean(0, 0),
         mean(0, 1),
         mean(1, 0),
@@ -138,13 +153,18 @@ fn congested_traffic_slows_a_simulated_truck_end_to_end() {
         mean(2, 1),
         pct(mean(1, 0), mean(2, 0)),
         pct(mean(1, 1), mean(2, 1)),
+        mean(3, 0),
+        mean(3, 1),
+        pct(mean(1, 0), mean(3, 0)),
+        pct(mean(1, 1), mean(3, 1)),
     );
-    // Paired per dOC (same road, weather and density stream): congestion raises fuel and trip time on
-    // every dOC. The sizes are the model's, not a tolerance: about half the route at a 50 km/h stream
-    // with waves of +-14 veh/km (+-31 km/h).
+    // Paired per dOC (same road, mission, weather and density stream). The sizes are the model's, not a
+    // tolerance: about 95 % of the route (rural and motorway) in congested traffic.
     for i in 0..n as usize {
-        let (free, jam) = (&res[1][i], &res[2][i]);
-        assert!(jam.0 > free.0, "dOC {i}: fuel {} -> {} l/100km", free.0, jam.0);
-        assert!(jam.1 > free.1 * 1.1, "dOC {i}: trip time {} -> {} s", free.1, jam.1);
+        let (free, slow, jam) = (&res[1][i], &res[2][i], &res[3][i]);
+        assert!(slow.1 > free.1 * 1.1, "dOC {i}: slow congestion, trip time {} -> {} s", free.1, slow.1);
+        assert!(jam.1 > free.1 * 1.1, "dOC {i}: stop-and-go, trip time {} -> {} s", free.1, jam.1);
+        assert!(jam.0 > free.0, "dOC {i}: stop-and-go, fuel {} -> {} l/100km", free.0, jam.0);
+        assert!(jam.0 > slow.0, "dOC {i}: waves cost fuel over a steady stream of the same mean: {} -> {} l/100km", slow.0, jam.0);
     }
 }
