@@ -164,8 +164,18 @@ mod tests {
             diagram: "greenshields".into(),
             classes: vec!["urban".into(), "rural".into(), "motorway".into()],
             road_types: vec![
-                DocTrafficRoadType { name: "mainline".into(), free_flow_speed_kmph: 101.23456789012345, jam_density_veh_per_km: 0.1 + 0.2, road_type_codes: vec![2] },
-                DocTrafficRoadType { name: "arterial".into(), free_flow_speed_kmph: 60.0, jam_density_veh_per_km: 110.0, road_type_codes: vec![0, 1] },
+                DocTrafficRoadType {
+                    name: "mainline".into(),
+                    free_flow_speed_kmph: 101.23456789012345,
+                    jam_density_veh_per_km: 0.1 + 0.2,
+                    road_type_codes: vec![2],
+                },
+                DocTrafficRoadType {
+                    name: "arterial".into(),
+                    free_flow_speed_kmph: 60.0,
+                    jam_density_veh_per_km: 110.0,
+                    road_type_codes: vec![0, 1],
+                },
             ],
         };
         let m = traffic_metadata(&t);

@@ -283,7 +283,9 @@ mod tests {
         let (mean, var0, var1, rho) = moments(&pairs);
         let (mu, v) = (m.residual.mean(), m.residual.variance());
         let (se_v, se_m) = (v * (2.0 / (n as f64 - 1.0)).sqrt(), (v / n as f64).sqrt());
-        println!("stationary start: first-sample mean {mean:.3} (truth {mu:.3}, SE {se_m:.3}), variance {var0:.3} (truth {v:.3}, SE {se_v:.3}); lag-1 variance {var1:.3}, correlation {rho:.3} (truth 0.9)");
+        println!(
+            "stationary start: first-sample mean {mean:.3} (truth {mu:.3}, SE {se_m:.3}), variance {var0:.3} (truth {v:.3}, SE {se_v:.3}); lag-1 variance {var1:.3}, correlation {rho:.3} (truth 0.9)"
+        );
         assert!((mean - mu).abs() < 4.0 * se_m, "mean {mean} vs {mu}");
         assert!((var0 - v).abs() < 4.0 * se_v, "variance {var0} vs {v}");
         assert!((var1 - v).abs() < 4.0 * se_v, "variance after one step {var1} vs {v}");

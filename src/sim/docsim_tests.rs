@@ -353,7 +353,17 @@ fn a_docs_traffic_reaches_the_grid_points_of_its_road_types() {
     let mut r = SimRoute::uniform(5000.0, 10.0, 22.0, 0.0);
     let n = r.grade_pct.len();
     // Codes: urban (0) on the first 100 points, motorway (2) on the next 200, rural (1) after.
-    r.road_type_code = (0..n).map(|i| if i < 100 { 0.0 } else if i < 300 { 2.0 } else { 1.0 }).collect();
+    r.road_type_code = (0..n)
+        .map(|i| {
+            if i < 100 {
+                0.0
+            } else if i < 300 {
+                2.0
+            } else {
+                1.0
+            }
+        })
+        .collect();
     let grid_t: Vec<u64> = (0..n as u64).map(|k| k * 1_000_000_000).collect();
     let mut s = DocSeries::default();
     // Motorway density 10 veh/km until t = 200 s, then 80; urban 40 throughout.

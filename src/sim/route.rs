@@ -400,7 +400,10 @@ impl SimRoute {
         let mut used = Vec::new();
         for r in &t.road_types {
             let topic = format!("/traffic/{}/density_veh_per_km", r.name);
-            let ok = r.free_flow_speed_kmph.is_finite() && r.free_flow_speed_kmph > 0.0 && r.jam_density_veh_per_km.is_finite() && r.jam_density_veh_per_km > 0.0;
+            let ok = r.free_flow_speed_kmph.is_finite()
+                && r.free_flow_speed_kmph > 0.0
+                && r.jam_density_veh_per_km.is_finite()
+                && r.jam_density_veh_per_km > 0.0;
             let Some(d) = sample(&topic).filter(|_| ok && diagrams.len() < u16::MAX as usize) else {
                 self.notes.push(format!("traffic of road type {} not applied: no {topic} series or no usable diagram", r.name));
                 continue;

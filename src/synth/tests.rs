@@ -285,7 +285,10 @@ fn runner_byte_identical_across_threads_and_readable() {
     {
         let a = args(&road, &dir.join("refused"));
         let loaded = super::run::load(&a).unwrap();
-        let e = super::run::run(&a, &a.apply(&cfg), &loaded).err().expect("an unknown class is refused").to_string();
+        let e = match super::run::run(&a, &a.apply(&cfg), &loaded) {
+            Ok(_) => panic!("an unknown class must be refused"),
+            Err(e) => e.to_string(),
+        };
         assert!(e.contains("traffic_adot_mainline.json") && e.contains("\"freeway\"") && e.contains("urban, rural, motorway"), "{e}");
         assert!(!dir.join("refused").exists(), "nothing written");
     }

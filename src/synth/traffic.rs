@@ -101,7 +101,13 @@ pub fn resolve_traffic_map(road: &RoadSoc, traffic: &TrafficSoc, mapping: &Traff
 /// (`sampled`), its fitted fundamental diagram and its class codes. Adds to `absent` a road type whose
 /// diagram is not fitted, and each class of the grid (`codes`, the dOC's `road_type_code`) without
 /// traffic. None when no road type applies anywhere.
-pub fn doc_traffic(traffic: &TrafficSoc, map: &TrafficMap, sampled: &[SampledTraffic], codes: Option<&[f64]>, absent: &mut Vec<String>) -> Option<DocTraffic> {
+pub fn doc_traffic(
+    traffic: &TrafficSoc,
+    map: &TrafficMap,
+    sampled: &[SampledTraffic],
+    codes: Option<&[f64]>,
+    absent: &mut Vec<String>,
+) -> Option<DocTraffic> {
     let mut road_types = Vec::new();
     for (i, rt) in traffic.road_types.iter().enumerate() {
         let mine: Vec<u32> = map.per_class.iter().enumerate().filter(|(_, x)| **x == Some(i)).map(|(c, _)| c as u32).collect();
@@ -144,8 +150,8 @@ pub fn doc_traffic(traffic: &TrafficSoc, map: &TrafficMap, sampled: &[SampledTra
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::traffic::{DensityModel, Greenshields, RoadTypeTraffic};
     use crate::models::fit::{PerSeason, UsedUnit};
+    use crate::models::traffic::{DensityModel, Greenshields, RoadTypeTraffic};
 
     fn soc(names: &[&str]) -> TrafficSoc {
         let g = Greenshields {

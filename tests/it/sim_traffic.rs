@@ -63,7 +63,8 @@ fn congested(t: &TrafficSocFile, waves: bool) -> TrafficSocFile {
 fn synth_into(dir: &Path, traffic: Option<&TrafficSocFile>, n: u64) -> Vec<Vec<String>> {
     std::fs::create_dir_all(dir).unwrap();
     let (road, mission) = opcycle::synth::truth::truth();
-    let w: WeatherSocFile = serde_json::from_str(&std::fs::read_to_string(format!("{}/examples/soc/weather_jokioinen.json", root())).unwrap()).unwrap();
+    let w: WeatherSocFile =
+        serde_json::from_str(&std::fs::read_to_string(format!("{}/examples/soc/weather_jokioinen.json", root())).unwrap()).unwrap();
     let mut cfg = SynthConfig { seed: 11, distance_km: Some(30.0), ..Default::default() };
     cfg.traffic_road_types.insert("mainline".into(), vec!["rural".into(), "motorway".into()]);
     cfg.validate().unwrap();
@@ -160,8 +161,7 @@ fn congested_traffic_slows_a_simulated_truck_end_to_end() {
     );
     // Paired per dOC (same road, mission, weather and density stream). The sizes are the model's, not a
     // tolerance: about 95 % of the route (rural and motorway) in congested traffic.
-    for i in 0..n as usize {
-        let (free, slow, jam) = (&res[1][i], &res[2][i], &res[3][i]);
+    for (i, ((free, slow), jam)) in res[1].iter().zip(&res[2]).zip(&res[3]).enumerate() {
         assert!(slow.1 > free.1 * 1.1, "dOC {i}: slow congestion, trip time {} -> {} s", free.1, slow.1);
         assert!(jam.1 > free.1 * 1.1, "dOC {i}: stop-and-go, trip time {} -> {} s", free.1, jam.1);
         assert!(jam.0 > free.0, "dOC {i}: stop-and-go, fuel {} -> {} l/100km", free.0, jam.0);

@@ -16,17 +16,15 @@ use crate::estimate::StageError;
 use crate::estimate::records::csv::iso_utc;
 use crate::estimate::records::grid::common_times;
 use crate::estimate::records::series::{
-    CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv_untimed,
-    validate_mapping,
+    CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv_untimed, validate_mapping,
 };
 use crate::estimate::records::units::Quantity;
-use crate::models::season::{Season, civil_from_unix_s};
 use crate::models::fit::{Fit, PerSeason, UsedUnit};
+use crate::models::season::{Season, civil_from_unix_s};
 use crate::models::traffic::{RoadTypeTraffic, TrafficSoc, fit_greenshields, fit_road_type};
 
 /// Why an untimed record has no density model.
-pub const UNTIMED_DENSITY: &str =
-    "the record has no timestamps (a speed-density scatter): the density time series (eq. 2.37-2.38) cannot be fitted";
+pub const UNTIMED_DENSITY: &str = "the record has no timestamps (a speed-density scatter): the density time series (eq. 2.37-2.38) cannot be fitted";
 
 /// The traffic variables (per lane) and where each comes from. Density may be left out when
 /// flow and speed are given (density = flow / speed), speed when flow and density are.
