@@ -182,6 +182,8 @@ pub fn norm_ppf(p: f64) -> f64 {
     let e = if x < -5.0 { (ln_norm_cdf(x) - p.ln()) * p } else { norm_cdf(x) - p };
     let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
     x - u / (1.0 + 0.5 * x * u)
+}
+
 /// Regularized incomplete gamma functions (P(a, x), Q(a, x)) = (gamma(a, x), Gamma(a, x)) / Gamma(a) for
 /// a > 0, x >= 0: the series of gamma(a, x) for x < a + 1, else the continued fraction of Gamma(a, x)
 /// by the modified Lentz method (Press et al., Numerical Recipes, 3rd ed., Sect. 6.2, eq. 6.2.5 and
@@ -253,7 +255,6 @@ fn upper_fraction(a: f64, x: f64) -> Option<f64> {
         }
     }
     None
-}
 }
 
 #[cfg(test)]
