@@ -71,10 +71,10 @@ fn main() {
     println!("fit_road_soc (all road models, global + per road type): {:.3} ms (median of {reps})", full * 1e3);
     println!("estimate-road stage fit (road + mission sOC document):  {:.3} ms", stage * 1e3);
     println!("fit_topography alone (pooled OLS AR(1)):                {:.3} ms", topo * 1e3);
-    let dir = common::temp_dir("bench_road");
+    let dir = support::tmpdir("bench_road");
     let f = dir.join("grade.json");
     std::fs::write(&f, serde_json::to_vec(&s.grade_pct).expect("json")).expect("write");
-    let out = common::run_python("time_autoreg.py", &[f.to_str().expect("path"), &reps.to_string()]);
+    let out = support::python::run("time_autoreg.py", &[f.to_str().expect("path"), &reps.to_string()]);
     let py: f64 = out.trim().parse().expect("python timing");
     println!("statsmodels AutoReg(lags=1, trend='c').fit() same series: {:.3} ms (median of {reps})", py * 1e3);
     println!(

@@ -184,4 +184,5 @@ pub fn write_log(path: &Path, s: &Script, recs: &[Rec]) {
     out.finish().unwrap();
 }
 
+#[allow(unused_imports)]
 pub use super::tmpdir;
