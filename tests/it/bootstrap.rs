@@ -26,6 +26,7 @@ fn settings(seed: u64, distance_m: f64) -> SynthSettings {
         customer: "c".into(),
         vehicle: "v".into(),
         log: "boot".into(),
+        traffic_road_types: Default::default(),
     }
 }
 
