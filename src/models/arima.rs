@@ -7,10 +7,13 @@
 //! c = mu (1 - sum phi) ([`Arima::intercept`]); with d = 1 there is no constant.
 //! Stationarity and invertibility are enforced by optimising over partial autocorrelations
 //! (Jones 1980 / Monahan 1984 transform). sigma^2 is concentrated out of the likelihood. Optimiser:
-//! BFGS with numerical gradients, started from Hannan-Rissanen estimates.
+//! BFGS with numerical gradients, started from Hannan-Rissanen estimates. The filter exploits the
+//! sparse companion form of the transition and switches to the steady-state gain on long gap-free
+//! stretches (see [`crate::models::kalman`]).
 
 use crate::models::EstimateError;
-use crate::models::kalman::{constrain_stationary, filter, loglike_statsmodels, unconstrain_stationary};
+use crate::models::dual::Real;
+use crate::models::kalman::{constrain_stationary, constrain_stationary_real, filter, filter_real, loglike_statsmodels, unconstrain_stationary};
 use crate::models::linalg::lstsq;
 use crate::models::optim::bfgs;
 use faer::Mat;
@@ -165,6 +168,33 @@ fn start_unconstrained(coef: &[f64], ma: bool) -> Vec<f64> {
     vec![0.0; coef.len()]
 }
 
+/// The minimised objective: minus the concentrated log-likelihood per observation, as a function of
+/// the unconstrained parameters x = [(mu - mean_w) / sd (d = 0 only), AR partial autocorrelations
+/// u (p), MA ones (q)] (the transform of [`constrain_stationary`]).
+struct Objective<'a> {
+    y: &'a [f64],
+    d: usize,
+    p: usize,
+    nm: usize,
+    mean_w: f64,
+    sd: f64,
+    scale: f64,
+}
+
+impl Objective<'_> {
+    /// The objective in `T` arithmetic (NaN when the filter fails).
+    fn eval<T: Real>(&self, x: &[T]) -> T {
+        let (d, nm, p) = (self.d, self.nm, self.p);
+        let mu = if d == 0 { x[0] * self.sd + self.mean_w } else { T::cst(0.0) };
+        let ar = constrain_stationary_real(&x[nm..nm + p]);
+        let ma: Vec<T> = constrain_stationary_real(&x[nm + p..]).iter().map(|&v| -v).collect();
+        match filter_real(self.y, &ar, &ma, d, mu) {
+            Some(s) if s.n > 0 => -s.concentrated().0 / T::cst(self.scale),
+            _ => T::cst(f64::NAN),
+        }
+    }
+}
+
 /// Fit ARIMA(p, d, q) (d in {0, 1}, p + max(q+1-p,0) + d <= 5, i.e. p, q <= 3 supported) by exact ML.
 ///
 /// Errors: d > 1 or orders too large (`InvalidInput`), infinite values (`NonFinite`), fewer than
@@ -205,16 +235,13 @@ pub fn fit_arima(y: &[f64], p: usize, d: usize, q: usize) -> Result<Arima, Estim
         let ma: Vec<f64> = constrain_stationary(&x[nm + p..]).iter().map(|v| -v).collect();
         (mu, ar, ma)
     };
-    let nobs_scale = fin.len() as f64;
-    let objective = |x: &[f64]| {
-        let (mu, ar, ma) = decode(x);
-        match filter(y, &ar, &ma, d, mu) {
-            Some(s) if s.n > 0 => -s.concentrated().0 / nobs_scale,
-            _ => f64::NAN,
-        }
-    };
+    let obj = Objective { y, d, p, nm, mean_w, sd, scale: fin.len() as f64 };
     let max_iter = 500;
-    let res = bfgs(objective, &x0, 1e-9, max_iter);
+    // Central-difference gradients: the forward-mode gradient of `Objective::eval` in
+    // `crate::models::dual::Dual` arithmetic is exact but measured 11-13 f64 evaluations per call
+    // on the 5-year (3,1,3) case (the 25 dual entries of P do not stay in registers), no cheaper
+    // than the 2 k evaluations of central differences.
+    let res = bfgs(|x| obj.eval::<f64>(x), &x0, 1e-9, max_iter);
     if !res.converged || !res.f.is_finite() {
         return Err(EstimateError::NoConvergence {
             model: MODEL,

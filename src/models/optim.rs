@@ -1,5 +1,6 @@
-//! Minimiser used by the exact-likelihood ARIMA fit: BFGS with central-difference gradients and a
-//! backtracking (Armijo) line search.
+//! Minimisers of the exact-likelihood fits: BFGS with a backtracking (Armijo) line search, with
+//! central-difference gradients ([`bfgs`]) or with the objective's own exact gradient
+//! ([`bfgs_grad`], e.g. from [`crate::models::dual::Dual`] numbers).
 
 /// Result of [`bfgs`].
 #[derive(Clone, Debug, PartialEq)]
@@ -41,26 +42,13 @@ pub fn bfgs(mut f: impl FnMut(&[f64]) -> f64, x0: &[f64], gtol: f64, max_iter: u
     }
     let h = 1e-6;
     let mut g = grad(&mut f, &x, h);
-    let mut hinv = vec![vec![0.0; n]; n];
-    for (i, row) in hinv.iter_mut().enumerate() {
-        row[i] = 1.0;
-    }
+    let mut hinv = identity(n);
     let mut stall = 0;
     for it in 0..max_iter {
         if g.iter().all(|v| v.abs() < gtol) {
             return Minimum { x, f: fx, iterations: it, converged: true };
         }
-        let mut d: Vec<f64> = (0..n).map(|i| -(0..n).map(|j| hinv[i][j] * g[j]).sum::<f64>()).collect();
-        let mut slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
-        if !(slope < 0.0) {
-            // Not a descent direction: reset to steepest descent.
-            for (i, row) in hinv.iter_mut().enumerate() {
-                row.iter_mut().for_each(|v| *v = 0.0);
-                row[i] = 1.0;
-            }
-            d = g.iter().map(|v| -v).collect();
-            slope = -g.iter().map(|v| v * v).sum::<f64>();
-        }
+        let (d, slope) = direction(&mut hinv, &g);
         let mut step = 1.0;
         let mut accepted = None;
         for _ in 0..60 {
@@ -77,19 +65,92 @@ pub fn bfgs(mut f: impl FnMut(&[f64]) -> f64, x0: &[f64], gtol: f64, max_iter: u
             return Minimum { x, f: fx, iterations: it, converged: true };
         };
         let gn = grad(&mut f, &xn, h);
-        let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
-        let y: Vec<f64> = gn.iter().zip(&g).map(|(a, b)| a - b).collect();
-        let sy: f64 = s.iter().zip(&y).map(|(a, b)| a * b).sum();
-        if sy > 1e-300 {
-            let hy: Vec<f64> = (0..n).map(|i| (0..n).map(|j| hinv[i][j] * y[j]).sum()).collect();
-            let yhy: f64 = y.iter().zip(&hy).map(|(a, b)| a * b).sum();
-            let rho = 1.0 / sy;
-            for i in 0..n {
-                for j in 0..n {
-                    hinv[i][j] += rho * ((1.0 + rho * yhy) * s[i] * s[j] - hy[i] * s[j] - s[i] * hy[j]);
-                }
+        update_inverse_hessian(&mut hinv, &x, &xn, &g, &gn);
+        let dec = fx - fnew;
+        x = xn;
+        g = gn;
+        fx = fnew;
+        if dec < 1e-15 * (1.0 + fx.abs()) {
+            stall += 1;
+            if stall >= 3 {
+                return Minimum { x, f: fx, iterations: it + 1, converged: true };
+            }
+        } else {
+            stall = 0;
+        }
+    }
+    Minimum { x, f: fx, iterations: max_iter, converged: false }
+}
+
+fn identity(n: usize) -> Vec<Vec<f64>> {
+    (0..n).map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect()).collect()
+}
+
+/// The quasi-Newton direction -H g and its slope g'd; when it is not a descent direction, H is reset
+/// to the identity (steepest descent).
+fn direction(hinv: &mut Vec<Vec<f64>>, g: &[f64]) -> (Vec<f64>, f64) {
+    let n = g.len();
+    let d: Vec<f64> = (0..n).map(|i| -(0..n).map(|j| hinv[i][j] * g[j]).sum::<f64>()).collect();
+    let slope: f64 = d.iter().zip(g).map(|(a, b)| a * b).sum();
+    if slope < 0.0 {
+        return (d, slope);
+    }
+    *hinv = identity(n);
+    (g.iter().map(|v| -v).collect(), -g.iter().map(|v| v * v).sum::<f64>())
+}
+
+/// BFGS update of the inverse Hessian from the step x -> xn and the gradient change g -> gn
+/// (skipped when the curvature s'y is not positive).
+fn update_inverse_hessian(hinv: &mut [Vec<f64>], x: &[f64], xn: &[f64], g: &[f64], gn: &[f64]) {
+    let n = x.len();
+    let s: Vec<f64> = xn.iter().zip(x).map(|(a, b)| a - b).collect();
+    let y: Vec<f64> = gn.iter().zip(g).map(|(a, b)| a - b).collect();
+    let sy: f64 = s.iter().zip(&y).map(|(a, b)| a * b).sum();
+    if sy > 1e-300 {
+        let hy: Vec<f64> = (0..n).map(|i| (0..n).map(|j| hinv[i][j] * y[j]).sum()).collect();
+        let yhy: f64 = y.iter().zip(&hy).map(|(a, b)| a * b).sum();
+        let rho = 1.0 / sy;
+        for i in 0..n {
+            for j in 0..n {
+                hinv[i][j] += rho * ((1.0 + rho * yhy) * s[i] * s[j] - hy[i] * s[j] - s[i] * hy[j]);
             }
         }
+    }
+}
+
+/// Minimise `f` from `x0` by BFGS with the exact gradient: `fg(x)` returns (f(x), grad f(x)). The
+/// line search evaluates both at every trial point (the gradient comes with the value in forward
+/// mode, and the first trial step is usually accepted). Non-finite values are treated as +inf.
+/// Stopping tests as [`bfgs`].
+pub fn bfgs_grad(mut fg: impl FnMut(&[f64]) -> (f64, Vec<f64>), x0: &[f64], gtol: f64, max_iter: usize) -> Minimum {
+    let n = x0.len();
+    let mut x = x0.to_vec();
+    let (mut fx, mut g) = fg(&x);
+    if n == 0 || !fx.is_finite() || g.iter().any(|v| !v.is_finite()) {
+        return Minimum { x, f: fx, iterations: 0, converged: n == 0 };
+    }
+    let mut hinv = identity(n);
+    let mut stall = 0;
+    for it in 0..max_iter {
+        if g.iter().all(|v| v.abs() < gtol) {
+            return Minimum { x, f: fx, iterations: it, converged: true };
+        }
+        let (d, slope) = direction(&mut hinv, &g);
+        let mut step = 1.0;
+        let mut accepted = None;
+        for _ in 0..60 {
+            let xn: Vec<f64> = x.iter().zip(&d).map(|(a, b)| a + step * b).collect();
+            let (fnew, gn) = fg(&xn);
+            if fnew.is_finite() && fnew <= fx + 1e-4 * step * slope && gn.iter().all(|v| v.is_finite()) {
+                accepted = Some((xn, fnew, gn));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((xn, fnew, gn)) = accepted else {
+            return Minimum { x, f: fx, iterations: it, converged: true };
+        };
+        update_inverse_hessian(&mut hinv, &x, &xn, &g, &gn);
         let dec = fx - fnew;
         x = xn;
         g = gn;
@@ -115,5 +176,14 @@ mod tests {
         let m = bfgs(|x| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2), &[-1.2, 1.0], 1e-9, 1000);
         assert!(m.converged);
         assert!((m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5, "{m:?}");
+        let fg = |x: &[f64]| {
+            let f = (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
+            let g0 = -2.0 * (1.0 - x[0]) - 400.0 * x[0] * (x[1] - x[0] * x[0]);
+            (f, vec![g0, 200.0 * (x[1] - x[0] * x[0])])
+        };
+        let m = bfgs_grad(fg, &[-1.2, 1.0], 1e-9, 1000);
+        assert!(m.converged);
+        // With the exact gradient the minimum is found to the gradient tolerance: |x - 1| ~ 1e-9.
+        assert!((m.x[0] - 1.0).abs() < 1e-7 && (m.x[1] - 1.0).abs() < 1e-7, "{m:?}");
     }
 }

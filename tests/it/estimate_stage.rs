@@ -304,3 +304,128 @@ fn mcap_topics_as_input_match_csv() {
     assert!((pm["sigma2_e"].as_f64().unwrap() - pc["sigma2_e"].as_f64().unwrap()).abs() < 1e-7);
     assert!(m["soc"]["precipitation"]["djf"]["reason"].as_str().unwrap().starts_with("absent"));
 }
+
+fn observed_series(mcap: &Path) -> std::collections::BTreeMap<String, Vec<f64>> {
+    let mut obs: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+    opcycle::mcapio::read::for_each(mcap, |item| -> Result<(), String> {
+        if let opcycle::mcapio::read::Item::Message(m) = item
+            && m.topic.ends_with("/observed")
+        {
+            obs.entry(m.topic.to_string()).or_default().push(opcycle::mcapio::ros2::decode_f64_array(m.data).unwrap()[0]);
+        }
+        Ok(())
+    })
+    .unwrap();
+    obs
+}
+
+/// A station export as many publish it: separate `year, month, day, hour` columns, wind direction
+/// as compass text (with `VRB` and calm), and a dew point instead of relative humidity (issue 13).
+#[test]
+fn station_csv_with_date_fields_compass_and_dew_point() {
+    let dir = tmp("compass");
+    let toml = dir.join("p.toml");
+    std::fs::write(
+        &toml,
+        r#"
+[estimate.weather]
+[estimate.weather.model]
+arima_max_p = 1
+arima_max_q = 1
+[estimate.weather.csv]
+missing = ["M"]
+time = { columns = ["year", "month", "day", "hour"], format = "%Y %m %d %H" }
+[estimate.weather.csv.columns]
+temperature = { column = "temp", unit = "degC" }
+dew_point = { column = "dewp", unit = "degC" }
+pressure = { column = "slp", unit = "hPa" }
+wind_speed = { column = "wspd", unit = "m/s" }
+wind_direction = { column = "wdir", unit = "compass" }
+"#,
+    )
+    .unwrap();
+    let points = ["N", "NNE", "NE", "ENE", "E", "ESE", "SE", "SSE", "S", "SSW", "SW", "WSW", "W", "WNW", "NW", "NNW"];
+    let mut s = String::from("year,month,day,hour,temp,dewp,slp,wspd,wdir\n");
+    let hours = 30 * 24;
+    let (mut temps, mut dews) = (Vec::new(), Vec::new());
+    for k in 0..hours {
+        let t = 5.0 + 6.0 * (k as f64 * 0.2618).sin() + (k % 5) as f64 * 0.2;
+        // Dew point 2-6 degC below; hour 50 is 0.5 degC above (saturation), hour 60 is 3 degC above (dropped).
+        let td = match k {
+            50 => t + 0.5,
+            60 => t + 3.0,
+            _ => t - 4.0 + 2.0 * (k as f64 * 0.05).cos(),
+        };
+        temps.push(t);
+        dews.push(td);
+        let p = 1012.0 + 6.0 * (k as f64 / 45.0).sin() + ((k * 7) % 5) as f64 * 0.1;
+        // Calm every 29th hour (speed 0), VRB every 31st, one unreadable direction.
+        let (wspd, wdir) = match k {
+            _ if k % 29 == 0 => (0.0, "calm".to_string()),
+            _ if k % 31 == 0 => (1.5, "VRB".to_string()),
+            100 => (3.0, "NWN".to_string()),
+            _ => (2.0 + (k % 6) as f64, points[(k / 3) % 16].to_string()),
+        };
+        let (_, mo, d) = opcycle::models::season::civil_from_unix_s(1_356_998_400 + 3600 * k as i64);
+        s += &format!("2013,{mo},{d},{},{t},{td},{p},{wspd},{wdir}\n", k % 24);
+    }
+    let csv = dir.join("isd_like.csv");
+    std::fs::write(&csv, s).unwrap();
+    let o =
+        opcycle(&["estimate", "weather", csv.to_str().unwrap(), "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "w"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let j = read_json(&dir.join("w.json"));
+    assert_eq!(j["first_hour_utc"], "2013-01-01T00:00:00Z");
+    assert_eq!(j["hours"], hours);
+    let inputs = j["inputs"].as_array().unwrap();
+    let var = |n: &str| inputs.iter().find(|v| v["variable"] == n).unwrap_or_else(|| panic!("{n} in {inputs:?}")).clone();
+    // Humidity: derived, and said so in the inputs and the fitted lines.
+    let h = var("humidity");
+    assert!(
+        h["source"]
+            .as_str()
+            .unwrap()
+            .starts_with("derived per hour from temperature (column temp [degC]) and dew_point (column dewp [degC]) by the Magnus formula"),
+        "{h}"
+    );
+    assert_eq!(h["implausible"], 1);
+    assert_eq!(h["gaps"]["valid"], hours - 1);
+    assert_eq!(var("dew_point")["samples"], hours);
+    assert_eq!(j["soc"]["humidity"]["status"], "fitted");
+    assert!(j["fitted"].as_array().unwrap().iter().any(|l| l.as_str().unwrap().starts_with("humidity") && l.as_str().unwrap().contains("dew point")));
+    let w = j["warnings"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect::<Vec<_>>().join("\n");
+    assert!(w.contains("1 hour(s) with the dew point at or up to 1 degC above the temperature set to 100 %, 1 hour(s)"), "{w}");
+    // Compass text: 16 points read as degrees, VRB and calm as missing, a bad point unparseable.
+    let calm = (0..hours).filter(|k| k % 29 == 0).count();
+    let vrb = (0..hours).filter(|k| k % 29 != 0 && k % 31 == 0).count();
+    let d = var("wind_direction");
+    assert_eq!((d["missing"].as_u64().unwrap() as usize, d["unparseable"].as_u64().unwrap()), (calm + vrb, 1), "{d}");
+    assert!(w.contains(&format!("wind_direction: {vrb} `VRB` (variable) and {calm} calm value(s)")), "{w}");
+    assert!(w.contains("`NWN` (not a compass point"), "{w}");
+    let obs = observed_series(&dir.join("w.mcap"));
+    let (rh, dir_deg) = (&obs["/weather/humidity/observed"], &obs["/weather/wind_direction/observed"]);
+    // The MCAP holds the valid hours only, in order.
+    let want_rh: Vec<f64> = (0..hours)
+        .filter(|&k| k != 60)
+        .map(|k| if k == 50 { 100.0 } else { opcycle::estimate::records::units::magnus_rh_pct(temps[k], dews[k]) })
+        .collect();
+    assert_eq!(rh.len(), want_rh.len());
+    for (k, (a, b)) in rh.iter().zip(&want_rh).enumerate() {
+        assert!((a - b).abs() < 1e-12, "valid hour {k}: {a} vs {b}");
+    }
+    let want_dir: Vec<f64> = (0..hours).filter(|&k| k % 29 != 0 && k % 31 != 0 && k != 100).map(|k| 22.5 * ((k / 3) % 16) as f64).collect();
+    assert_eq!(dir_deg, &want_dir);
+
+    // Dew point with humidity, or without temperature: configuration errors naming the field.
+    let text0 = std::fs::read_to_string(&toml).unwrap();
+    for (bad, want) in [
+        (text0.replace("dew_point =", "humidity = { column = \"temp\", unit = \"%\" }\ndew_point ="), "map humidity or dew_point, not both"),
+        (text0.replace("temperature = { column = \"temp\", unit = \"degC\" }\n", ""), "needs the temperature mapped"),
+        (text0.replace("unit = \"compass\"", "unit = \"points\""), "use one of: deg, compass"),
+    ] {
+        std::fs::write(&toml, bad).unwrap();
+        let o = opcycle(&["estimate", "weather", csv.to_str().unwrap(), "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains(want), "{}", text(&o));
+    }
+}

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::csv::{iso_utc, parse_time, split_line, strip_bom};
 use super::mapping::resolved_range;
 pub use super::mapping::{CsvColumn, CsvSource, CsvTime, Mapping, RowFilter, TopicField, validate_csv, validate_mapping};
-use super::units::Quantity;
+use super::units::{COMPASS, Compass, Quantity, parse_compass};
 use crate::estimate::StageError;
 use crate::mcapio::soc::{FieldReadError, read_fields};
 
@@ -186,6 +186,8 @@ pub fn read_csv<V>(path: &Path, src: &CsvSource<V>, vars: &[VarSpec<'_, CsvColum
         .map(|v| RawVar { name: v.name, quantity: v.quantity, samples: Vec::new(), report: VarReport::new(v.name, v.map, v.quantity) })
         .collect();
     let mut cleaners: Vec<Cleaner> = vars.iter().map(|v| Cleaner::new(v.map, v.quantity)).collect();
+    // Per variable: compass `VRB` and calm values (no direction, read as missing).
+    let mut no_direction = vec![(0usize, 0usize); vars.len()];
     let mut prev: Option<(f64, String)> = None;
     for (i, line) in lines {
         let lineno = i + 1;
@@ -222,6 +224,27 @@ pub fn read_csv<V>(path: &Path, src: &CsvSource<V>, vars: &[VarSpec<'_, CsvColum
             let value = if field.is_empty() || src.missing.iter().chain(&v.map.missing).any(|m| m == field) {
                 rep.missing += 1;
                 f64::NAN
+            } else if v.map.unit == COMPASS {
+                match parse_compass(field) {
+                    Some(Compass::Deg(x)) => cleaners[k].value(x, rep, &at, t),
+                    Some(c) => {
+                        rep.missing += 1;
+                        let n = &mut no_direction[k];
+                        if c == Compass::Variable {
+                            n.0 += 1
+                        } else {
+                            n.1 += 1
+                        }
+                        f64::NAN
+                    }
+                    None => {
+                        rep.unparseable += 1;
+                        if cleaners[k].first_unparseable.is_none() {
+                            cleaners[k].first_unparseable = Some(format!("{at}: `{field}` (not a compass point N, NNE, .., NNW, VRB or calm)"));
+                        }
+                        f64::NAN
+                    }
+                }
             } else {
                 match field.parse::<f64>() {
                     Ok(x) if x.is_finite() => cleaners[k].value(x, rep, &at, t),
@@ -240,6 +263,13 @@ pub fn read_csv<V>(path: &Path, src: &CsvSource<V>, vars: &[VarSpec<'_, CsvColum
     let mut warnings = Vec::new();
     for (k, c) in cleaners.iter().enumerate() {
         c.warnings(&out[k].report, &mut warnings);
+        let (vrb, calm) = no_direction[k];
+        if vrb + calm > 0 {
+            warnings.push(format!(
+                "{}: {vrb} `VRB` (variable) and {calm} calm value(s) have no direction and are read as missing (a calm hour is calm by its speed)",
+                out[k].name
+            ));
+        }
     }
     if out.first().is_some_and(|v| v.samples.is_empty()) {
         let what = if src.filter.is_some() { "no data rows match the filter" } else { "no data rows" };

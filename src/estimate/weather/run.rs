@@ -15,7 +15,7 @@ use crate::estimate::records::grid::{gap_report, hourly};
 use crate::estimate::records::series::{
     CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv, validate_mapping,
 };
-use crate::estimate::records::units::Quantity;
+use crate::estimate::records::units::{COMPASS, Quantity, magnus_rh_pct};
 use crate::models::fit::Fit;
 use crate::models::weather::{WeatherConfig, WeatherRecord, WeatherSoc, fit_weather_soc};
 
@@ -34,8 +34,13 @@ pub struct WeatherColumns<C> {
     pub precipitation: Option<C>,
     /// Wind speed (`m/s`, `km/h`, `mph`, `kn`).
     pub wind_speed: Option<C>,
-    /// Wind direction, the direction the wind blows from (`deg`).
+    /// Wind direction, the direction the wind blows from (`deg`, or `compass` for CSV text `N`,
+    /// `NNE`, .., `NNW`, with `VRB` and calm read as missing).
     pub wind_direction: Option<C>,
+    /// Dew point (`degC`, `degF`, `K`), for records without relative humidity (NOAA ISD and many
+    /// others): with `temperature` also mapped and `humidity` not, the humidity is derived per hour
+    /// by the Magnus formula ([`magnus_rh_pct`]) and its input report says so.
+    pub dew_point: Option<C>,
 }
 
 impl<C> WeatherColumns<C> {
@@ -47,6 +52,7 @@ impl<C> WeatherColumns<C> {
             ("precipitation", Quantity::Precipitation, &self.precipitation),
             ("wind_speed", Quantity::WindSpeed, &self.wind_speed),
             ("wind_direction", Quantity::Direction, &self.wind_direction),
+            ("dew_point", Quantity::Temperature, &self.dew_point),
         ];
         all.into_iter().filter_map(|(name, quantity, m)| m.as_ref().map(|map| VarSpec { name, quantity, map })).collect()
     }
@@ -98,6 +104,12 @@ impl WeatherStageConfig {
         }
         if let Some(c) = &self.mcap {
             check_columns(c, "estimate.weather.mcap")?;
+            if c.wind_direction.as_ref().is_some_and(|m| m.unit == COMPASS) {
+                return Err(cfg(
+                    "mcap.wind_direction",
+                    "unit `compass` (text) is read from CSV columns only; MCAP fields are numbers (`deg`)".into(),
+                ));
+            }
         }
         Ok(())
     }
@@ -110,6 +122,13 @@ fn check_columns<C: Mapping>(c: &WeatherColumns<C>, table: &str) -> Result<(), S
     }
     for s in &specs {
         validate_mapping(s.map, s.quantity, table, s.name)?;
+    }
+    let problem = |problem: &str| Err(StageError::Config { table: table.into(), field: "dew_point".into(), problem: problem.into() });
+    if c.dew_point.is_some() && c.humidity.is_some() {
+        return problem("map humidity or dew_point, not both (the humidity is derived from the dew point only when it is not recorded)");
+    }
+    if c.dew_point.is_some() && c.temperature.is_none() {
+        return problem("deriving the humidity from the dew point needs the temperature mapped too");
     }
     Ok(())
 }
@@ -195,24 +214,86 @@ pub fn read_hourly(path: &Path, cfg: &WeatherStageConfig) -> Result<HourlyRecord
     let mut cols: [Vec<f64>; 6] = std::array::from_fn(|_| vec![f64::NAN; grid.hours]);
     let mut mapped = [false; 6];
     let mut reports = Vec::new();
-    for (k, (v, col)) in vars.into_iter().zip(grid.values).enumerate() {
-        let idx = NAMES.iter().position(|n| *n == v.name).unwrap_or(k);
-        let mut rep = v.report;
-        let gaps = gap_report(&col, grid.t0_s as f64, 3600.0);
+    let gaps_of = |name: &str, col: &[f64], warnings: &mut Vec<String>| {
+        let gaps = gap_report(col, grid.t0_s as f64, 3600.0);
         if gaps.gaps_over_one_day > 0 {
             let g = &gaps.longest[0];
             warnings.push(format!(
-                "{}: {} gap(s) of a day or more, the longest {} h from {}; not interpolated: the models use the data on either side separately",
-                v.name, gaps.gaps_over_one_day, g.steps, g.start_utc
+                "{name}: {} gap(s) of a day or more, the longest {} h from {}; not interpolated: the models use the data on either side separately",
+                gaps.gaps_over_one_day, g.steps, g.start_utc
             ));
         }
-        rep.gaps = Some(gaps);
+        gaps
+    };
+    let mut dew_point = None;
+    for (v, col) in vars.into_iter().zip(grid.values) {
+        let mut rep = v.report;
+        rep.gaps = Some(gaps_of(v.name, &col, &mut warnings));
+        let Some(idx) = NAMES.iter().position(|n| *n == v.name) else {
+            // The dew point: only an input of the derived humidity.
+            dew_point = Some((col, rep.source.clone()));
+            reports.push(rep);
+            continue;
+        };
         reports.push(rep);
         cols[idx] = col;
         mapped[idx] = true;
     }
+    if let Some((dew, dew_source)) = dew_point {
+        let temp_source = reports.iter().find(|r| r.variable == NAMES[0]).map(|r| r.source.clone()).unwrap_or_default();
+        let (rh, rep) = humidity_from_dew_point(&cols[0], &dew, &temp_source, &dew_source, &mut warnings);
+        let mut rep = rep;
+        rep.gaps = Some(gaps_of(NAMES[1], &rh, &mut warnings));
+        reports.push(rep);
+        cols[1] = rh;
+        mapped[1] = true;
+    }
     let t_s = (0..grid.hours as i64).map(|h| grid.t0_s + 3600 * h).collect();
     Ok(HourlyRecord { t_s, cols, mapped, reports, warnings })
+}
+
+/// The hourly relative humidity from the hourly temperature and dew point (Magnus formula,
+/// [`magnus_rh_pct`]), with its input report. A dew point above the temperature by up to 1 deg C
+/// (sensor tolerance, fog) is saturation (100 %); by more, the hour is dropped as implausible.
+fn humidity_from_dew_point(temp: &[f64], dew: &[f64], temp_source: &str, dew_source: &str, warnings: &mut Vec<String>) -> (Vec<f64>, VarReport) {
+    let (mut saturated, mut dropped, mut missing) = (0usize, 0usize, 0usize);
+    let rh: Vec<f64> = temp
+        .iter()
+        .zip(dew)
+        .map(|(&t, &d)| {
+            if !(t.is_finite() && d.is_finite()) {
+                missing += 1;
+                f64::NAN
+            } else if d > t + 1.0 {
+                dropped += 1;
+                f64::NAN
+            } else if d >= t {
+                saturated += 1;
+                100.0
+            } else {
+                magnus_rh_pct(t, d)
+            }
+        })
+        .collect();
+    if saturated + dropped > 0 {
+        warnings.push(format!(
+            "humidity (derived): {saturated} hour(s) with the dew point at or up to 1 degC above the temperature set to 100 %, {dropped} hour(s) with it more than 1 degC above dropped"
+        ));
+    }
+    let rep = VarReport {
+        variable: NAMES[1].into(),
+        source: format!(
+            "derived per hour from temperature ({temp_source}) and dew_point ({dew_source}) by the Magnus formula, Alduchov and Eskridge (1996) constants b = 17.625, c = 243.04 degC"
+        ),
+        unit: Quantity::RelativeHumidity.canonical().into(),
+        samples: rh.len(),
+        missing,
+        unparseable: 0,
+        implausible: dropped,
+        valid_range: [0.0, 100.0],
+        gaps: None,
+    };
+    (rh, rep)
 }
 
 fn absent<T>(fit: &mut Fit<T>, what: &str) {
@@ -250,7 +331,12 @@ pub fn fit_record(path: &Path, rec: &HourlyRecord, cfg: &WeatherStageConfig) -> 
             absent(soc.wind.get_mut(s), "wind_speed");
         }
     }
-    let (fitted, not_fitted) = view::summarise(&soc);
+    let (mut fitted, not_fitted) = view::summarise(&soc);
+    if rec.reports.iter().any(|r| r.variable == NAMES[1] && r.source.starts_with("derived")) {
+        for line in fitted.iter_mut().filter(|l| l.starts_with("humidity")) {
+            line.push_str(" [relative humidity derived from temperature and dew point, Magnus formula: see inputs]");
+        }
+    }
     Ok(WeatherSocFile {
         format: WEATHER_FORMAT.into(),
         input: path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
