@@ -119,3 +119,9 @@ pub enum StageError {
         detail: String,
     },
 }
+
+impl From<crate::estimate::records::mapping::ConfigError> for StageError {
+    fn from(e: crate::estimate::records::mapping::ConfigError) -> Self {
+        StageError::Config { table: e.table, field: e.field, problem: e.problem }
+    }
+}

@@ -21,8 +21,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use traffic::run::{TrafficArgs, TrafficStageConfig, road_input};
-use weather::run::{WeatherArgs, WeatherStageConfig};
+use traffic::config::TrafficStageConfig;
+use traffic::run::{TrafficArgs, road_input};
+use weather::config::WeatherStageConfig;
+use weather::run::WeatherArgs;
 
 /// What to estimate.
 #[derive(clap::Subcommand, Debug)]

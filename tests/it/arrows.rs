@@ -25,15 +25,21 @@ fn component_of(rel: &Path) -> String {
         return top;
     }
     let inner = &parts[1..];
+    // The estimate group's own mod.rs and error.rs, and records/series.rs (it reads the files), are its
+    // runner; the rest of records/ (CSV text, units, the mapping, the read record's plain types, the
+    // hourly grid) is core, so the weather and traffic config.rs and doc.rs can use it.
     let is_run = inner.iter().any(|p| p == "run" || p == "run.rs")
         || (top == "estimate"
-            && (inner.len() == 1 && (inner[0] == "mod.rs" || inner[0] == "error.rs") || inner.first().is_some_and(|p| p == "records")));
+            && (inner.len() == 1 && (inner[0] == "mod.rs" || inner[0] == "error.rs")
+                || inner.len() == 2 && inner[0] == "records" && inner[1] == "series.rs"));
     if is_run { format!("{top}/run") } else { top }
 }
 
 /// The component a `crate::a::b` path names.
-fn target_of(a: &str, b: Option<&str>) -> String {
-    if STAGES.contains(&a) && b == Some("run") { format!("{a}/run") } else { a.to_string() }
+fn target_of(a: &str, b: Option<&str>, rest: &str) -> String {
+    // `rest`: the path and what follows it in the statement (`records::{csv::x, series::y}`).
+    let estimate_run = a == "estimate" && (matches!(b, Some("error" | "StageError")) || b == Some("records") && rest.contains("series"));
+    if STAGES.contains(&a) && b == Some("run") || estimate_run { format!("{a}/run") } else { a.to_string() }
 }
 
 /// Removes `//` comments (doc comments included) so prose naming a module is not an import.
@@ -61,14 +67,16 @@ fn arrows_in(text: &str) -> Vec<(String, usize)> {
                 for item in body.split(',') {
                     let segs: Vec<&str> = item.trim().split("::").collect();
                     if !segs[0].is_empty() {
-                        out.push((target_of(segs[0], segs.get(1).map(|s| s.trim_matches(|c: char| !c.is_alphanumeric() && c != '_'))), ln + 1));
+                        out.push((target_of(segs[0], segs.get(1).map(|s| s.trim_matches(|c: char| !c.is_alphanumeric() && c != '_')), item.trim()), ln + 1));
                     }
                 }
             } else {
                 let segs: Vec<&str> =
                     after.split(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':')).next().unwrap_or("").split("::").collect();
                 if !segs[0].is_empty() {
-                    out.push((target_of(segs[0], segs.get(1).copied()), ln + 1));
+                    // The rest of the statement: a group after `records::` may name `series`.
+                    let rest = &after[..after.find(';').unwrap_or(after.len())];
+                    out.push((target_of(segs[0], segs.get(1).copied(), rest), ln + 1));
                 }
             }
             rest = &rest[i + 7..];
@@ -202,7 +210,13 @@ fn the_parser_sees_grouped_and_inline_paths() {
     assert_eq!(got, ["oc", "models", "classify/run"]);
     assert_eq!(component_of(Path::new("classify/run/view.rs")), "classify/run");
     assert_eq!(component_of(Path::new("classify/gta.rs")), "classify");
-    assert_eq!(component_of(Path::new("estimate/records/csv.rs")), "estimate/run");
+    assert_eq!(component_of(Path::new("estimate/records/csv.rs")), "estimate");
+    assert_eq!(component_of(Path::new("estimate/records/series.rs")), "estimate/run");
+    assert_eq!(component_of(Path::new("estimate/weather/config.rs")), "estimate");
+    assert_eq!(arrows_in("use crate::estimate::records::series::read_csv;")[0].0, "estimate/run");
+    assert_eq!(arrows_in("use crate::estimate::records::{csv::iso_utc, series::read_csv};")[0].0, "estimate/run");
+    assert_eq!(arrows_in("use crate::estimate::records::mapping::ConfigError;")[0].0, "estimate");
+    assert_eq!(arrows_in("use crate::estimate::StageError;")[0].0, "estimate/run");
     assert_eq!(component_of(Path::new("estimate/road/doc.rs")), "estimate");
     assert_eq!(component_of(Path::new("models/ar1.rs")), "models");
 }

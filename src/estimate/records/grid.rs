@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::csv::iso_utc;
-use super::series::{RawVar, Sample};
+use super::var::{RawVar, Sample};
 use super::units::Quantity;
 
 /// Longest record accepted, hours (200 years): guards against absurd timestamps.

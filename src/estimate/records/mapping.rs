@@ -3,7 +3,19 @@
 use serde::{Deserialize, Serialize};
 
 use super::units::Quantity;
-use crate::estimate::StageError;
+
+/// A configuration value out of range: `[table] field: problem` (the estimate stages turn it into
+/// `StageError::Config`).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("[{table}] {field}: {problem}")]
+pub struct ConfigError {
+    /// The TOML table, e.g. `estimate.weather.csv`.
+    pub table: String,
+    /// The key.
+    pub field: String,
+    /// What is wrong and what is allowed.
+    pub problem: String,
+}
 
 /// One CSV column mapped to a variable.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -132,8 +144,8 @@ impl Mapping for TopicField {
 }
 
 /// Checks one mapping's unit and range (`table` and `var` name it in the message).
-pub fn validate_mapping(m: &dyn Mapping, q: Quantity, table: &str, var: &str) -> Result<(), StageError> {
-    let cfg = |problem: String| StageError::Config { table: table.to_string(), field: var.to_string(), problem };
+pub fn validate_mapping(m: &dyn Mapping, q: Quantity, table: &str, var: &str) -> Result<(), ConfigError> {
+    let cfg = |problem: String| ConfigError { table: table.to_string(), field: var.to_string(), problem };
     if q.conversion(m.unit()).is_none() {
         return Err(cfg(format!("unit `{}` is not accepted for {var}; use one of: {}", m.unit(), q.unit_list())));
     }
@@ -145,8 +157,8 @@ pub fn validate_mapping(m: &dyn Mapping, q: Quantity, table: &str, var: &str) ->
 }
 
 /// Checks a CSV source's time pattern, delimiter and offset.
-pub fn validate_csv<V>(c: &CsvSource<V>, table: &str) -> Result<(), StageError> {
-    let cfg = |field: &str, problem: String| StageError::Config { table: table.to_string(), field: field.to_string(), problem };
+pub fn validate_csv<V>(c: &CsvSource<V>, table: &str) -> Result<(), ConfigError> {
+    let cfg = |field: &str, problem: String| ConfigError { table: table.to_string(), field: field.to_string(), problem };
     super::csv::check_time_format(&c.time.format).map_err(|p| cfg("time.format", p))?;
     if c.time.columns.is_empty() {
         return Err(cfg("time.columns", "name at least one column".into()));
@@ -161,8 +173,8 @@ pub fn validate_csv<V>(c: &CsvSource<V>, table: &str) -> Result<(), StageError> 
 }
 
 /// Checks a CSV source whose rows have no time (`time` left out): the delimiter, and no half-given time.
-pub fn validate_csv_untimed<V>(c: &CsvSource<V>, table: &str) -> Result<(), StageError> {
-    let cfg = |field: &str, problem: String| StageError::Config { table: table.to_string(), field: field.to_string(), problem };
+pub fn validate_csv_untimed<V>(c: &CsvSource<V>, table: &str) -> Result<(), ConfigError> {
+    let cfg = |field: &str, problem: String| ConfigError { table: table.to_string(), field: field.to_string(), problem };
     if !c.time.columns.is_empty() {
         return validate_csv(c, table);
     }

@@ -1,5 +1,5 @@
 //! Station and detector records as the weather and traffic estimators read them: CSV parsing
-//! ([`csv`]), units ([`units`]), the TOML mapping of columns and topics ([`mapping`]), reading a
+//! ([`csv`]), units ([`units`]), the TOML mapping of columns and topics ([`mapping`]), the plain types of a read record ([`var`]), reading a
 //! record into typed series with plausibility drops ([`series`]) and the hourly grid with its gap
 //! report ([`grid`]).
 
@@ -8,3 +8,4 @@ pub mod grid;
 pub mod mapping;
 pub mod series;
 pub mod units;
+pub mod var;

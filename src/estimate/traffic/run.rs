@@ -8,102 +8,21 @@
 
 pub mod view;
 
-use std::path::{Path, PathBuf};
+pub use super::config::{TrafficColumns, TrafficStageConfig};
+pub use super::doc::{RoadInput, TRAFFIC_FORMAT, TrafficSocFile};
 
-use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 use crate::estimate::StageError;
 use crate::estimate::records::csv::iso_utc;
 use crate::estimate::records::grid::common_times;
-use crate::estimate::records::series::{
-    CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv_untimed, validate_mapping,
-};
-use crate::estimate::records::units::Quantity;
+use crate::estimate::records::series::{RawVar, read_csv, read_mcap};
 use crate::models::fit::{Fit, PerSeason, UsedUnit};
 use crate::models::season::{Season, civil_from_unix_s};
 use crate::models::traffic::{RoadTypeTraffic, TrafficSoc, fit_greenshields, fit_road_type};
 
 /// Why an untimed record has no density model.
 pub const UNTIMED_DENSITY: &str = "the record has no timestamps (a speed-density scatter): the density time series (eq. 2.37-2.38) cannot be fitted";
-
-/// The traffic variables (per lane) and where each comes from. Density may be left out when
-/// flow and speed are given (density = flow / speed), speed when flow and density are.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrafficColumns<C> {
-    /// Density (`veh/km`, `veh/mi`), per lane.
-    pub density: Option<C>,
-    /// Space-mean speed (`km/h`, `mph`, `m/s`).
-    pub speed: Option<C>,
-    /// Flow (`veh/h`, `veh/min`), per lane.
-    pub flow: Option<C>,
-}
-
-impl<C> TrafficColumns<C> {
-    fn specs(&self) -> Vec<VarSpec<'_, C>> {
-        [("density", Quantity::Density, &self.density), ("speed", Quantity::TrafficSpeed, &self.speed), ("flow", Quantity::Flow, &self.flow)]
-            .into_iter()
-            .filter_map(|(name, quantity, m)| m.as_ref().map(|map| VarSpec { name, quantity, map }))
-            .collect()
-    }
-}
-
-/// The `[estimate.traffic]` table.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrafficStageConfig {
-    /// Local standard time of the detectors, h from UTC (hour of day of eq. 2.37, season). Default 0.
-    #[serde(default)]
-    pub local_utc_offset_h: f64,
-    /// Mapping for `.csv` (and any non-`.mcap`) inputs.
-    pub csv: Option<CsvSource<TrafficColumns<CsvColumn>>>,
-    /// Mapping for `.mcap` inputs.
-    pub mcap: Option<TrafficColumns<TopicField>>,
-}
-
-fn check_columns<C: Mapping>(c: &TrafficColumns<C>, table: &str) -> Result<(), StageError> {
-    for s in c.specs() {
-        validate_mapping(s.map, s.quantity, table, s.name)?;
-    }
-    let n = [c.density.is_some(), c.speed.is_some(), c.flow.is_some()].iter().filter(|b| **b).count();
-    if n < 2 {
-        return Err(StageError::Config {
-            table: table.into(),
-            field: "density".into(),
-            problem: "map two of density, speed and flow (the third is derived: flow = density x speed)".into(),
-        });
-    }
-    Ok(())
-}
-
-impl TrafficStageConfig {
-    /// Checks everything before any file is read.
-    pub fn validate(&self) -> Result<(), StageError> {
-        if !(self.local_utc_offset_h.abs() <= 14.0) {
-            return Err(StageError::Config {
-                table: "estimate.traffic".into(),
-                field: "local_utc_offset_h".into(),
-                problem: format!("{} h is not a UTC offset (-14..14)", self.local_utc_offset_h),
-            });
-        }
-        if self.csv.is_none() && self.mcap.is_none() {
-            return Err(StageError::Config {
-                table: "estimate.traffic".into(),
-                field: "csv".into(),
-                problem: "give a [estimate.traffic.csv] or [estimate.traffic.mcap] mapping".into(),
-            });
-        }
-        if let Some(c) = &self.csv {
-            // `time` left out: an untimed speed-density scatter (the diagram alone).
-            validate_csv_untimed(c, "estimate.traffic.csv")?;
-            check_columns(&c.columns, "estimate.traffic.csv.columns")?;
-        }
-        if let Some(c) = &self.mcap {
-            check_columns(c, "estimate.traffic.mcap")?;
-        }
-        Ok(())
-    }
-}
 
 /// Arguments of `opcycle estimate traffic`.
 #[derive(clap::Args, Debug)]
@@ -132,57 +51,6 @@ pub fn road_input(arg: &str) -> (String, PathBuf) {
         }
     }
 }
-
-/// What was read for one road type.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RoadInput {
-    /// Road type.
-    pub road_type: String,
-    /// Input file name.
-    pub input: String,
-    /// Samples (time steps).
-    pub samples: usize,
-    /// Modal sampling step, s (the AR(1) phi belongs to it).
-    pub step_s: f64,
-    /// First sample, ISO 8601 UTC.
-    pub first_utc: String,
-    /// Last sample.
-    pub last_utc: String,
-    /// Time jumps longer than the step (e.g. nights of a 06:00-21:00 record): AR(1) segment breaks.
-    pub time_jumps: usize,
-    /// Longest time jump, h.
-    pub longest_jump_h: f64,
-    /// Which variable was derived from the other two, if any.
-    pub derived: Option<String>,
-    /// What was read per variable.
-    pub inputs: Vec<VarReport>,
-    /// Data warnings.
-    pub warnings: Vec<String>,
-    /// The record has no timestamps (a speed-density scatter): `step_s` is 0, `first_utc` and
-    /// `last_utc` empty, and only the fundamental diagram is fitted. Written only when true.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub untimed: bool,
-}
-
-/// The traffic sOC file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrafficSocFile {
-    /// Format tag, `opcycle.soc.traffic/2`.
-    pub format: String,
-    /// Local standard time used, h from UTC.
-    pub local_utc_offset_h: f64,
-    /// Per road type, what was read.
-    pub road_inputs: Vec<RoadInput>,
-    /// One line per fitted model.
-    pub fitted: Vec<String>,
-    /// One line per model not fitted: why.
-    pub not_fitted: Vec<String>,
-    /// The parameters (thesis Table 2.1, traffic).
-    pub soc: TrafficSoc,
-}
-
-/// Format tag of [`TrafficSocFile`].
-pub const TRAFFIC_FORMAT: &str = "opcycle.soc.traffic/2";
 
 /// One road type's record on its own time base (density, speed, flow in canonical units).
 pub struct RoadRecord {

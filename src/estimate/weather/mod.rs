@@ -1,3 +1,6 @@
-//! The weather part of the sOC from external records (see [`run`]).
+//! The weather part of the sOC from station records: [`config`] is the `[estimate.weather]` table,
+//! [`doc`] the sOC file's shape, [`run`] reads, fits (through `models::weather`) and writes.
 
+pub mod config;
+pub mod doc;
 pub mod run;

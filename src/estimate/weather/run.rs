@@ -5,133 +5,19 @@
 
 pub mod view;
 
+pub use super::config::{WeatherColumns, WeatherStageConfig};
+pub use super::doc::{WEATHER_FORMAT, WeatherSocFile};
+
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
 
 use crate::estimate::StageError;
 use crate::estimate::records::csv::iso_utc;
 use crate::estimate::records::grid::{gap_report, hourly};
-use crate::estimate::records::series::{
-    CsvColumn, CsvSource, Mapping, RawVar, TopicField, VarReport, VarSpec, read_csv, read_mcap, validate_csv, validate_mapping,
-};
-use crate::estimate::records::units::{COMPASS, Quantity, magnus_rh_pct};
+use crate::estimate::records::series::{RawVar, VarReport, read_csv, read_mcap};
+use crate::estimate::records::units::{Quantity, magnus_rh_pct};
 use crate::models::fit::Fit;
-use crate::models::weather::{WeatherConfig, WeatherRecord, WeatherSoc, fit_weather_soc};
-
-/// The weather variables and where each comes from (`C`: a CSV column or an MCAP topic field).
-/// An unmapped variable is reported as absent and its models are not fitted.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WeatherColumns<C> {
-    /// Air temperature (units `degC`, `degF`, `K`).
-    pub temperature: Option<C>,
-    /// Relative humidity (`%`, `fraction`).
-    pub humidity: Option<C>,
-    /// Sea-level pressure (`hPa`, `mbar`, `kPa`, `Pa`, `inHg`).
-    pub pressure: Option<C>,
-    /// Precipitation amount per sample interval (`mm`, `cm`, `in`).
-    pub precipitation: Option<C>,
-    /// Wind speed (`m/s`, `km/h`, `mph`, `kn`).
-    pub wind_speed: Option<C>,
-    /// Wind direction, the direction the wind blows from (`deg`, or `compass` for CSV text `N`,
-    /// `NNE`, .., `NNW`, with `VRB` and calm read as missing).
-    pub wind_direction: Option<C>,
-    /// Dew point (`degC`, `degF`, `K`), for records without relative humidity (NOAA ISD and many
-    /// others): with `temperature` also mapped and `humidity` not, the humidity is derived per hour
-    /// by the Magnus formula ([`magnus_rh_pct`]) and its input report says so.
-    pub dew_point: Option<C>,
-}
-
-impl<C> WeatherColumns<C> {
-    fn specs(&self) -> Vec<VarSpec<'_, C>> {
-        let all = [
-            ("temperature", Quantity::Temperature, &self.temperature),
-            ("humidity", Quantity::RelativeHumidity, &self.humidity),
-            ("pressure", Quantity::Pressure, &self.pressure),
-            ("precipitation", Quantity::Precipitation, &self.precipitation),
-            ("wind_speed", Quantity::WindSpeed, &self.wind_speed),
-            ("wind_direction", Quantity::Direction, &self.wind_direction),
-            ("dew_point", Quantity::Temperature, &self.dew_point),
-        ];
-        all.into_iter().filter_map(|(name, quantity, m)| m.as_ref().map(|map| VarSpec { name, quantity, map })).collect()
-    }
-}
-
-/// The `[estimate.weather]` table.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WeatherStageConfig {
-    /// Local standard time of the station, h from UTC: the hour of day (eq. 2.28a) and the
-    /// season (months) are local. Default 0.
-    #[serde(default)]
-    pub local_utc_offset_h: f64,
-    /// Estimator options (`[estimate.weather.model]`): wet threshold, ARIMA and VAR orders.
-    #[serde(default)]
-    pub model: WeatherConfig,
-    /// Mapping for `.csv` (and any non-`.mcap`) inputs.
-    pub csv: Option<CsvSource<WeatherColumns<CsvColumn>>>,
-    /// Mapping for `.mcap` inputs: topic fields.
-    pub mcap: Option<WeatherColumns<TopicField>>,
-}
-
-impl WeatherStageConfig {
-    /// Checks everything before any file is read.
-    pub fn validate(&self) -> Result<(), StageError> {
-        let cfg = |field: &str, problem: String| StageError::Config { table: "estimate.weather".into(), field: field.into(), problem };
-        if !(self.local_utc_offset_h.abs() <= 14.0) {
-            return Err(cfg("local_utc_offset_h", format!("{} h is not a UTC offset (-14..14)", self.local_utc_offset_h)));
-        }
-        let m = &self.model;
-        if !(m.wet_threshold_mm.is_finite() && m.wet_threshold_mm > 0.0) {
-            return Err(cfg("model.wet_threshold_mm", format!("{} must be > 0 mm", m.wet_threshold_mm)));
-        }
-        if m.arima_max_p > 3 || m.arima_max_q > 3 {
-            return Err(cfg("model.arima_max_p", "the ARIMA grid supports p, q <= 3".into()));
-        }
-        if !(1..=48).contains(&m.var_maxlags) {
-            return Err(cfg("model.var_maxlags", format!("{} must be in 1..=48 h", m.var_maxlags)));
-        }
-        if m.min_run_len < 2 {
-            return Err(cfg("model.min_run_len", "must be at least 2 samples".into()));
-        }
-        if self.csv.is_none() && self.mcap.is_none() {
-            return Err(cfg("csv", "give a [estimate.weather.csv] or [estimate.weather.mcap] mapping".into()));
-        }
-        if let Some(c) = &self.csv {
-            validate_csv(c, "estimate.weather.csv")?;
-            check_columns(&c.columns, "estimate.weather.csv.columns")?;
-        }
-        if let Some(c) = &self.mcap {
-            check_columns(c, "estimate.weather.mcap")?;
-            if c.wind_direction.as_ref().is_some_and(|m| m.unit == COMPASS) {
-                return Err(cfg(
-                    "mcap.wind_direction",
-                    "unit `compass` (text) is read from CSV columns only; MCAP fields are numbers (`deg`)".into(),
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
-fn check_columns<C: Mapping>(c: &WeatherColumns<C>, table: &str) -> Result<(), StageError> {
-    let specs = c.specs();
-    if specs.is_empty() {
-        return Err(StageError::Config { table: table.into(), field: "temperature".into(), problem: "map at least one variable".into() });
-    }
-    for s in &specs {
-        validate_mapping(s.map, s.quantity, table, s.name)?;
-    }
-    let problem = |problem: &str| Err(StageError::Config { table: table.into(), field: "dew_point".into(), problem: problem.into() });
-    if c.dew_point.is_some() && c.humidity.is_some() {
-        return problem("map humidity or dew_point, not both (the humidity is derived from the dew point only when it is not recorded)");
-    }
-    if c.dew_point.is_some() && c.temperature.is_none() {
-        return problem("deriving the humidity from the dew point needs the temperature mapped too");
-    }
-    Ok(())
-}
+use crate::models::weather::{WeatherRecord, fit_weather_soc};
 
 /// Arguments of `opcycle estimate weather`.
 #[derive(clap::Args, Debug)]
@@ -149,35 +35,6 @@ pub struct WeatherArgs {
     #[arg(long)]
     pub name: Option<String>,
 }
-
-/// The weather sOC file: what was read, what was (not) fitted and why, and the parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct WeatherSocFile {
-    /// Format tag, `opcycle.soc.weather/3` (3: the pressure d from the ADF test in `unit_root`, the
-    /// amount Gamma's truncation point `lower`, wind `Components` by default).
-    pub format: String,
-    /// Input file name.
-    pub input: String,
-    /// First hour of the grid, ISO 8601 UTC.
-    pub first_hour_utc: String,
-    /// Hours on the grid (first to last, gaps included).
-    pub hours: usize,
-    /// Local standard time used for hour of day and season, h from UTC.
-    pub local_utc_offset_h: f64,
-    /// What was read per variable, with its gaps on the hourly grid.
-    pub inputs: Vec<VarReport>,
-    /// One line per fitted model: how much data it used.
-    pub fitted: Vec<String>,
-    /// One line per model not fitted: why.
-    pub not_fitted: Vec<String>,
-    /// Data warnings (dropped values, gaps of a day or more, truncated files).
-    pub warnings: Vec<String>,
-    /// The parameters (thesis Table 2.1, weather).
-    pub soc: WeatherSoc,
-}
-
-/// Format tag of [`WeatherSocFile`].
-pub const WEATHER_FORMAT: &str = "opcycle.soc.weather/3";
 
 /// The hourly record assembled from an input, before fitting.
 pub struct HourlyRecord {

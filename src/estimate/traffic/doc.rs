@@ -1,0 +1,59 @@
+//! The traffic sOC file written by `opcycle estimate traffic` and read by `synth` and the fleet run:
+//! the one place of its JSON shape.
+
+use serde::{Deserialize, Serialize};
+
+use crate::estimate::records::var::VarReport;
+use crate::models::traffic::TrafficSoc;
+
+/// What was read for one road type.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RoadInput {
+    /// Road type.
+    pub road_type: String,
+    /// Input file name.
+    pub input: String,
+    /// Samples (time steps).
+    pub samples: usize,
+    /// Modal sampling step, s (the AR(1) phi belongs to it).
+    pub step_s: f64,
+    /// First sample, ISO 8601 UTC.
+    pub first_utc: String,
+    /// Last sample.
+    pub last_utc: String,
+    /// Time jumps longer than the step (e.g. nights of a 06:00-21:00 record): AR(1) segment breaks.
+    pub time_jumps: usize,
+    /// Longest time jump, h.
+    pub longest_jump_h: f64,
+    /// Which variable was derived from the other two, if any.
+    pub derived: Option<String>,
+    /// What was read per variable.
+    pub inputs: Vec<VarReport>,
+    /// Data warnings.
+    pub warnings: Vec<String>,
+    /// The record has no timestamps (a speed-density scatter): `step_s` is 0, `first_utc` and
+    /// `last_utc` empty, and only the fundamental diagram is fitted. Written only when true.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub untimed: bool,
+}
+
+/// The traffic sOC file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrafficSocFile {
+    /// Format tag, `opcycle.soc.traffic/2`.
+    pub format: String,
+    /// Local standard time used, h from UTC.
+    pub local_utc_offset_h: f64,
+    /// Per road type, what was read.
+    pub road_inputs: Vec<RoadInput>,
+    /// One line per fitted model.
+    pub fitted: Vec<String>,
+    /// One line per model not fitted: why.
+    pub not_fitted: Vec<String>,
+    /// The parameters (thesis Table 2.1, traffic).
+    pub soc: TrafficSoc,
+}
+
+/// Format tag of [`TrafficSocFile`].
+pub const TRAFFIC_FORMAT: &str = "opcycle.soc.traffic/2";
+
