@@ -176,7 +176,7 @@ fn bad_inputs_are_reported_and_skipped_missing_data_is_not_fitted() {
     // it is loaded (`run` takes a validated table).
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, "[estimate.road]\ncharacteristic_speeds_kmh = [80.0, 50.0]\n").unwrap();
-    let e = opcycle::pipeline::load_pipeline(Some(bad.as_path())).unwrap_err().to_string();
+    let e = format!("{:#}", opcycle::pipeline::load_pipeline(Some(bad.as_path())).unwrap_err());
     assert!(e.contains("characteristic_speeds_kmh"), "{e}");
     let est2 = dir.join("est2");
     let args = ["opcycle", "estimate", "road", files[0].to_str().unwrap(), "--out", est2.to_str().unwrap(), "--pipeline", bad.to_str().unwrap()];

@@ -75,12 +75,20 @@ fn nyc_weather_soc() {
     let pressure = soc.pressure.params().expect("pressure");
     let (bp, _, bq) = (pressure.best.p, pressure.best.d, pressure.best.q);
     let wind_p: Vec<usize> = Season::ALL.iter().map(|&s| soc.wind.get(s).params().expect("wind").var.p).collect();
+    let wind_repr = serde_json::to_value(soc.wind.get(Season::Djf).params().expect("wind").representation).unwrap();
+    let gamma_ours: Vec<[f64; 2]> = Season::ALL
+        .iter()
+        .map(|&s| {
+            let g = soc.precipitation.get(s).params().expect("precipitation").amount.params().expect("amount");
+            [g.shape, g.rate]
+        })
+        .collect();
     let cases = json!({
         "temperature": {"kind": "sinusoid_ar1", "t_h": t_h, "x": jv(&w.temp_c), "month": month, "min_run": cfg.min_run_len},
         "humidity": {"kind": "sinusoid_ar1", "t_h": t_h, "x": jv(&w.rh_pct), "month": month, "min_run": cfg.min_run_len},
-        "precipitation": {"kind": "precipitation", "x": jv(&w.precip_mm), "month": month, "wet_threshold_mm": cfg.wet_threshold_mm},
+        "precipitation": {"kind": "precipitation", "x": jv(&w.precip_mm), "month": month, "wet_threshold_mm": cfg.wet_threshold_mm, "ours": gamma_ours},
         "wind": {"kind": "wind", "speed": jv(&w.wind_speed_mps), "dir": jv(w.wind_dir_deg.as_ref().unwrap()), "month": month,
-                 "maxlags": cfg.var_maxlags, "p": wind_p},
+                 "maxlags": cfg.var_maxlags, "p": wind_p, "representation": wind_repr},
         "pressure": {"kind": "arima", "y": jv(&w.pressure_hpa), "order": [bp, pressure.best.d, bq], "ours": pressure.best.statsmodels_params()},
     });
     let r = run_cases("ref_soc.py", &cases);
@@ -106,8 +114,15 @@ fn nyc_weather_soc() {
         close(&format!("{what} p_h22"), o.p_h22, &rp["p_h22"]);
         let g = p.amount.params().expect("amount");
         assert_eq!(g.n as u64, rp["n_wet"].as_u64().unwrap(), "{what}: wet hours");
-        close(&format!("{what} gamma shape"), g.shape, &rp["shape"]);
-        close(&format!("{what} gamma scale"), 1.0 / g.rate, &rp["scale"]);
+        // The truncated Gamma has no closed form: both sides maximise numerically (ours BFGS, scipy
+        // Nelder-Mead then BFGS), so they agree to the optimisers' precision, 1e-5 relative (as in
+        // estimate_reference's truncated-Gamma case), not 1e-8.
+        let close5 = |what: &str, ours: f64, theirs: &Value| {
+            let t = num(theirs);
+            assert!(rel(ours, t) < 1e-5, "{what}: ours {ours} vs reference {t} ({:.1e} relative)", rel(ours, t));
+        };
+        close5(&format!("{what} gamma shape"), g.shape, &rp["shape"]);
+        close5(&format!("{what} gamma scale"), 1.0 / g.rate, &rp["scale"]);
         let wm = soc.wind.get(s).params().expect("wind");
         let rw = &r["wind"][i];
         close(&format!("{what} mean direction"), wm.mean_direction_deg, &rw["mean_direction_deg"]);

@@ -19,7 +19,7 @@ except ImportError as e:  # pragma: no cover
     sys.exit(3)
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from ref_weather import arima, serve  # noqa: E402  (the same ARIMA reference as estimate_reference.rs)
+from ref_weather import arima, serve, tgamma  # noqa: E402  (the same ARIMA reference as estimate_reference.rs)
 
 warnings.simplefilter("ignore")
 
@@ -110,8 +110,9 @@ def sinusoid_ar1(case):
 
 
 def precipitation(case):
-    """Dry/wet chain counts (both steps observed, inside a season run) and the gamma MLE (scipy, loc 0)
-    of the season's wet amounts, per season."""
+    """Dry/wet chain counts (both steps observed, inside a season run) and the gamma MLE of the season's
+    wet amounts left-truncated at the wet threshold (as the estimator fits and synth samples it: scipy
+    logpdf - logsf(threshold), the same maximiser as ref_weather.tgamma), per season."""
     x, thr = arr(case["x"]), case["wet_threshold_mm"]
     runs = season_runs([season_of(m) for m in case["month"]])
     out = []
@@ -126,7 +127,8 @@ def precipitation(case):
                     wet.append(x[i])
                 if i + 1 < b and np.isfinite(x[i]) and np.isfinite(x[i + 1]):
                     f[int(x[i] > 0 and x[i] >= thr)][int(x[i + 1] > 0 and x[i + 1] >= thr)] += 1
-        shape, _, scale = scipy.stats.gamma.fit(np.array(wet), floc=0)
+        t = tgamma({"x": wet, "lower": thr, "ours": case["ours"][s]})
+        shape, scale = t["shape"], 1.0 / t["rate"]
         out.append({"f": f, "p_h11": f[0][0] / (f[0][0] + f[0][1]), "p_h22": f[1][1] / (f[1][0] + f[1][1]),
                     "shape": shape, "scale": scale, "n_wet": len(wet)})
     return out
@@ -138,9 +140,11 @@ def wrap(a):
 
 
 def wind(case):
-    """Per season: mean resultant direction of the non-calm hours, the VAR variables (speed, direction
-    relative to it, calm = 0), and the VAR(p) at the sOC's order by OLS on the pooled finite runs of at
-    least maxlags + 2 samples (no row spans a gap): intercept, coefs, sigma_u = U'U / (m - kp - 1)."""
+    """Per season: mean resultant direction of the non-calm hours, the VAR variables of the sOC's
+    representation (`Components`, the default: the wind vector (u, v) = V (sin d, cos d), calm = 0;
+    or speed and the direction relative to the mean, calm = 0), and the VAR(p) at the sOC's order by OLS
+    on the pooled finite runs of at least maxlags + 2 samples (no row spans a gap): intercept, coefs,
+    sigma_u = U'U / (m - kp - 1)."""
     v, d = arr(case["speed"]), arr(case["dir"])
     runs = season_runs([season_of(m) for m in case["month"]])
     out = []
@@ -150,14 +154,20 @@ def wind(case):
         ang = np.radians(d[idx][ok])
         mean_dir = math.degrees(math.atan2(np.sin(ang).sum(), np.cos(ang).sum())) % 360.0
         calm = v == 0.0
-        rel = np.where(calm, 0.0, wrap(d - mean_dir))
-        rel = np.where(np.isfinite(v), rel, np.nan)
-        both = np.where(np.isfinite(rel), v, np.nan)
+        if case["representation"] == "Components":
+            r = np.radians(d)
+            first = np.where(calm, 0.0, v * np.sin(r))
+            rel = np.where(calm, 0.0, v * np.cos(r))
+        else:
+            first = v
+            rel = np.where(calm, 0.0, wrap(d - mean_dir))
+            rel = np.where(np.isfinite(v), rel, np.nan)
+        both = np.where(np.isfinite(rel), first, np.nan)
         p, k = case["p"][s], 2
         pieces = [q for (rs, a, b) in runs if rs == s for q in finite_runs(both, a, b, case["maxlags"] + 2)]
         ys, xs = [], []
         for a, b in pieces:
-            z = np.column_stack([v[a:b], rel[a:b]])
+            z = np.column_stack([first[a:b], rel[a:b]])
             for t in range(p, b - a):
                 ys.append(z[t])
                 xs.append(np.concatenate([[1.0]] + [z[t - j - 1] for j in range(p)]))
