@@ -67,7 +67,10 @@ fn arrows_in(text: &str) -> Vec<(String, usize)> {
                 for item in body.split(',') {
                     let segs: Vec<&str> = item.trim().split("::").collect();
                     if !segs[0].is_empty() {
-                        out.push((target_of(segs[0], segs.get(1).map(|s| s.trim_matches(|c: char| !c.is_alphanumeric() && c != '_')), item.trim()), ln + 1));
+                        out.push((
+                            target_of(segs[0], segs.get(1).map(|s| s.trim_matches(|c: char| !c.is_alphanumeric() && c != '_')), item.trim()),
+                            ln + 1,
+                        ));
                     }
                 }
             } else {

@@ -5,8 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::csv::iso_utc;
-use super::var::{RawVar, Sample};
 use super::units::Quantity;
+use super::var::{RawVar, Sample};
 
 /// Longest record accepted, hours (200 years): guards against absurd timestamps.
 pub const MAX_HOURS: usize = 200 * 8784;

@@ -8,7 +8,6 @@
 
 use std::path::Path;
 
-
 use super::csv::{iso_utc, parse_time, split_line, strip_bom};
 use super::mapping::resolved_range;
 pub use super::mapping::{CsvColumn, CsvSource, CsvTime, Mapping, RowFilter, TopicField, validate_csv, validate_csv_untimed, validate_mapping};

@@ -83,4 +83,3 @@ impl VarReport {
         self.source.rsplit_once('[').map(|(_, u)| u.trim_end_matches(']')).unwrap_or("")
     }
 }
-

@@ -86,4 +86,3 @@ impl TrafficStageConfig {
         Ok(())
     }
 }
-

@@ -56,4 +56,3 @@ pub struct TrafficSocFile {
 
 /// Format tag of [`TrafficSocFile`].
 pub const TRAFFIC_FORMAT: &str = "opcycle.soc.traffic/2";
-

@@ -122,4 +122,3 @@ fn check_columns<C: Mapping>(c: &WeatherColumns<C>, table: &str) -> Result<(), C
     }
     Ok(())
 }
-

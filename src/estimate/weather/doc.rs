@@ -34,4 +34,3 @@ pub struct WeatherSocFile {
 
 /// Format tag of [`WeatherSocFile`].
 pub const WEATHER_FORMAT: &str = "opcycle.soc.weather/3";
-

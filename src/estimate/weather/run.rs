@@ -10,7 +10,6 @@ pub use super::doc::{WEATHER_FORMAT, WeatherSocFile};
 
 use std::path::{Path, PathBuf};
 
-
 use crate::estimate::StageError;
 use crate::estimate::records::csv::iso_utc;
 use crate::estimate::records::grid::{gap_report, hourly};
