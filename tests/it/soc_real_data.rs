@@ -15,7 +15,7 @@ use crate::support::weather as common;
 use opcycle::models::fit::Fit;
 use opcycle::models::season::Season;
 use opcycle::models::traffic::{TrafficSoc, fit_road_type};
-use opcycle::models::weather::{WeatherConfig, WeatherRecord, WeatherSoc, fit_weather_soc};
+use opcycle::models::weather::{WeatherConfig, WeatherSoc, fit_weather_soc};
 use serde_json::{Value, json};
 
 /// Relative tolerance of the least-squares and MLE comparisons (see the module doc).
@@ -50,25 +50,13 @@ fn check_ar1(what: &str, a: &opcycle::models::ar1::Ar1, r: &Value) {
     assert_eq!(a.n as u64, r["n"].as_u64().unwrap(), "{what}: samples");
 }
 
-fn record(w: &common::Weather, utc_offset_s: i64) -> WeatherRecord<'_> {
-    WeatherRecord {
-        t_s: &w.t_s,
-        utc_offset_s,
-        temp_c: &w.temp_c,
-        rh_pct: &w.rh_pct,
-        pressure_hpa: &w.pressure_hpa,
-        precip_mm: &w.precip_mm,
-        wind_speed_mps: &w.wind_speed_mps,
-        wind_dir_deg: w.wind_dir_deg.as_deref(),
-    }
-}
 
 #[test]
 fn nyc_weather_soc() {
     let w = common::nyc("EWR");
     let cfg = WeatherConfig { arima_max_p: 2, arima_max_q: 2, ..Default::default() };
     let offset = -5 * 3600;
-    let soc = fit_weather_soc(&record(&w, offset), &cfg).unwrap();
+    let soc = fit_weather_soc(&w.record(offset), &cfg).unwrap();
     // statsmodels / scipy on the same record.
     let t_h: Vec<f64> = w.t_s.iter().map(|&t| (t + offset) as f64 / 3600.0).collect();
     let month = json!(w.month);
@@ -178,7 +166,7 @@ fn jokioinen_one_year_wind_absent() {
         v.truncate(n);
     }
     let cfg = WeatherConfig { arima_max_p: 1, arima_max_q: 1, ..Default::default() };
-    let soc = fit_weather_soc(&record(&one, 0), &cfg).unwrap();
+    let soc = fit_weather_soc(&one.record(0), &cfg).unwrap();
     for s in Season::ALL {
         match soc.wind.get(s) {
             Fit::NotFitted { reason } => assert!(reason.starts_with("absent"), "{reason}"),

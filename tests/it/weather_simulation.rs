@@ -19,7 +19,7 @@ use opcycle::models::arima::simulate_arima;
 use opcycle::models::fit::Fit;
 use opcycle::models::markov2::simulate_precipitation;
 use opcycle::models::season::Season;
-use opcycle::models::weather::{WeatherConfig, WeatherRecord, WeatherSoc, fit_weather_soc};
+use opcycle::models::weather::{WeatherConfig, WeatherSoc, fit_weather_soc};
 use opcycle::models::wind::{simulate_wind, wrap_deg};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -27,18 +27,6 @@ use rand::rngs::StdRng;
 /// Replicates per statistic.
 const R: usize = 30;
 
-fn record(w: &common::Weather, utc_offset_s: i64) -> WeatherRecord<'_> {
-    WeatherRecord {
-        t_s: &w.t_s,
-        utc_offset_s,
-        temp_c: &w.temp_c,
-        rh_pct: &w.rh_pct,
-        pressure_hpa: &w.pressure_hpa,
-        precip_mm: &w.precip_mm,
-        wind_speed_mps: &w.wind_speed_mps,
-        wind_dir_deg: w.wind_dir_deg.as_deref(),
-    }
-}
 
 fn mean_sd(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
@@ -281,7 +269,7 @@ fn newark_simulators_reproduce_the_record() {
     let w = common::nyc("EWR");
     let off = -5 * 3600;
     let cfg = WeatherConfig { arima_max_p: 2, arima_max_q: 2, ..Default::default() };
-    let soc = fit_weather_soc(&record(&w, off), &cfg).unwrap();
+    let soc = fit_weather_soc(&w.record(off), &cfg).unwrap();
     let mut c = Checks { station: "Newark", failed: vec![] };
     pressure_checks(&mut c, &soc, &w.pressure_hpa, 1);
     precipitation_checks(&mut c, &soc, &w, off, 0.254, 2);
@@ -293,7 +281,7 @@ fn newark_simulators_reproduce_the_record() {
 fn jokioinen_simulators_reproduce_the_record() {
     let w = common::jokioinen();
     let off = 2 * 3600;
-    let soc = fit_weather_soc(&record(&w, off), &WeatherConfig::default()).unwrap();
+    let soc = fit_weather_soc(&w.record(off), &WeatherConfig::default()).unwrap();
     let mut c = Checks { station: "Jokioinen", failed: vec![] };
     pressure_checks(&mut c, &soc, &w.pressure_hpa, 4);
     precipitation_checks(&mut c, &soc, &w, off, 0.1, 5);

@@ -202,7 +202,7 @@ pub fn common_times(vars: &[RawVar]) -> (Vec<f64>, Vec<Vec<f64>>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimate::records::series::VarReport;
+    use crate::estimate::records::var::VarReport;
 
     fn var(name: &'static str, q: Quantity, s: &[(f64, f64)]) -> RawVar {
         RawVar {

@@ -132,3 +132,19 @@ pub fn adot(which: &str) -> Traffic {
     }
     t
 }
+
+impl Weather {
+    /// The record as the weather estimator reads it, with the station's local offset from UTC.
+    pub fn record(&self, utc_offset_s: i64) -> opcycle::models::weather::WeatherRecord<'_> {
+        opcycle::models::weather::WeatherRecord {
+            t_s: &self.t_s,
+            utc_offset_s,
+            temp_c: &self.temp_c,
+            rh_pct: &self.rh_pct,
+            pressure_hpa: &self.pressure_hpa,
+            precip_mm: &self.precip_mm,
+            wind_speed_mps: &self.wind_speed_mps,
+            wind_dir_deg: self.wind_dir_deg.as_deref(),
+        }
+    }
+}
