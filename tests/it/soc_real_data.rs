@@ -50,7 +50,6 @@ fn check_ar1(what: &str, a: &opcycle::models::ar1::Ar1, r: &Value) {
     assert_eq!(a.n as u64, r["n"].as_u64().unwrap(), "{what}: samples");
 }
 
-
 #[test]
 fn nyc_weather_soc() {
     let w = common::nyc("EWR");

@@ -27,7 +27,6 @@ use rand::rngs::StdRng;
 /// Replicates per statistic.
 const R: usize = 30;
 
-
 fn mean_sd(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
