@@ -7,15 +7,15 @@
 //! c = mu (1 - sum phi) ([`Arima::intercept`]); with d = 1 there is no constant.
 //! Stationarity and invertibility are enforced by optimising over partial autocorrelations
 //! (Jones 1980 / Monahan 1984 transform). sigma^2 is concentrated out of the likelihood. Optimiser:
-//! BFGS with numerical gradients, started from Hannan-Rissanen estimates. The filter exploits the
-//! sparse companion form of the transition and switches to the steady-state gain on long gap-free
-//! stretches (see [`crate::models::kalman`]).
+//! BFGS with the exact gradient of the concentrated likelihood ([`crate::models::kalman::filter_grad`]:
+//! the filter's derivative recursion, summed backwards over the gap-free steady tail), started from
+//! Hannan-Rissanen estimates. The filter exploits the sparse companion form of the transition and
+//! switches to the steady-state gain on long gap-free stretches (see [`crate::models::kalman`]).
 
 use crate::models::EstimateError;
-use crate::models::dual::Real;
-use crate::models::kalman::{constrain_stationary, constrain_stationary_real, filter, filter_real, loglike_statsmodels, unconstrain_stationary};
+use crate::models::kalman::{constrain_stationary, constrain_stationary_jacobian, filter, filter_grad, loglike_statsmodels, unconstrain_stationary};
 use crate::models::linalg::lstsq;
-use crate::models::optim::bfgs;
+use crate::models::optim::bfgs_grad;
 use faer::Mat;
 
 const MODEL: &str = "arima";
@@ -182,16 +182,34 @@ struct Objective<'a> {
 }
 
 impl Objective<'_> {
-    /// The objective in `T` arithmetic (NaN when the filter fails).
-    fn eval<T: Real>(&self, x: &[T]) -> T {
+    /// The objective and its exact gradient (NaN when the filter fails): the score of
+    /// [`filter_grad`] in the natural parameters (mu, phi, theta), times the Jacobian of the
+    /// transform (d mu / d x_0 = sd; [`constrain_stationary_jacobian`] for AR and MA, the MA sign
+    /// flipped).
+    fn eval_grad(&self, x: &[f64]) -> (f64, Vec<f64>) {
         let (d, nm, p) = (self.d, self.nm, self.p);
-        let mu = if d == 0 { x[0] * self.sd + self.mean_w } else { T::cst(0.0) };
-        let ar = constrain_stationary_real(&x[nm..nm + p]);
-        let ma: Vec<T> = constrain_stationary_real(&x[nm + p..]).iter().map(|&v| -v).collect();
-        match filter_real(self.y, &ar, &ma, d, mu) {
-            Some(s) if s.n > 0 => -s.concentrated().0 / T::cst(self.scale),
-            _ => T::cst(f64::NAN),
+        let fail = (f64::NAN, vec![f64::NAN; x.len()]);
+        let mu = if d == 0 { x[0] * self.sd + self.mean_w } else { 0.0 };
+        let (ar, jar) = constrain_stationary_jacobian(&x[nm..nm + p]);
+        let (ma, jma) = constrain_stationary_jacobian(&x[nm + p..]);
+        let ma: Vec<f64> = ma.iter().map(|&v| -v).collect();
+        let Some(fg) = filter_grad(self.y, &ar, &ma, d, mu).filter(|s| s.sums.n > 0) else {
+            return fail;
+        };
+        let f = -fg.sums.concentrated().0 / self.scale;
+        let g = fg.concentrated_grad();
+        let q = x.len() - nm - p;
+        let mut gx = vec![0.0; x.len()];
+        if nm == 1 {
+            gx[0] = -g[0] * self.sd / self.scale;
         }
+        for k in 0..p {
+            gx[nm + k] = -(0..p).map(|j| g[nm + j] * jar[j][k]).sum::<f64>() / self.scale;
+        }
+        for k in 0..q {
+            gx[nm + p + k] = (0..q).map(|j| g[nm + p + j] * jma[j][k]).sum::<f64>() / self.scale;
+        }
+        (f, gx)
     }
 }
 
@@ -237,11 +255,9 @@ pub fn fit_arima(y: &[f64], p: usize, d: usize, q: usize) -> Result<Arima, Estim
     };
     let obj = Objective { y, d, p, nm, mean_w, sd, scale: fin.len() as f64 };
     let max_iter = 500;
-    // Central-difference gradients: the forward-mode gradient of `Objective::eval` in
-    // `crate::models::dual::Dual` arithmetic is exact but measured 11-13 f64 evaluations per call
-    // on the 5-year (3,1,3) case (the 25 dual entries of P do not stay in registers), no cheaper
-    // than the 2 k evaluations of central differences.
-    let res = bfgs(|x| obj.eval::<f64>(x), &x0, 1e-9, max_iter);
+    // Exact gradients (the filter's derivative recursion) instead of central differences: one
+    // value-and-gradient pass costs a few value passes, central differences cost 2 k.
+    let res = bfgs_grad(|x| obj.eval_grad(x), &x0, 1e-9, max_iter);
     if !res.converged || !res.f.is_finite() {
         return Err(EstimateError::NoConvergence {
             model: MODEL,

@@ -7,7 +7,6 @@ pub mod error;
 
 pub use error::EstimateError;
 pub mod arima;
-pub mod dual;
 pub mod fit;
 pub mod gamma;
 pub mod kalman;
