@@ -455,7 +455,15 @@ fn run<const S: usize, const D: usize>(y: &[f64], sys: &System, mu: f64, burn_pe
         }
         let mut tp = [[0.0; S]; S];
         for i in 0..S {
-            tp[i] = std::array::from_fn(|j| if i < D { p[0][j] + p[1][j] } else if i + 1 < S { phi[i] * p[D][j] + p[i + 1][j] } else { phi[i] * p[D][j] });
+            tp[i] = std::array::from_fn(|j| {
+                if i < D {
+                    p[0][j] + p[1][j]
+                } else if i + 1 < S {
+                    phi[i] * p[D][j] + p[i + 1][j]
+                } else {
+                    phi[i] * p[D][j]
+                }
+            });
         }
         let mut pn = rr;
         for i in 0..S {
@@ -663,7 +671,15 @@ fn run_grad<const S: usize, const D: usize>(y: &[f64], sys: &System, dp0: &[[Lan
         let mut tp = [[0.0; S]; S];
         let mut dtp = [[z; S]; S];
         for i in 0..S {
-            tp[i] = std::array::from_fn(|j| if i < D { p[0][j] + p[1][j] } else if i + 1 < S { phi[i] * p[D][j] + p[i + 1][j] } else { phi[i] * p[D][j] });
+            tp[i] = std::array::from_fn(|j| {
+                if i < D {
+                    p[0][j] + p[1][j]
+                } else if i + 1 < S {
+                    phi[i] * p[D][j] + p[i + 1][j]
+                } else {
+                    phi[i] * p[D][j]
+                }
+            });
             for j in 0..S {
                 for l in 0..NGRAD {
                     dtp[i][j][l] = if i < D {
@@ -854,7 +870,8 @@ fn steady_tail<const S: usize, const D: usize>(y: &[f64], ss: &Steady<S>, mut a:
     }
     let (t1, t2) = (tt(&m1), tt(&m2));
     let t2k: f64 = (0..S).map(|i| t2[i] * k[i]).sum();
-    let mut out = FilterGrad { sums: FilterSums { n, sum_ln_f: n as f64 * ss.f.ln(), sum_v2_f: sv2 * finv }, d_ln_f: [0.0; NGRAD], d_v2_f: [0.0; NGRAD] };
+    let mut out =
+        FilterGrad { sums: FilterSums { n, sum_ln_f: n as f64 * ss.f.ln(), sum_v2_f: sv2 * finv }, d_ln_f: [0.0; NGRAD], d_v2_f: [0.0; NGRAD] };
     for l in 0..NGRAD {
         let mut j = 0.0;
         for i in 0..S {
@@ -886,7 +903,16 @@ mod tests {
             let prev2 = if t > 1 { w[t - 2] } else { 0.0 };
             w[t] = 0.6 * prev - 0.2 * prev2 + (e - 0.5);
         }
-        let mut y: Vec<f64> = if d == 1 { w.iter().scan(100.0, |s, v| { *s += v; Some(*s) }).collect() } else { w.iter().map(|v| v + 5.0).collect() };
+        let mut y: Vec<f64> = if d == 1 {
+            w.iter()
+                .scan(100.0, |s, v| {
+                    *s += v;
+                    Some(*s)
+                })
+                .collect()
+        } else {
+            w.iter().map(|v| v + 5.0).collect()
+        };
         for t in [0, 1, 2, 150, 400, 401, 402, 403, 404, 405].into_iter().filter(|&t| t < n) {
             y[t] = f64::NAN;
         }
