@@ -20,6 +20,7 @@ pub mod season;
 pub mod sinusoid;
 pub mod special;
 pub mod traffic;
+pub mod uncertainty;
 pub mod unitroot;
 pub mod var;
 pub mod weather;

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::estimate::records::var::VarReport;
 use crate::models::traffic::TrafficSoc;
+use crate::models::uncertainty::StandardError;
 
 /// What was read for one road type.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -52,6 +53,10 @@ pub struct TrafficSocFile {
     pub not_fitted: Vec<String>,
     /// The parameters (thesis Table 2.1, traffic).
     pub soc: TrafficSoc,
+    /// Asymptotic standard errors of the parameters that have one, by their path in this file
+    /// ([`crate::models::uncertainty`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub standard_errors: Vec<StandardError>,
 }
 
 /// Format tag of [`TrafficSocFile`].

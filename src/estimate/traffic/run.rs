@@ -162,6 +162,11 @@ pub fn fit_road(path: &Path, rec: &RoadRecord) -> Result<RoadTypeTraffic, StageE
         .map_err(|source| StageError::Estimate { path: path.to_path_buf(), source })
 }
 
+/// The asymptotic SEs of one road type's fit (none for an untimed scatter's density, not fitted).
+fn road_standard_errors(rec: &RoadRecord, fit: &RoadTypeTraffic) -> Vec<crate::models::uncertainty::StandardError> {
+    crate::models::uncertainty::traffic_standard_errors(fit, &rec.t_h, &rec.seasons, &rec.cols[0], &rec.cols[1])
+}
+
 /// Result of a traffic run.
 pub struct TrafficRun {
     /// Written files (JSON, MCAP) when at least one road type was fitted.
@@ -200,6 +205,7 @@ pub fn run(inputs: &[(String, PathBuf)], cfg: &TrafficStageConfig, out: &Path, n
         fitted,
         not_fitted,
         soc,
+        standard_errors: recs.iter().flat_map(|(r, f)| road_standard_errors(r, f)).collect(),
     };
     let json = out.join(format!("{name}.json"));
     crate::estimate::write_json_atomic(&json, &file)?;

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::records::var::VarReport;
+use crate::models::uncertainty::StandardError;
 use crate::models::weather::WeatherSoc;
 
 /// The weather sOC file: what was read, what was (not) fitted and why, and the parameters.
@@ -30,6 +31,10 @@ pub struct WeatherSocFile {
     pub warnings: Vec<String>,
     /// The parameters (thesis Table 2.1, weather).
     pub soc: WeatherSoc,
+    /// Asymptotic standard errors of the parameters that have one, by their path in this file
+    /// ([`crate::models::uncertainty`]; the block bootstrap, `--bootstrap`, covers the rest).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub standard_errors: Vec<StandardError>,
 }
 
 /// Format tag of [`WeatherSocFile`].

@@ -188,6 +188,7 @@ pub fn fit_record(path: &Path, rec: &HourlyRecord, cfg: &WeatherStageConfig) -> 
             absent(soc.wind.get_mut(s), "wind_speed");
         }
     }
+    let standard_errors = crate::models::uncertainty::weather_standard_errors(&r, &soc);
     let (mut fitted, not_fitted) = view::summarise(&soc);
     if rec.reports.iter().any(|r| r.variable == NAMES[1] && r.source.starts_with("derived")) {
         for line in fitted.iter_mut().filter(|l| l.starts_with("humidity")) {
@@ -205,6 +206,7 @@ pub fn fit_record(path: &Path, rec: &HourlyRecord, cfg: &WeatherStageConfig) -> 
         not_fitted,
         warnings: rec.warnings.clone(),
         soc,
+        standard_errors,
     })
 }
 
