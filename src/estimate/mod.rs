@@ -99,6 +99,11 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
                 });
             }
             check_name(a.name.as_deref())?;
+            let mut w = w.clone();
+            if let Some(n) = a.bootstrap {
+                w.bootstrap.replicates = usize::from(n);
+            }
+            let w = &w;
             let mut failed = 0;
             for input in &a.inputs {
                 let name = a.name.clone().unwrap_or_else(|| format!("{}.weather.soc", crate::io::paths::component(&stem(input))));
@@ -112,6 +117,9 @@ pub fn run(what: &EstimateWhat, cfg: &EstimateConfig) -> Result<bool, StageError
                             d.mcap.display()
                         ));
                         print_lines(&d.soc.fitted, &d.soc.not_fitted, &d.soc.warnings);
+                        if let Some(b) = &d.bootstrap {
+                            println!("  bootstrap -> {}", b.display());
+                        }
                     }
                     Err(e) => {
                         failed += 1;

@@ -219,7 +219,12 @@ pub fn markov_se(c: &DryWetChain) -> [f64; 2] {
 
 /// SEs of the Gamma's (shape, rate) from the observed information of the amounts `x` (the
 /// distribution's own truncated likelihood, [`GammaFit::observed_se`]).
+/// `None` at the shape -> 0 boundary (shape below 1e-4, rounded records, see [`crate::models::gamma`]),
+/// where the large-sample theory does not hold.
 pub fn gamma_se(g: &GammaFit, x: &[f64]) -> Option<(f64, f64)> {
+    if !(g.shape >= 1e-4) {
+        return None;
+    }
     g.observed_se(x)
 }
 
@@ -267,7 +272,7 @@ pub fn arima_se(y: &[f64], m: &Arima) -> Option<Vec<f64>> {
         }
         arima_loglike(y, d, mean, &x[off..off + p], &x[off + p..off + p + q], s2).filter(|v| v.is_finite())
     };
-    let h: Vec<f64> = x0.iter().map(|v| 1e-4 * v.abs().max(0.01)).collect();
+    let h: Vec<f64> = x0.iter().map(|v| 1e-5 * v.abs().max(0.01)).collect();
     let hm = hessian(&f, &x0, &h)?;
     let neg: Vec<Vec<f64>> = hm.iter().map(|r| r.iter().map(|v| -v).collect()).collect();
     let inv = invert(&neg)?;

@@ -30,6 +30,7 @@ mod sim_vecto;
 mod soc_real_data;
 mod synth_viewer;
 mod topography_altitude;
+mod uncertainty;
 mod untrusted;
 mod vecto_topography;
 mod view;

@@ -206,8 +206,19 @@ def traffic(case):
     return out
 
 
+def arima_bse(case):
+    """statsmodels' standard errors of an ARIMA at given parameters (issue 13): the observed information
+    by its numerical Hessian, `filter(params, cov_type='approx').bse`, in the order [const, ar, ma, sigma2]."""
+    from statsmodels.tsa.arima.model import ARIMA
+    y = arr(case["y"])
+    p, d, q = case["order"]
+    m = ARIMA(y, order=(p, d, q), trend="c" if d == 0 else "n")
+    r = m.filter(np.array(case["params"]), cov_type="approx")
+    return {"bse": [float(v) for v in r.bse], "names": list(m.param_names)}
+
+
 def main():
-    serve({"sinusoid_ar1": sinusoid_ar1, "precipitation": precipitation, "wind": wind, "traffic": traffic, "arima": arima})
+    serve({"arima_bse": arima_bse, "sinusoid_ar1": sinusoid_ar1, "precipitation": precipitation, "wind": wind, "traffic": traffic, "arima": arima})
 
 
 if __name__ == "__main__":

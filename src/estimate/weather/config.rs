@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::estimate::records::mapping::{ConfigError, CsvColumn, CsvSource, Mapping, TopicField, validate_csv, validate_mapping};
 use crate::estimate::records::units::{COMPASS, Quantity};
 use crate::estimate::records::var::VarSpec;
+use super::bootstrap::WeatherBootstrapConfig;
 use crate::models::weather::WeatherConfig;
 
 /// The weather variables and where each comes from (`C`: a CSV column or an MCAP topic field).
@@ -63,6 +64,10 @@ pub struct WeatherStageConfig {
     pub csv: Option<CsvSource<WeatherColumns<CsvColumn>>>,
     /// Mapping for `.mcap` inputs: topic fields.
     pub mcap: Option<WeatherColumns<TopicField>>,
+    /// Parameter uncertainty by a block bootstrap (`[estimate.weather.bootstrap]`,
+    /// [`crate::estimate::weather::bootstrap`]); off by default, and then not written.
+    #[serde(default, skip_serializing_if = "WeatherBootstrapConfig::is_off")]
+    pub bootstrap: WeatherBootstrapConfig,
 }
 
 impl WeatherStageConfig {
@@ -84,6 +89,9 @@ impl WeatherStageConfig {
         }
         if m.min_run_len < 2 {
             return Err(cfg("model.min_run_len", "must be at least 2 samples".into()));
+        }
+        if let Some((field, problem)) = self.bootstrap.problem() {
+            return Err(cfg(field, problem));
         }
         if self.csv.is_none() && self.mcap.is_none() {
             return Err(cfg("csv", "give a [estimate.weather.csv] or [estimate.weather.mcap] mapping".into()));

@@ -6,6 +6,7 @@
 pub mod view;
 
 pub use super::config::{WeatherColumns, WeatherStageConfig};
+use super::bootstrap;
 pub use super::doc::{WEATHER_FORMAT, WeatherSocFile};
 
 use std::path::{Path, PathBuf};
@@ -33,6 +34,10 @@ pub struct WeatherArgs {
     /// Output name (one input only; default <input stem>.weather.soc).
     #[arg(long)]
     pub name: Option<String>,
+    /// Parameter uncertainty: fit this many block-bootstrap replicates of every sOC and write
+    /// <NAME>.bootstrap.json beside it (overrides [estimate.weather.bootstrap] replicates).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=10_000))]
+    pub bootstrap: Option<u16>,
 }
 
 /// The hourly record assembled from an input, before fitting.
@@ -157,8 +162,12 @@ fn absent<T>(fit: &mut Fit<T>, what: &str) {
     *fit = Fit::NotFitted { reason: format!("absent: no input mapped to {what}") };
 }
 
-/// Fits the weather sOC of an hourly record.
+/// Fits the weather sOC of an hourly record, with the parameters' asymptotic standard errors.
 pub fn fit_record(path: &Path, rec: &HourlyRecord, cfg: &WeatherStageConfig) -> Result<WeatherSocFile, StageError> {
+    fit_record_inner(path, rec, cfg, true)
+}
+
+fn fit_record_inner(path: &Path, rec: &HourlyRecord, cfg: &WeatherStageConfig, with_se: bool) -> Result<WeatherSocFile, StageError> {
     let c = &rec.cols;
     let r = WeatherRecord {
         t_s: &rec.t_s,
@@ -188,7 +197,7 @@ pub fn fit_record(path: &Path, rec: &HourlyRecord, cfg: &WeatherStageConfig) -> 
             absent(soc.wind.get_mut(s), "wind_speed");
         }
     }
-    let standard_errors = crate::models::uncertainty::weather_standard_errors(&r, &soc);
+    let standard_errors = if with_se { crate::models::uncertainty::weather_standard_errors(&r, &soc) } else { Vec::new() };
     let (mut fitted, not_fitted) = view::summarise(&soc);
     if rec.reports.iter().any(|r| r.variable == NAMES[1] && r.source.starts_with("derived")) {
         for line in fitted.iter_mut().filter(|l| l.starts_with("humidity")) {
@@ -220,6 +229,8 @@ pub struct WeatherDone {
     pub mcap: PathBuf,
     /// The file written.
     pub soc: WeatherSocFile,
+    /// The bootstrap document written, when asked for.
+    pub bootstrap: Option<PathBuf>,
 }
 
 /// Reads, fits and writes one input: `<out>/<name>.json` and `<out>/<name>.mcap`.
@@ -230,5 +241,59 @@ pub fn run_one(path: &Path, cfg: &WeatherStageConfig, out: &Path, name: &str) ->
     crate::estimate::write_json_atomic(&json, &soc)?;
     let mcap = out.join(format!("{name}.mcap"));
     crate::mcapio::soc::write_soc(&mcap, &view::mcap_contents(&rec, &soc, cfg))?;
-    Ok(WeatherDone { input: path.to_path_buf(), json, mcap, soc })
+    let bootstrap = if cfg.bootstrap.is_off() {
+        None
+    } else {
+        let b = bootstrap_document(path, &rec, &soc, cfg);
+        let p = out.join(format!("{name}.bootstrap.json"));
+        crate::estimate::write_json_atomic(&p, &b)?;
+        Some(p)
+    };
+    Ok(WeatherDone { input: path.to_path_buf(), json, mcap, soc, bootstrap })
+}
+
+/// The block bootstrap of `soc` (fitted from `rec`, see [`bootstrap`]): replicates fitted in parallel
+/// (rayon), each from its own stream and kept in order, so the document does not depend on the thread
+/// count. The replicates' pressure is left out (not mapped), see [`bootstrap::NOT_RESAMPLED`].
+pub fn bootstrap_document(path: &Path, rec: &HourlyRecord, soc: &WeatherSocFile, cfg: &WeatherStageConfig) -> bootstrap::WeatherBootstrap {
+    use rayon::prelude::*;
+    let b = cfg.bootstrap;
+    let plan = bootstrap::plan(&rec.t_s, (cfg.local_utc_offset_h * 3600.0).round() as i64, b.block_h);
+    let fits: Vec<Result<bootstrap::WeatherReplicate, String>> = (0..b.replicates as u64)
+        .into_par_iter()
+        .map(|r| {
+            let cols = bootstrap::resample(&plan, &rec.cols, b.seed, r);
+            let mut mapped = rec.mapped;
+            mapped[2] = false;
+            let mut cols: [Vec<f64>; 6] = cols.try_into().map_err(|_| format!("replicate {r}: columns"))?;
+            cols[2] = vec![f64::NAN; rec.t_s.len()];
+            let one = HourlyRecord { t_s: rec.t_s.clone(), cols, mapped, reports: Vec::new(), warnings: Vec::new() };
+            replicate_soc(path, &one, cfg).map(|soc| bootstrap::WeatherReplicate { index: r, soc }).map_err(|e| format!("replicate {r}: {e}"))
+        })
+        .collect();
+    let (mut reps, mut failed) = (Vec::new(), Vec::new());
+    for f in fits {
+        match f {
+            Ok(r) => reps.push(r),
+            Err(e) => failed.push(e),
+        }
+    }
+    bootstrap::WeatherBootstrap {
+        format: bootstrap::FORMAT.to_string(),
+        input: soc.input.clone(),
+        block_h: b.block_h,
+        window_days: bootstrap::WINDOW_DAYS,
+        n_blocks: plan.len(),
+        replicates: b.replicates,
+        seed: b.seed,
+        not_resampled: vec![bootstrap::NOT_RESAMPLED.to_string()],
+        failed,
+        parameters: bootstrap::summarize(&soc.soc, &reps),
+        replicate_socs: reps,
+    }
+}
+
+/// The sOC of one replicate: fitted as the record's, without the standard errors.
+fn replicate_soc(path: &Path, rec: &HourlyRecord, cfg: &WeatherStageConfig) -> Result<crate::models::weather::WeatherSoc, StageError> {
+    fit_record_inner(path, rec, cfg, false).map(|f| f.soc)
 }
