@@ -97,7 +97,8 @@ pub fn invert(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
     if !(scale > 0.0) {
         return None;
     }
-    let mut m: Vec<Vec<f64>> = a.iter().enumerate().map(|(i, r)| r.iter().copied().chain((0..n).map(|j| f64::from(u8::from(i == j)))).collect()).collect();
+    let mut m: Vec<Vec<f64>> =
+        a.iter().enumerate().map(|(i, r)| r.iter().copied().chain((0..n).map(|j| f64::from(u8::from(i == j)))).collect()).collect();
     for c in 0..n {
         let piv = (c..n).max_by(|&x, &y| m[x][c].abs().total_cmp(&m[y][c].abs()))?;
         if !(m[piv][c].abs() > 1e-13 * scale) {
@@ -243,8 +244,7 @@ fn hessian(f: &dyn Fn(&[f64]) -> Option<f64>, x: &[f64], h: &[f64]) -> Option<Ve
     for i in 0..n {
         hm[i][i] = (at(&[(i, h[i])])? - 2.0 * f0 + at(&[(i, -h[i])])?) / (h[i] * h[i]);
         for j in 0..i {
-            let v = (at(&[(i, h[i]), (j, h[j])])? - at(&[(i, h[i]), (j, -h[j])])? - at(&[(i, -h[i]), (j, h[j])])?
-                + at(&[(i, -h[i]), (j, -h[j])])?)
+            let v = (at(&[(i, h[i]), (j, h[j])])? - at(&[(i, h[i]), (j, -h[j])])? - at(&[(i, -h[i]), (j, h[j])])? + at(&[(i, -h[i]), (j, -h[j])])?)
                 / (4.0 * h[i] * h[j]);
             hm[i][j] = v;
             hm[j][i] = v;
@@ -254,13 +254,37 @@ fn hessian(f: &dyn Fn(&[f64]) -> Option<f64>, x: &[f64], h: &[f64]) -> Option<Ve
 }
 
 /// SEs of an ARIMA's parameters in statsmodels order [const (d = 0), ar.L1.., ma.L1.., sigma2] from the
-/// observed information: minus the inverse of the central-difference Hessian of the exact log-likelihood
-/// ([`crate::models::arima::loglike`]) at the estimate. Steps 1e-4 max(|theta|, 0.01): the truncation
-/// error is O(h^2) relative (~1e-8), the rounding error ~ eps |loglike| / h^2 is below 1e-6 of the
-/// Hessian's entries (of order n / sigma^2) for records up to decades of hours. `None` when the
+/// observed information: minus the inverse of the Hessian of the exact log-likelihood
+/// ([`crate::models::arima::loglike`]) at the estimate, by central differences with steps
+/// h = rel max(|theta|, 0.01) and 2h combined by Richardson extrapolation (4 H(h) - H(2h)) / 3 (cancels
+/// the O(h^2) truncation error). The filter's likelihood is smooth only to ~1e-9 relative (its
+/// steady-state switch), and that noise over h^2 grows as h shrinks, so no one step suits every series
+/// (Newark's near-unit-root (2, 0, 2) wants rel ~1e-4, Jokioinen's (2, 1, 1) ~1e-3): the SEs are computed
+/// at rel = 1e-3, 3e-4 and 1e-4, and the smaller step of the two neighbours that agree best is returned
+/// (within 1e-3 of statsmodels' complex-step values on both, `tests/it/uncertainty.rs`). `None` when the
 /// likelihood is undefined next to the estimate (a root on the unit circle) or the Hessian is not
 /// negative definite.
 pub fn arima_se(y: &[f64], m: &Arima) -> Option<Vec<f64>> {
+    let tries: Vec<Option<Vec<f64>>> = [1e-3, 3e-4, 1e-4].iter().map(|&r| arima_se_steps(y, m, r, true)).collect();
+    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| ((x - y) / y).abs()).fold(0.0, f64::max);
+    let mut best: Option<(f64, &Vec<f64>)> = None;
+    for w in tries.windows(2) {
+        if let [Some(a), Some(b)] = w {
+            let d = diff(a, b);
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, b));
+            }
+        }
+    }
+    match best {
+        Some((_, v)) => Some(v.clone()),
+        None => tries.into_iter().flatten().next(),
+    }
+}
+
+/// [`arima_se`] with relative step `rel` and, when `richardson`, the extrapolation from `rel` and `2 rel`
+/// (exposed for the step study of `tests/it/uncertainty.rs`).
+pub fn arima_se_steps(y: &[f64], m: &Arima, rel: f64, richardson: bool) -> Option<Vec<f64>> {
     let (p, q, d) = (m.p, m.q, m.d);
     let x0 = m.statsmodels_params();
     let off = usize::from(d == 0);
@@ -272,8 +296,17 @@ pub fn arima_se(y: &[f64], m: &Arima) -> Option<Vec<f64>> {
         }
         arima_loglike(y, d, mean, &x[off..off + p], &x[off + p..off + p + q], s2).filter(|v| v.is_finite())
     };
-    let h: Vec<f64> = x0.iter().map(|v| 1e-5 * v.abs().max(0.01)).collect();
-    let hm = hessian(&f, &x0, &h)?;
+    let h: Vec<f64> = x0.iter().map(|v| rel * v.abs().max(0.01)).collect();
+    let mut hm = hessian(&f, &x0, &h)?;
+    if richardson {
+        let h2: Vec<f64> = h.iter().map(|v| 2.0 * v).collect();
+        let hm2 = hessian(&f, &x0, &h2)?;
+        for (r, r2) in hm.iter_mut().zip(&hm2) {
+            for (v, v2) in r.iter_mut().zip(r2) {
+                *v = (4.0 * *v - v2) / 3.0;
+            }
+        }
+    }
     let neg: Vec<Vec<f64>> = hm.iter().map(|r| r.iter().map(|v| -v).collect()).collect();
     let inv = invert(&neg)?;
     let se: Vec<f64> = (0..x0.len()).map(|i| inv[i][i]).collect();
@@ -337,7 +370,13 @@ fn push_var(out: &mut Out<'_>, path: &str, segments: &[Vec<&[f64]>], v: &Var) {
 }
 
 /// The wind VAR's regression segments, rebuilt as [`crate::models::wind::fit_wind`] builds them.
-fn wind_segments(rec: &WeatherRecord<'_>, dir: &[f64], ranges: &[Range<usize>], w: &WindModel, maxlags: usize) -> (Vec<f64>, Vec<f64>, Vec<Range<usize>>) {
+fn wind_segments(
+    rec: &WeatherRecord<'_>,
+    dir: &[f64],
+    ranges: &[Range<usize>],
+    w: &WindModel,
+    maxlags: usize,
+) -> (Vec<f64>, Vec<f64>, Vec<Range<usize>>) {
     let (a, b) = var_variables(rec.wind_speed_mps, dir, w.representation, w.mean_direction_deg);
     let both: Vec<f64> = a.iter().zip(&b).map(|(x, y)| if y.is_finite() { *x } else { f64::NAN }).collect();
     let runs = ranges.iter().flat_map(|r| finite_runs(&both, r.clone(), maxlags + 2)).collect();
@@ -363,8 +402,7 @@ pub fn weather_standard_errors(rec: &WeatherRecord<'_>, soc: &WeatherSoc) -> Vec
         }
         for s in Season::ALL {
             if let Some(a) = m.residual.get(s).params() {
-                let segs: Vec<&[f64]> =
-                    ranges(s).into_iter().flat_map(|r| finite_runs(&resid, r, cfg.min_run_len)).map(|r| &resid[r]).collect();
+                let segs: Vec<&[f64]> = ranges(s).into_iter().flat_map(|r| finite_runs(&resid, r, cfg.min_run_len)).map(|r| &resid[r]).collect();
                 push_ar1(&mut out, &format!("soc.{name}.params.residual.{}.params", key(s)), &segs, a);
             }
         }

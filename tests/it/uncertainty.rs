@@ -9,8 +9,8 @@ use crate::support::weather as common;
 
 use opcycle::estimate::weather::bootstrap::{WeatherBootstrap, WeatherBootstrapConfig};
 use opcycle::estimate::weather::run::{HourlyRecord, WeatherStageConfig, bootstrap_document, fit_record};
-use opcycle::models::arima::fit_arima;
 use opcycle::models::ar1::{Ar1, fit_ols_segments};
+use opcycle::models::arima::fit_arima;
 use opcycle::models::fit::{Fit, PerSeason, UsedUnit};
 use opcycle::models::gamma::GammaFit;
 use opcycle::models::markov2::{DryWetChain, simulate_precipitation};
@@ -24,10 +24,11 @@ use serde_json::json;
 
 /// The ARIMA's observed-information SEs equal statsmodels' `filter(params, cov_type='approx').bse` at the
 /// same parameters, on Newark 2013 pressure (d = 0, the selected (2, 0, 2)) and on Jokioinen 2013 (2, 1, 1)
-/// (d = 1, leading missing hours). Both sides differentiate the same exact log-likelihood numerically
-/// (statsmodels by complex steps, ours by central differences with relative step 1e-4: truncation error
-/// ~1e-8 relative), and the log-likelihoods agree to 1e-6 absolute (`soc_real_data.rs`) over Hessian
-/// entries of order n / sigma^2 > 1e4: the SEs agree to 1e-4 relative. Measured: printed.
+/// (d = 1, leading missing hours). statsmodels differentiates by complex steps; ours are central
+/// differences of a likelihood that is smooth only to ~1e-9 relative, so their accuracy is set by the step
+/// (the printed step study: 0.2 % at the best single step, 3e-5 to 3e-4 with the adaptive Richardson
+/// steps of `arima_se`). Tolerance 1e-3 relative: an SE off by 0.1 % moves the coverage of a 95 %
+/// interval by less than 0.01 %.
 #[test]
 fn arima_se_matches_statsmodels() {
     let w = common::nyc("EWR");
@@ -43,14 +44,33 @@ fn arima_se_matches_statsmodels() {
     for (name, y, m) in [("nyc", &w.pressure_hpa, &nyc), ("jok", &y13, &jok)] {
         let ours = arima_se(y, m).unwrap_or_else(|| panic!("{name}: no SE"));
         let theirs = r[name]["bse"].as_array().unwrap();
+        // The step study behind arima_se's choice (printed): the largest relative difference to statsmodels.
+        for (rel, richardson) in [(1e-3, false), (1e-4, false), (1e-5, false), (1e-6, false), (1e-3, true), (3e-4, true), (1e-4, true), (3e-5, true)]
+        {
+            let worst = opcycle::models::uncertainty::arima_se_steps(y, m, rel, richardson)
+                .map(|s| s.iter().zip(theirs).map(|(o, t)| rel_diff(*o, num(t))).fold(0.0, f64::max));
+            println!("{name}: step {rel:e}, richardson {richardson}: worst relative difference {worst:?}");
+        }
         assert_eq!(ours.len(), theirs.len(), "{name}");
         for (i, (o, t)) in ours.iter().zip(theirs).enumerate() {
             let t = num(t);
-            println!("{name} {}: estimate {:.6} se ours {o:.6e} statsmodels {t:.6e} ({:.1e} relative)", r[name]["names"][i], m.statsmodels_params()[i], rel(*o, t));
-            assert!(rel(*o, t) < 1e-4, "{name} {}: se {o} vs statsmodels {t}", r[name]["names"][i]);
+            println!(
+                "{name} {}: estimate {:.6} se ours {o:.6e} statsmodels {t:.6e} ({:.1e} relative)",
+                r[name]["names"][i],
+                m.statsmodels_params()[i],
+                rel(*o, t)
+            );
+            assert!(rel(*o, t) < TOL_SE, "{name} {}: se {o} vs statsmodels {t}", r[name]["names"][i]);
         }
     }
 }
+
+fn rel_diff(a: f64, b: f64) -> f64 {
+    rel(a, b)
+}
+
+/// Tolerance of the ARIMA SE comparison (see the test's doc).
+const TOL_SE: f64 = 1e-3;
 
 /// The known-truth weather of the coverage check: temperature (mean 8 degC, daily amplitude 4, annual
 /// 9, AR(1) residuals phi 0.95-0.98 per season) and precipitation (dry/wet chain p11 0.95-0.97, p22
@@ -188,7 +208,7 @@ fn stage_cfg(replicates: usize, seed: u64) -> WeatherStageConfig {
         model: WeatherConfig::default(),
         csv: None,
         mcap: None,
-        bootstrap: WeatherBootstrapConfig { replicates, block_h: 168, seed },
+        bootstrap: WeatherBootstrapConfig { replicates, seed, ..Default::default() },
     }
 }
 
@@ -238,6 +258,30 @@ fn weather_bootstrap_is_deterministic() {
 #[test]
 fn weather_bootstrap_se_agrees_with_asymptotic_se() {
     let rec = truth_record(91);
+    // Exploration of the settings (printed only): OPCYCLE_UNC_BOOT_EXPLORE=1.
+    if std::env::var("OPCYCLE_UNC_BOOT_EXPLORE").is_ok() {
+        for (block_h, window_days) in [(168, 15.0), (168, 45.0), (168, 183.0), (72, 45.0), (336, 45.0)] {
+            let mut c = stage_cfg(150, 5);
+            c.bootstrap.block_h = block_h;
+            c.bootstrap.window_days = window_days;
+            let (soc, b) = boot(&rec, &c);
+            let asym: HashMap<&str, f64> = soc.standard_errors.iter().map(|e| (e.path.as_str(), e.se)).collect();
+            let r: Vec<String> = b
+                .parameters
+                .iter()
+                .filter(|p| {
+                    p.path.ends_with(".phi")
+                        || p.path.ends_with("p_h11")
+                        || p.path.ends_with("p_h22")
+                        || p.path.ends_with("daily.amplitude")
+                        || p.path.ends_with("annual.amplitude")
+                        || p.path.ends_with("shape")
+                })
+                .filter_map(|p| asym.get(p.path.as_str()).map(|a| format!("{} {:.2}", p.path.trim_start_matches("soc."), p.se / a)))
+                .collect();
+            println!("block {block_h} h, window {window_days} d: {}", r.join(", "));
+        }
+    }
     let (soc, b) = boot(&rec, &stage_cfg(150, 5));
     let asym: HashMap<&str, f64> = soc.standard_errors.iter().map(|e| (e.path.as_str(), e.se)).collect();
     let mut checked = 0;

@@ -12,7 +12,7 @@
 //!   first local midnight so that every later block starts at 00:00 local time.
 //! * A replicate keeps the record's time axis and fills every position with the hours of a **donor**
 //!   window drawn uniformly from the windows of the same length that start at the same hour of day,
-//!   lie inside one run of the same season (in any year) and start within +-[`WINDOW_DAYS`] of the
+//!   lie inside one run of the same season (in any year) and start within +-`window_days` (default 45) of the
 //!   position's day of the year: the local (matched) block bootstrap of Paparoditis and Politis (2002)
 //!   for a series whose distribution drifts slowly (here with the annual cycle). The diurnal cycle, the
 //!   season and the annual phase of every hour are therefore kept.
@@ -45,12 +45,8 @@ use crate::oc::hash::splitmix64;
 /// Format tag of the weather bootstrap document.
 pub const FORMAT: &str = "opcycle.soc.weather.bootstrap/1";
 
-/// Half-width of the day-of-year window donors are drawn from, days.
-pub const WINDOW_DAYS: f64 = 15.0;
-
 /// Models not refitted in the replicates (see the module docs).
-pub const NOT_RESAMPLED: &str =
-    "pressure: not refitted in the replicates (its memory outlasts the blocks, so every seam would be a jump); its uncertainty is the observed-information SE in standard_errors";
+pub const NOT_RESAMPLED: &str = "pressure: not refitted in the replicates (its memory outlasts the blocks, so every seam would be a jump); its uncertainty is the observed-information SE in standard_errors";
 
 /// `[estimate.weather.bootstrap]`: the block bootstrap of the whole weather sOC.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -60,13 +56,16 @@ pub struct WeatherBootstrapConfig {
     pub replicates: usize,
     /// Block length, h: a whole number of days (24..=2160).
     pub block_h: usize,
+    /// Half-width of the day-of-year window the donors are drawn from, days (1..=183; 183: anywhere in
+    /// the season).
+    pub window_days: f64,
     /// Seed of the replicate streams.
     pub seed: u64,
 }
 
 impl Default for WeatherBootstrapConfig {
     fn default() -> Self {
-        WeatherBootstrapConfig { replicates: 0, block_h: 168, seed: 1 }
+        WeatherBootstrapConfig { replicates: 0, block_h: 168, window_days: 45.0, seed: 1 }
     }
 }
 
@@ -83,6 +82,9 @@ impl WeatherBootstrapConfig {
         }
         if self.block_h % 24 != 0 || !(24..=2160).contains(&self.block_h) {
             return Some(("bootstrap.block_h", format!("must be a whole number of days, 24..=2160 h, got {}", self.block_h)));
+        }
+        if !(1.0..=183.0).contains(&self.window_days) {
+            return Some(("bootstrap.window_days", format!("must be 1..=183 days, got {}", self.window_days)));
         }
         None
     }
@@ -114,7 +116,7 @@ fn year_distance(d1: i64, d2: i64) -> f64 {
 }
 
 /// The positions and their donors (see the module docs) of an hourly grid `t_s` (3600 s apart).
-pub fn plan(t_s: &[i64], utc_offset_s: i64, block_h: usize) -> Vec<Position> {
+pub fn plan(t_s: &[i64], utc_offset_s: i64, block_h: usize, window_days: f64) -> Vec<Position> {
     let seasons: Vec<Season> = t_s.iter().map(|&t| Season::from_unix_s(t, utc_offset_s)).collect();
     let runs = season_runs(&seasons);
     let mut out = Vec::new();
@@ -134,7 +136,7 @@ pub fn plan(t_s: &[i64], utc_offset_s: i64, block_h: usize) -> Vec<Position> {
                 let first = r2.start + ((hod - hour_of_day(t_s[r2.start], utc_offset_s)).rem_euclid(24) as usize);
                 let mut c = first;
                 while c + (b - a) <= r2.end {
-                    if year_distance(local_day(t_s[c], utc_offset_s), day) <= WINDOW_DAYS {
+                    if year_distance(local_day(t_s[c], utc_offset_s), day) <= window_days {
                         donors.push(c);
                     }
                     c += 24;
@@ -287,7 +289,7 @@ mod tests {
     fn plan_keeps_hour_of_day_season_and_year_phase() {
         let off = 7200;
         let t_s: Vec<i64> = (0..2 * 8760).map(|k| 1_609_495_200 + 3600 * k).collect();
-        let p = plan(&t_s, off, 168);
+        let p = plan(&t_s, off, 168, 15.0);
         assert_eq!(p[0].hours, 0..12, "the first block ends at local midnight");
         let mut next = 0;
         for pos in &p {
@@ -299,7 +301,7 @@ mod tests {
                 let end = d + pos.hours.len() - 1;
                 assert_eq!(hour_of_day(t_s[d], off), hour_of_day(t_s[pos.hours.start], off));
                 assert!((d..=end).all(|h| Season::from_unix_s(t_s[h], off) == s));
-                assert!(year_distance(local_day(t_s[d], off), local_day(t_s[pos.hours.start], off)) <= WINDOW_DAYS);
+                assert!(year_distance(local_day(t_s[d], off), local_day(t_s[pos.hours.start], off)) <= 15.0);
             }
             assert!(pos.donors.contains(&pos.hours.start));
         }

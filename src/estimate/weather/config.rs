@@ -4,10 +4,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::bootstrap::WeatherBootstrapConfig;
 use crate::estimate::records::mapping::{ConfigError, CsvColumn, CsvSource, Mapping, TopicField, validate_csv, validate_mapping};
 use crate::estimate::records::units::{COMPASS, Quantity};
 use crate::estimate::records::var::VarSpec;
-use super::bootstrap::WeatherBootstrapConfig;
 use crate::models::weather::WeatherConfig;
 
 /// The weather variables and where each comes from (`C`: a CSV column or an MCAP topic field).

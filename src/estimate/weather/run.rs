@@ -5,8 +5,8 @@
 
 pub mod view;
 
-pub use super::config::{WeatherColumns, WeatherStageConfig};
 use super::bootstrap;
+pub use super::config::{WeatherColumns, WeatherStageConfig};
 pub use super::doc::{WEATHER_FORMAT, WeatherSocFile};
 
 use std::path::{Path, PathBuf};
@@ -258,7 +258,7 @@ pub fn run_one(path: &Path, cfg: &WeatherStageConfig, out: &Path, name: &str) ->
 pub fn bootstrap_document(path: &Path, rec: &HourlyRecord, soc: &WeatherSocFile, cfg: &WeatherStageConfig) -> bootstrap::WeatherBootstrap {
     use rayon::prelude::*;
     let b = cfg.bootstrap;
-    let plan = bootstrap::plan(&rec.t_s, (cfg.local_utc_offset_h * 3600.0).round() as i64, b.block_h);
+    let plan = bootstrap::plan(&rec.t_s, (cfg.local_utc_offset_h * 3600.0).round() as i64, b.block_h, b.window_days);
     let fits: Vec<Result<bootstrap::WeatherReplicate, String>> = (0..b.replicates as u64)
         .into_par_iter()
         .map(|r| {
@@ -282,7 +282,7 @@ pub fn bootstrap_document(path: &Path, rec: &HourlyRecord, soc: &WeatherSocFile,
         format: bootstrap::FORMAT.to_string(),
         input: soc.input.clone(),
         block_h: b.block_h,
-        window_days: bootstrap::WINDOW_DAYS,
+        window_days: b.window_days,
         n_blocks: plan.len(),
         replicates: b.replicates,
         seed: b.seed,
