@@ -80,7 +80,7 @@ impl WeatherBootstrapConfig {
         if self.replicates > 10_000 {
             return Some(("bootstrap.replicates", format!("at most 10000, got {}", self.replicates)));
         }
-        if self.block_h % 24 != 0 || !(24..=2160).contains(&self.block_h) {
+        if !self.block_h.is_multiple_of(24) || !(24..=2160).contains(&self.block_h) {
             return Some(("bootstrap.block_h", format!("must be a whole number of days, 24..=2160 h, got {}", self.block_h)));
         }
         if !(1.0..=183.0).contains(&self.window_days) {
