@@ -13,7 +13,11 @@
 //! to NaN.)
 //!
 //! Precipitation amounts are wet-hour amounts, i.e. at least the wet threshold; the Gamma is fitted
-//! left-truncated at that threshold and simulated the same way ([`crate::models::gamma`]).
+//! left-truncated at that threshold and simulated the same way ([`crate::models::gamma`]). Station amounts
+//! are rounded to a recording step (Jokioinen 0.1 mm, Newark 0.01 in = 0.254 mm): the step is detected
+//! from the whole record's wet amounts ([`crate::models::gamma::detect_resolution`]) unless
+//! `precip_resolution_mm` gives it, and the Gamma is fitted to the interval-censored amounts
+//! ([`crate::models::gamma::fit_gamma_rounded`]); the step used is the fit's `resolution`.
 //! Gaps are never interpolated: AR/VAR fits pool the gap-free runs, the ARIMA Kalman filter skips
 //! missing steps, Markov counts skip pairs with a missing value.
 
@@ -21,7 +25,7 @@ use crate::models::EstimateError;
 use crate::models::ar1::{Ar1, fit_ols_segments};
 use crate::models::arima::{ArimaSelection, Criterion, select_arima};
 use crate::models::fit::{Fit, PerSeason, UsedUnit};
-use crate::models::gamma::{GammaFit, fit_gamma_truncated};
+use crate::models::gamma::{GammaFit, detect_resolution, fit_gamma_rounded};
 use crate::models::markov2::{DEFAULT_WET_THRESHOLD_MM, DryWetChain, fit_dry_wet_segments, is_wet};
 use crate::models::season::{Season, SeasonShares, finite_runs, fit_season_shares, season_runs};
 use crate::models::sinusoid::{Sinusoids, fit_sinusoids};
@@ -67,6 +71,10 @@ pub struct WeatherConfig {
     pub wind_representation: WindRepresentation,
     /// Gap-free runs shorter than this are not used by the AR(1) fits.
     pub min_run_len: usize,
+    /// Recording step of the precipitation amounts, mm (0: exact amounts, the truncated Gamma of the
+    /// densities); absent (`null`): detected from the record's wet amounts
+    /// ([`crate::models::gamma::detect_resolution`]). The step used is each amount fit's `resolution`.
+    pub precip_resolution_mm: Option<f64>,
 }
 
 impl Default for WeatherConfig {
@@ -79,6 +87,7 @@ impl Default for WeatherConfig {
             var_maxlags: 8,
             wind_representation: WindRepresentation::Components,
             min_run_len: 3,
+            precip_resolution_mm: None,
         }
     }
 }
@@ -180,6 +189,8 @@ pub fn fit_weather_soc(rec: &WeatherRecord<'_>, cfg: &WeatherConfig) -> Result<W
     let t_h: Vec<f64> = rec.t_s.iter().map(|&t| (t + rec.utc_offset_s) as f64 / 3600.0).collect();
     let season_ranges = |s: Season| runs.iter().filter(|(rs, _)| *rs == s).map(|(_, r)| r.clone()).collect::<Vec<_>>();
 
+    let wet_all: Vec<f64> = rec.precip_mm.iter().copied().filter(|&v| is_wet(v, cfg.wet_threshold_mm) == Some(true)).collect();
+    let resolution = cfg.precip_resolution_mm.unwrap_or_else(|| detect_resolution(&wet_all));
     let precipitation = PerSeason::from_fn(|s| {
         let ranges = season_ranges(s);
         let segs: Vec<&[f64]> = ranges.iter().map(|r| &rec.precip_mm[r.clone()]).collect();
@@ -187,7 +198,8 @@ pub fn fit_weather_soc(rec: &WeatherRecord<'_>, cfg: &WeatherConfig) -> Result<W
             Ok(occurrence) => {
                 let wet: Vec<f64> = segs.iter().flat_map(|s| s.iter().copied()).filter(|&v| is_wet(v, cfg.wet_threshold_mm) == Some(true)).collect();
                 let n_used = (occurrence.f_h11 + occurrence.f_h12 + occurrence.f_h21 + occurrence.f_h22) as usize;
-                let amount = Fit::from_result(fit_gamma_truncated(&wet, cfg.wet_threshold_mm), UsedUnit::Samples, |g| g.n);
+                let fit = fit_gamma_rounded(&wet, cfg.wet_threshold_mm, resolution).map(|g| g.with_se(&wet));
+                let amount = Fit::from_result(fit, UsedUnit::Samples, |g| g.n);
                 Fit::Fitted { params: Precipitation { occurrence, amount }, n_used: n_used as u64, unit: UsedUnit::Transitions }
             }
             Err(e) => Fit::NotFitted { reason: e.to_string() },

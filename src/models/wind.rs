@@ -17,6 +17,26 @@
 //! eq. 2.9: the mean resultant angle of the unit direction vectors, calm hours excluded) and R are
 //! reported for both. Simulation: (u, v) from the VAR, speed = |(u, v)|, direction = atan2(u, v).
 //!
+//! A limit of the Gaussian VAR on (u, v), measured (issue 13, `tests/it/weather_simulation.rs`): simulated
+//! hourly direction changes (pairs with both speeds >= 1.5 m/s) have a mean square 20-29 % above the
+//! record's at Newark 2013 (DJF 670 vs 521 deg^2, MAM 826 vs 688, JJA 994 vs 806, SON 716 vs 562), while
+//! the speed distribution matches. Why: the innovations are homoscedastic and isotropic-ish in (u, v), so
+//! a direction change is about sigma / V: per speed class (the smaller speed of the pair; DJF, the test's
+//! figures) the model's changes are too large at 1.5-3 m/s (1,581 vs 1,093 deg^2) and 3-5 m/s (457 vs
+//! 385), too small at 5-8 m/s (194 vs 234) and above 8 m/s (92 vs 273), with the same shares of pairs in
+//! each class (28 / 37 / 30 / 6 % against 27 / 37 / 30 / 6 %); the low-speed excess wins. The record's
+//! vector innovations are heteroscedastic (DJF longest gap-free run, VAR(3): residual variance 1.8
+//! m^2/s^2 at 1.5-3 m/s, 2.4 at 3-5, 4.0 at 5-8), and its direction changes fall off with the speed more
+//! slowly than 1 / V. Not the cause (measured on that run, refitted in statsmodels): the VAR order (AIC's
+//! 3-5; the same excess at p = 3, +26 %), the record's 10 deg direction and whole-knot speed steps
+//! (observing the simulation the same way, calm below 3 kn, raises the model's figure to +53 %), and the
+//! 255 variable-direction (VRB, no direction) hours, mostly at 3-6 kn, which the record's statistic drops
+//! (the run has none and shows the same excess). Tried and rejected: a VAR on V^k (sin, cos) (k = 0.75:
+//! direction changes -11 % but the speed quartiles 0.3-0.5 m/s off; k = 0.5: -32 %), and an innovation
+//! variance linear in the lagged speed (741 against 761 deg^2: no change). A fix needs innovations whose
+//! along- and cross-wind variances depend on the speed (a polar or heteroscedastic model); the test
+//! bounds the excess where it is (model / record < 1.35).
+//!
 //! Units: speed m/s, directions deg clockwise from north, the direction the wind blows from.
 
 use crate::models::EstimateError;

@@ -472,20 +472,26 @@ fn weather_round_trip() {
     // Precipitation: the dry/wet chain at the sOC's wet threshold (every sampled wet hour is at least the
     // threshold: the amounts are sampled left-truncated there, as they were fitted) within 4 binomial s.e.;
     // the truncated Gamma refit: shape and rate within 4 asymptotic s.e. of the truncated MLE (observed
-    // information at the truth, `GammaFit::observed_se`).
+    // information at the truth, `GammaFit::observed_se`, of the exact amounts synth writes).
     let pr = soc.precipitation.get(Season::Jja).params().unwrap();
     let p = w.precip_mm.as_ref().unwrap();
     let g = pr.amount.params().unwrap();
-    assert!(g.lower == pr.occurrence.wet_threshold_mm && g.lower > 0.0, "{g:?}");
+    // Newark's amounts are recorded in 0.01 in steps: the Gamma was fitted to the censored amounts and is
+    // truncated where the first wet step starts (0.127 mm, above the 0.1 mm threshold); synth samples the
+    // true (unrounded) amount.
+    let thr = pr.occurrence.wet_threshold_mm;
+    assert!(g.resolution > 0.0 && g.lower == crate::models::gamma::rounded_lower(thr, g.resolution) && g.lower >= thr, "{g:?}");
     assert!(p.iter().all(|&x| x == 0.0 || x >= g.lower), "a sampled wet hour below the threshold");
-    let ch = crate::models::markov2::fit_dry_wet_segments(&[p], g.lower).unwrap();
+    let ch = crate::models::markov2::fit_dry_wet_segments(&[p], thr).unwrap();
     let (p11, p22) = (pr.occurrence.p_h11, pr.occurrence.p_h22);
     let (n1, n2) = ((ch.f_h11 + ch.f_h12) as f64, (ch.f_h21 + ch.f_h22) as f64);
     assert!((ch.p_h11 - p11).abs() < 4.0 * (p11 * (1.0 - p11) / n1).sqrt(), "p11 {} vs {p11}", ch.p_h11);
     assert!((ch.p_h22 - p22).abs() < 4.0 * (p22 * (1.0 - p22) / n2).sqrt(), "p22 {} vs {p22}", ch.p_h22);
     let wet: Vec<f64> = p.iter().copied().filter(|x| *x > 0.0).collect();
     let gf = crate::models::gamma::fit_gamma_truncated(&wet, g.lower).unwrap();
-    let (se, se_rate) = g.observed_se(&wet).unwrap();
+    // The sampled amounts are exact: the information of the (uncensored) truncated likelihood at the truth.
+    let exact = crate::models::gamma::GammaFit { resolution: 0.0, ..*g };
+    let (se, se_rate) = exact.observed_se(&wet).unwrap();
     assert!((gf.shape - g.shape).abs() < 4.0 * se, "gamma shape {} vs {} (se {se})", gf.shape, g.shape);
     assert!((gf.rate - g.rate).abs() < 4.0 * se_rate, "gamma rate {} vs {} (se {se_rate})", gf.rate, g.rate);
     // Humidity: synth's series is the model's sampler (`SinusoidAr1::simulate`, round-tripped in

@@ -291,6 +291,7 @@ pub fn validate_weather(w: &WeatherSoc) -> Result<(), SynthError> {
                 v.positive(&format!("{f}.amount.shape"), g.shape);
                 v.positive(&format!("{f}.amount.rate"), g.rate);
                 v.nonneg(&format!("{f}.amount.lower"), g.lower);
+                v.nonneg(&format!("{f}.amount.resolution"), g.resolution);
                 if g.sampler().is_err() {
                     v.fail(format!("{f}.amount"), format!("shape {} rate {} lower {}: no Gamma to sample", g.shape, g.rate, g.lower));
                 }

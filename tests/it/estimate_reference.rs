@@ -7,7 +7,7 @@ use crate::support::weather as common;
 
 use opcycle::models::ar1::{Ar1, fit_ols, fit_ols_segments, fit_yule_walker, simulate};
 use opcycle::models::arima::{Arima, fit_arima, simulate_arima};
-use opcycle::models::gamma::{GammaFit, fit_gamma, fit_gamma_truncated, simulate_gamma};
+use opcycle::models::gamma::{BOUNDARY_SHAPE, GammaFit, detect_resolution, fit_gamma, fit_gamma_rounded, fit_gamma_truncated, simulate_gamma};
 use opcycle::models::season::finite_runs;
 use opcycle::models::unitroot::adf_test;
 use opcycle::models::var::{Var, fit_var, select_order_aic, simulate_var};
@@ -56,7 +56,7 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     cases.insert("ar1seg_ewr_temp".into(), json!({"kind": "ar1seg", "segments": segs.iter().map(|s| jv(s)).collect::<Vec<_>>()}));
 
     // ---- Gamma: synthetic and wet hours (>= 0.1 mm) of both records.
-    let g = GammaFit { shape: 0.7, rate: 1.6, n: 0, lower: 0.0 };
+    let g = GammaFit::new(0.7, 1.6, 0.0);
     let mut gamma_series: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     gamma_series.insert("gamma_synth".into(), simulate_gamma(&g, 3000, &mut rng).unwrap());
     let wet = |x: &[f64]| x.iter().copied().filter(|v| v.is_finite() && *v >= 0.1).collect::<Vec<f64>>();
@@ -69,7 +69,7 @@ fn estimators_agree_with_statsmodels_and_scipy() {
     // ---- Left-truncated Gamma at the 0.1 mm wet threshold (the weather sOC's amount model): synthetic
     // (drawn truncated) and the wet hours of both records, against a scipy maximisation of the same
     // likelihood written with scipy.stats.gamma.logpdf / logsf.
-    let tg = GammaFit { shape: 0.7, rate: 1.6, n: 0, lower: 0.1 };
+    let tg = GammaFit::new(0.7, 1.6, 0.1);
     let mut tgamma_series: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     tgamma_series.insert("tgamma_synth".into(), simulate_gamma(&tg, 3000, &mut rng).unwrap());
     tgamma_series.insert("tgamma_jok".into(), wet(&jok.precip_mm));
@@ -79,6 +79,24 @@ fn estimators_agree_with_statsmodels_and_scipy() {
         let fit = fit_gamma_truncated(x, 0.1).unwrap_or_else(|e| panic!("{k}: {e}"));
         cases.insert(k.clone(), json!({"kind": "tgamma", "x": jv(x), "lower": 0.1, "ours": [fit.shape, fit.rate]}));
         tgamma_fits.insert(k.clone(), fit);
+    }
+
+    // ---- The same amounts as recorded (rounded: Jokioinen 0.1 mm, Newark 0.01 in = 0.254 mm, both detected)
+    // and a rounded synthetic sample: the interval-censored truncated Gamma, against scipy maximising the
+    // same censored likelihood written with scipy.stats.gamma.cdf / sf differences (`ref_weather.rgamma`).
+    let rg = GammaFit::new(0.55, 1.4, 0.1);
+    let mut rgamma_series: BTreeMap<String, (Vec<f64>, f64)> = BTreeMap::new();
+    let synth: Vec<f64> = simulate_gamma(&rg, 3000, &mut rng).unwrap().iter().map(|v| (v / 0.1).round() * 0.1).collect();
+    rgamma_series.insert("rgamma_synth".into(), (synth, 0.1));
+    rgamma_series.insert("rgamma_jok".into(), (wet(&jok.precip_mm), 0.1));
+    rgamma_series.insert("rgamma_ewr".into(), (wet(&ewr.precip_mm), 0.254));
+    let mut rgamma_fits = BTreeMap::new();
+    for (k, (x, step)) in &rgamma_series {
+        let r = detect_resolution(x);
+        assert!(rel(r, *step) < 1e-12, "{k}: detected step {r}, want {step}");
+        let fit = fit_gamma_rounded(x, 0.1, r).unwrap_or_else(|e| panic!("{k}: {e}")).with_se(x);
+        cases.insert(k.clone(), json!({"kind": "rgamma", "x": jv(x), "lower": 0.1, "resolution": r, "ours": [fit.shape, fit.rate]}));
+        rgamma_fits.insert(k.clone(), fit);
     }
 
     // ---- ADF unit-root test (chooses the pressure d): the longest gap-free runs of both pressure
@@ -204,6 +222,46 @@ fn estimators_agree_with_statsmodels_and_scipy() {
         assert!(rel(ll, -f(&r["nll_at_ours"])) < 1e-10, "{k} loglike {ll} vs scipy {}", r["nll_at_ours"]);
         assert!(ll >= -f(&r["nll"]) - 1e-8 * ll.abs(), "{k} loglike {ll} below scipy's optimum {}", r["nll"]);
     }
+
+    for (k, fit) in &rgamma_fits {
+        let r = &res[k];
+        eprintln!(
+            "{k}: step {} lower {} | ours shape {} rate {} (se {:?} {:?}) | scipy shape {} rate {} (se {} {})",
+            fit.resolution, fit.lower, fit.shape, fit.rate, fit.se_shape, fit.se_rate, r["shape"], r["rate"], r["se_shape"], r["se_rate"]
+        );
+        let boundary = fit.shape < BOUNDARY_SHAPE;
+        if boundary {
+            // Jokioinen: the censoring does not move the maximum off the boundary shape -> 0 (`models::gamma`
+            // module doc: 24-45 % of the wet hours at 0.1 mm, beyond the Gamma family); the shape is then not
+            // identified beyond "~0", and only the rate (1e-3), the likelihood (below) and the absence of
+            // s.e. compare.
+            eprintln!("{k}: SKIPPED shape comparison: the censored MLE is at the shape -> 0 boundary (ours {}, scipy {})", fit.shape, r["shape"]);
+            assert!(f(&r["shape"]) < 1e-4, "{k}: scipy finds an interior maximum {}", r["shape"]);
+            assert!(rel(fit.rate, f(&r["rate"])) < 1e-3, "{k} censored rate {} {}", fit.rate, r["rate"]);
+            assert!(fit.se_shape.is_none() && r["se_shape"].is_null(), "{k}: no s.e. at the boundary");
+        } else {
+            // Both are numerical maxima of the same smooth 2-parameter likelihood: 1e-5 relative, as the
+            // truncated fit above.
+            assert!(rel(fit.shape, f(&r["shape"])) < 1e-5, "{k} censored shape {} {}", fit.shape, r["shape"]);
+            assert!(rel(fit.rate, f(&r["rate"])) < 1e-5, "{k} censored rate {} {}", fit.rate, r["rate"]);
+        }
+        assert!(rel(fit.lower, f(&r["lower"])) < 1e-12, "{k} truncation point {} {}", fit.lower, r["lower"]);
+        // Our censored log-likelihood (incomplete gamma differences) is scipy's at the same parameters, and no
+        // worse than scipy's optimum.
+        let x = &rgamma_series[k].0;
+        let ll = fit.loglike(x);
+        assert!(rel(ll, f(&r["ll_at_ours"])) < 1e-10, "{k} loglike {ll} vs scipy {}", r["ll_at_ours"]);
+        assert!(ll >= f(&r["ll"]) - 1e-8 * ll.abs(), "{k} loglike {ll} below scipy's optimum {}", r["ll"]);
+        // Standard errors: both invert a central-difference Hessian (step 1e-4 relative) at their own optimum;
+        // the difference-quotient error (~1e-5 of the curvature) and the 1e-5 parameter differences bound
+        // the disagreement well below 1e-3.
+        if !boundary {
+            assert!(rel(fit.se_shape.unwrap(), f(&r["se_shape"])) < 1e-3, "{k} se shape {:?} {}", fit.se_shape, r["se_shape"]);
+            assert!(rel(fit.se_rate.unwrap(), f(&r["se_rate"])) < 1e-3, "{k} se rate {:?} {}", fit.se_rate, r["se_rate"]);
+        }
+    }
+    // Newark and the synthetic sample are interior (the censoring identifies the shape there).
+    assert!(["rgamma_ewr", "rgamma_synth"].iter().all(|k| rgamma_fits[*k].shape > 0.1), "{rgamma_fits:?}");
 
     for (k, x) in &adf_series {
         let r = &res[k];

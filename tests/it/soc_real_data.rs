@@ -70,10 +70,14 @@ fn nyc_weather_soc() {
             [g.shape, g.rate]
         })
         .collect();
+    // Newark's amounts are whole hundredths of an inch: the detected step is 0.254 mm, one for all seasons.
+    let resolution = soc.precipitation.get(Season::Djf).params().expect("precipitation").amount.params().expect("amount").resolution;
+    assert!((resolution - 0.254).abs() < 1e-12, "Newark's detected step {resolution}");
     let cases = json!({
         "temperature": {"kind": "sinusoid_ar1", "t_h": t_h, "x": jv(&w.temp_c), "month": month, "min_run": cfg.min_run_len},
         "humidity": {"kind": "sinusoid_ar1", "t_h": t_h, "x": jv(&w.rh_pct), "month": month, "min_run": cfg.min_run_len},
-        "precipitation": {"kind": "precipitation", "x": jv(&w.precip_mm), "month": month, "wet_threshold_mm": cfg.wet_threshold_mm, "ours": gamma_ours},
+        "precipitation": {"kind": "precipitation", "x": jv(&w.precip_mm), "month": month, "wet_threshold_mm": cfg.wet_threshold_mm, "ours": gamma_ours,
+                          "resolution": resolution},
         "wind": {"kind": "wind", "speed": jv(&w.wind_speed_mps), "dir": jv(w.wind_dir_deg.as_ref().unwrap()), "month": month,
                  "maxlags": cfg.var_maxlags, "p": wind_p, "representation": wind_repr},
         "pressure": {"kind": "arima", "y": jv(&w.pressure_hpa), "order": [bp, pressure.best.d, bq], "ours": pressure.best.statsmodels_params()},
@@ -101,15 +105,20 @@ fn nyc_weather_soc() {
         close(&format!("{what} p_h22"), o.p_h22, &rp["p_h22"]);
         let g = p.amount.params().expect("amount");
         assert_eq!(g.n as u64, rp["n_wet"].as_u64().unwrap(), "{what}: wet hours");
-        // The truncated Gamma has no closed form: both sides maximise numerically (ours BFGS, scipy
+        // The censored truncated Gamma has no closed form: both sides maximise numerically (ours BFGS, scipy
         // Nelder-Mead then BFGS), so they agree to the optimisers' precision, 1e-5 relative (as in
-        // estimate_reference's truncated-Gamma case), not 1e-8.
+        // estimate_reference's truncated-Gamma case), not 1e-8; the s.e. (both from a central-difference
+        // Hessian of the same likelihood) to 1e-3.
         let close5 = |what: &str, ours: f64, theirs: &Value| {
             let t = num(theirs);
             assert!(rel(ours, t) < 1e-5, "{what}: ours {ours} vs reference {t} ({:.1e} relative)", rel(ours, t));
         };
         close5(&format!("{what} gamma shape"), g.shape, &rp["shape"]);
         close5(&format!("{what} gamma scale"), 1.0 / g.rate, &rp["scale"]);
+        assert_eq!(g.resolution, resolution, "{what}: one step for the record");
+        close(&format!("{what} gamma truncation point"), g.lower, &rp["lower"]);
+        assert!(rel(g.se_shape.expect("se"), num(&rp["se_shape"])) < 1e-3, "{what} se shape {:?} {}", g.se_shape, rp["se_shape"]);
+        assert!(rel(g.se_rate.expect("se"), num(&rp["se_rate"])) < 1e-3, "{what} se rate {:?} {}", g.se_rate, rp["se_rate"]);
         let wm = soc.wind.get(s).params().expect("wind");
         let rw = &r["wind"][i];
         close(&format!("{what} mean direction"), wm.mean_direction_deg, &rw["mean_direction_deg"]);

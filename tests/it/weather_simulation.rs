@@ -17,6 +17,7 @@ use crate::support::weather as common;
 
 use opcycle::models::arima::simulate_arima;
 use opcycle::models::fit::Fit;
+use opcycle::models::gamma::{BOUNDARY_SHAPE, rounded_lower};
 use opcycle::models::markov2::simulate_precipitation;
 use opcycle::models::season::Season;
 use opcycle::models::weather::{WeatherConfig, WeatherSoc, fit_weather_soc};
@@ -150,13 +151,34 @@ fn pressure_checks(c: &mut Checks, soc: &WeatherSoc, y: &[f64], seed: u64) {
     c.ks("pressure 30-day changes", &d30(y), &d30(&one));
 }
 
-fn precipitation_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, off_s: i64, step_mm: f64, seed: u64) {
+fn precipitation_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, off_s: i64, step_mm: f64, interior: bool, seed: u64) {
     let mut rng = StdRng::seed_from_u64(seed);
     for s in Season::ALL {
         let Fit::Fitted { params, .. } = soc.precipitation.get(s) else { panic!("{} precipitation {s:?} not fitted", c.station) };
         let g = params.amount.params().expect("amount fitted");
         let tau = params.occurrence.wet_threshold_mm;
-        assert_eq!(g.lower, tau, "the amount Gamma is truncated at the wet threshold");
+        // The record's step is detected and the Gamma fitted to the interval-censored amounts, truncated
+        // where the first wet step starts (the threshold itself at Jokioinen, 0.127 mm at Newark).
+        assert!((g.resolution - step_mm).abs() < 1e-12, "{} {s:?}: detected step {} mm, want {step_mm}", c.station, g.resolution);
+        assert_eq!(g.lower, rounded_lower(tau, step_mm), "the amount Gamma is truncated where the first wet step starts");
+        // Newark: the censored maximum is interior. Jokioinen: still at the boundary shape -> 0 (the record's
+        // excess at 0.1 mm is beyond the Gamma family, `models::gamma` module doc), no s.e. then.
+        if interior {
+            assert!(g.shape > 0.1 && g.se_shape.is_some(), "{} {s:?}: the censored fit should be interior: {g:?}", c.station);
+        } else {
+            assert!(g.shape < BOUNDARY_SHAPE && g.se_shape.is_none(), "{} {s:?}: {g:?}", c.station);
+        }
+        eprintln!(
+            "{:<10} {s:?} precipitation Gamma shape {:.4} (se {:.4}) rate {:.4} 1/mm (se {:.4}), lower {} mm, step {} mm, {} wet hours",
+            c.station,
+            g.shape,
+            g.se_shape.unwrap_or(f64::NAN),
+            g.rate,
+            g.se_rate.unwrap_or(f64::NAN),
+            g.lower,
+            g.resolution,
+            g.n
+        );
         let rec: Vec<f64> =
             w.t_s.iter().zip(&w.precip_mm).filter(|(t, v)| v.is_finite() && Season::from_unix_s(**t, off_s) == s).map(|(_, v)| *v).collect();
         let stats = |x: &[f64]| {
@@ -171,6 +193,10 @@ fn precipitation_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, o
             let x = simulate_precipitation(&params.occurrence, g, rec.len(), wet0, &mut rng).unwrap();
             // Every simulated wet hour is wet again under the threshold (untruncated: 5-20 % were not).
             assert!(x.iter().all(|&v| v == 0.0 || v >= tau), "{} {s:?}: a simulated wet amount below {tau} mm", c.station);
+            // Recorded the way the station records: rounded to its step (still wet: lower >= the first wet
+            // step's lower edge).
+            let x: Vec<f64> = x.iter().map(|v| (v / step_mm).round() * step_mm).collect();
+            assert!(x.iter().all(|&v| v == 0.0 || v >= tau), "{} {s:?}: a rounded simulated wet amount below {tau} mm", c.station);
             reps.push(stats(&x));
             if r == 0 {
                 one = x;
@@ -183,10 +209,9 @@ fn precipitation_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, o
             let v: Vec<f64> = reps.iter().map(|x| x[k]).collect();
             c.within(&format!("{sn} precipitation {name}"), rs[k], &v, if k == 0 { 0.0 } else { step_mm });
         }
-        // KS on like quantities: the simulated amounts rounded to the record's step first.
+        // KS on like quantities (the simulated amounts are rounded to the record's step above).
         let wet = |x: &[f64]| x.iter().copied().filter(|v| *v >= tau).collect::<Vec<f64>>();
-        let rounded: Vec<f64> = wet(&one).iter().map(|v| (v / step_mm).round() * step_mm).collect();
-        c.ks(&format!("{sn} precipitation wet amounts (rounded)"), &wet(&rec), &rounded);
+        c.ks(&format!("{sn} precipitation wet amounts (rounded)"), &wet(&rec), &wet(&one));
     }
 }
 
@@ -203,6 +228,23 @@ fn wind_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, off_s: i64
             .collect();
         d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64
     };
+    // The direction-change mean square by speed class (the smaller speed of the pair), to show where the
+    // model's excess comes from (module doc of `models::wind`: homoscedastic Gaussian innovations).
+    const CLASSES: [(f64, f64); 4] = [(MOVING, 3.0), (3.0, 5.0), (5.0, 8.0), (8.0, f64::INFINITY)];
+    let by_class = |sp: &[f64], di: &[f64]| {
+        let mut acc = [(0.0f64, 0usize); 4];
+        for t in 1..sp.len() {
+            let v = sp[t].min(sp[t - 1]);
+            if !(v >= MOVING && di[t].is_finite() && di[t - 1].is_finite()) {
+                continue;
+            }
+            let k = CLASSES.iter().position(|&(lo, hi)| v >= lo && v < hi).unwrap();
+            acc[k].0 += wrap_deg(di[t] - di[t - 1]).powi(2);
+            acc[k].1 += 1;
+        }
+        acc
+    };
+    let mut ratios = Vec::new();
     for s in Season::ALL {
         let m = soc.wind.get(s).params().unwrap_or_else(|| panic!("{} wind {s:?} not fitted", c.station));
         // The record's hours of the season (runs concatenated; a pair spanning a season boundary or a gap
@@ -232,14 +274,35 @@ fn wind_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, off_s: i64
         };
         let mut reps = Vec::new();
         let mut one = Vec::new();
+        let mut sim_class = [(0.0f64, 0usize); 4];
         for r in 0..R {
             let (a, b) = simulate_wind(m, sp.len(), &mut rng).unwrap();
             reps.push(stats(&a, &b));
+            for (acc, x) in sim_class.iter_mut().zip(by_class(&a, &b)) {
+                acc.0 += x.0;
+                acc.1 += x.1;
+            }
             if r == 0 {
                 one = a;
             }
         }
         let rs = stats(&sp, &di);
+        let rec_class = by_class(&sp, &di);
+        let (n_rec, n_sim) = (rec_class.iter().map(|x| x.1).sum::<usize>() as f64, sim_class.iter().map(|x| x.1).sum::<usize>() as f64);
+        for (k, &(lo, hi)) in CLASSES.iter().enumerate() {
+            let ms = |x: (f64, usize)| if x.1 > 0 { x.0 / x.1 as f64 } else { f64::NAN };
+            eprintln!(
+                "{:<10} {s:?} wind direction change, speed {lo:.1}-{hi:.1} m/s: record {:>7.1} deg^2 ({:>5.1} % of moving pairs), model {:>7.1} deg^2 ({:>5.1} %)",
+                c.station,
+                ms(rec_class[k]),
+                100.0 * rec_class[k].1 as f64 / n_rec,
+                ms(sim_class[k]),
+                100.0 * sim_class[k].1 as f64 / n_sim
+            );
+        }
+        let model_ms = reps.iter().map(|x| x[0]).sum::<f64>() / R as f64;
+        ratios.push(model_ms / rs[0]);
+        eprintln!("{:<10} {s:?} wind direction-change mean square model / record {:.3}", c.station, model_ms / rs[0]);
         let sn = format!("{s:?}");
         eprintln!(
             "{:<10} {sn} wind {:?} VAR({}), R = {:.3}, mean direction {:.0} deg",
@@ -261,6 +324,14 @@ fn wind_checks(c: &mut Checks, soc: &WeatherSoc, w: &common::Weather, off_s: i64
         let rec_sp: Vec<f64> = sp.iter().copied().filter(|x| x.is_finite()).collect();
         c.ks(&format!("{sn} wind speed"), &rec_sp, &one);
     }
+    // The known excess of the Gaussian VAR on (u, v) (`models::wind` module doc), bounded where it is:
+    // measured 1.20-1.29 (seeds as here); the bound adds 3 s.e. of the 30-replicate model mean (replicate
+    // s.d. / mean ~ 0.1, so s.e. ~ 2 %). Improving the model should lower it.
+    for (s, r) in Season::ALL.iter().zip(&ratios) {
+        if !(0.85..1.35).contains(r) {
+            c.failed.push(format!("{} {s:?} wind direction-change mean square model / record {r:.3} outside 0.85-1.35", c.station));
+        }
+    }
 }
 
 #[test]
@@ -271,7 +342,7 @@ fn newark_simulators_reproduce_the_record() {
     let soc = fit_weather_soc(&w.record(off), &cfg).unwrap();
     let mut c = Checks { station: "Newark", failed: vec![] };
     pressure_checks(&mut c, &soc, &w.pressure_hpa, 1);
-    precipitation_checks(&mut c, &soc, &w, off, 0.254, 2);
+    precipitation_checks(&mut c, &soc, &w, off, 0.254, true, 2);
     wind_checks(&mut c, &soc, &w, off, 3);
     assert!(c.failed.is_empty(), "{:#?}", c.failed);
 }
@@ -283,7 +354,7 @@ fn jokioinen_simulators_reproduce_the_record() {
     let soc = fit_weather_soc(&w.record(off), &WeatherConfig::default()).unwrap();
     let mut c = Checks { station: "Jokioinen", failed: vec![] };
     pressure_checks(&mut c, &soc, &w.pressure_hpa, 4);
-    precipitation_checks(&mut c, &soc, &w, off, 0.1, 5);
+    precipitation_checks(&mut c, &soc, &w, off, 0.1, false, 5);
     // No wind direction in this record: the wind model is absent, nothing to simulate.
     assert!(Season::ALL.iter().all(|s| !soc.wind.get(*s).is_fitted()));
     assert!(c.failed.is_empty(), "{:#?}", c.failed);

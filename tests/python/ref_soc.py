@@ -19,7 +19,7 @@ except ImportError as e:  # pragma: no cover
     sys.exit(3)
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from ref_weather import arima, serve, tgamma  # noqa: E402  (the same ARIMA reference as estimate_reference.rs)
+from ref_weather import arima, rgamma, serve, tgamma  # noqa: E402  (the same ARIMA reference as estimate_reference.rs)
 
 warnings.simplefilter("ignore")
 
@@ -112,7 +112,8 @@ def sinusoid_ar1(case):
 def precipitation(case):
     """Dry/wet chain counts (both steps observed, inside a season run) and the gamma MLE of the season's
     wet amounts left-truncated at the wet threshold (as the estimator fits and synth samples it: scipy
-    logpdf - logsf(threshold), the same maximiser as ref_weather.tgamma), per season."""
+    logpdf - logsf(threshold), the same maximiser as ref_weather.tgamma), per season; for a record rounded
+    to `resolution` (> 0) the interval-censored likelihood of ref_weather.rgamma."""
     x, thr = arr(case["x"]), case["wet_threshold_mm"]
     runs = season_runs([season_of(m) for m in case["month"]])
     out = []
@@ -127,10 +128,14 @@ def precipitation(case):
                     wet.append(x[i])
                 if i + 1 < b and np.isfinite(x[i]) and np.isfinite(x[i + 1]):
                     f[int(x[i] > 0 and x[i] >= thr)][int(x[i + 1] > 0 and x[i + 1] >= thr)] += 1
-        t = tgamma({"x": wet, "lower": thr, "ours": case["ours"][s]})
+        if case["resolution"] > 0:
+            t = rgamma({"x": wet, "lower": thr, "resolution": case["resolution"], "ours": case["ours"][s]})
+        else:
+            t = tgamma({"x": wet, "lower": thr, "ours": case["ours"][s]})
         shape, scale = t["shape"], 1.0 / t["rate"]
         out.append({"f": f, "p_h11": f[0][0] / (f[0][0] + f[0][1]), "p_h22": f[1][1] / (f[1][0] + f[1][1]),
-                    "shape": shape, "scale": scale, "n_wet": len(wet)})
+                    "shape": shape, "scale": scale, "n_wet": len(wet), "lower": t.get("lower", thr),
+                    "se_shape": t.get("se_shape"), "se_rate": t.get("se_rate")})
     return out
 
 

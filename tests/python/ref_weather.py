@@ -5,6 +5,7 @@ Missing values arrive as JSON null and become NaN. Exits non-zero (with a messag
 missing, so the Rust test fails instead of skipping.
 """
 import json
+import math
 import sys
 import warnings
 
@@ -88,6 +89,53 @@ def tgamma(case):
     return {"shape": float(a), "rate": float(b), "nll": float(r.fun), "nll_at_ours": float(nll(np.log(case["ours"])))}
 
 
+def rgamma(case):
+    """Gamma of amounts recorded in steps of r, left-truncated: each recorded x stands for the true amount
+    in [max(x - r/2, lower), x + r/2), lower = max(tau, g0 - r/2) with g0 the smallest positive multiple
+    of r at or above tau. Maximise sum log(F(hi) - F(lo)) - n logsf(lower) with scipy.stats.gamma.cdf /
+    sf differences (sf in the upper tail), Nelder-Mead then BFGS; the observed-information s.e. from central second differences (relative
+    step 1e-4) of the same log-likelihood."""
+    x = arr(case["x"])
+    tau, r = case["lower"], case["resolution"]
+    k0 = max(1.0, math.ceil(tau / r - 1e-6))
+    lower = max(tau, (k0 - 0.5) * r)
+    k, n_k = np.unique(np.round(x / r).astype(np.int64), return_counts=True)
+    lo = np.maximum(k * r - 0.5 * r, lower)
+    hi = k * r + 0.5 * r
+
+    def ll(a, b):
+        g = scipy.stats.gamma(a, scale=1 / b)
+        upper = lo > g.median()
+        d = np.where(upper, g.sf(lo) - g.sf(hi), g.cdf(hi) - g.cdf(lo))
+        return float((n_k * np.log(d)).sum() - len(x) * g.logsf(lower))
+
+    def nll(p):
+        a, b = np.exp(p)
+        return -ll(a, b) / len(x)
+
+    a0, _, s0 = scipy.stats.gamma.fit(x, floc=0)
+    res = minimize(nll, np.log([a0, 1 / s0]), method="Nelder-Mead",
+                   options={"xatol": 1e-12, "fatol": 1e-15, "maxiter": 20000, "maxfev": 40000})
+    r2 = minimize(nll, res.x, method="BFGS", options={"gtol": 1e-11})
+    if r2.fun < res.fun:
+        res = r2
+    a, b = np.exp(res.x)
+    ha, hb = 1e-4 * a, 1e-4 * b
+    l0 = ll(a, b)
+    haa = (ll(a + ha, b) - 2 * l0 + ll(a - ha, b)) / ha**2
+    hbb = (ll(a, b + hb) - 2 * l0 + ll(a, b - hb)) / hb**2
+    hab = (ll(a + ha, b + hb) - ll(a + ha, b - hb) - ll(a - ha, b + hb) + ll(a - ha, b - hb)) / (4 * ha * hb)
+    info = -np.array([[haa, hab], [hab, hbb]])
+    se = [None, None]
+    # No s.e. at the boundary shape -> 0 (as opcycle: the observed information is no covariance there).
+    if a >= 1e-6 and np.all(np.linalg.eigvalsh(info) > 0):
+        cov = np.linalg.inv(info)
+        se = [float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1]))]
+    ours = case["ours"]
+    return {"shape": float(a), "rate": float(b), "lower": lower, "ll": l0, "ll_at_ours": ll(ours[0], ours[1]),
+            "se_shape": se[0], "se_rate": se[1]}
+
+
 def adf(case):
     stat, p, usedlag, nobs, crit, icbest = adfuller(arr(case["x"]), regression="c", autolag="AIC", result_object=False)
     return {"stat": stat, "pvalue": p, "usedlag": int(usedlag), "nobs": int(nobs), "crit": crit, "icbest": icbest}
@@ -125,7 +173,7 @@ def serve(fns):
 
 
 def main():
-    serve({"ar1": ar1, "ar1seg": ar1seg, "var": var, "gamma": gamma, "tgamma": tgamma, "adf": adf, "arima": arima})
+    serve({"ar1": ar1, "ar1seg": ar1seg, "var": var, "gamma": gamma, "tgamma": tgamma, "rgamma": rgamma, "adf": adf, "arima": arima})
 
 
 if __name__ == "__main__":

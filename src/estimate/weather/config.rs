@@ -76,6 +76,11 @@ impl WeatherStageConfig {
         if !(m.wet_threshold_mm.is_finite() && m.wet_threshold_mm > 0.0) {
             return Err(cfg("model.wet_threshold_mm", format!("{} must be > 0 mm", m.wet_threshold_mm)));
         }
+        if let Some(r) = m.precip_resolution_mm
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return Err(cfg("model.precip_resolution_mm", format!("{r} must be >= 0 mm (0: exact amounts; leave it out to detect it)")));
+        }
         if m.arima_max_p > 3 || m.arima_max_q > 3 {
             return Err(cfg("model.arima_max_p", "the ARIMA grid supports p, q <= 3".into()));
         }

@@ -9,8 +9,10 @@ use crate::models::weather::WeatherSoc;
 /// The weather sOC file: what was read, what was (not) fitted and why, and the parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WeatherSocFile {
-    /// Format tag, `opcycle.soc.weather/3` (3: the pressure d from the ADF test in `unit_root`, the
-    /// amount Gamma's truncation point `lower`, wind `Components` by default).
+    /// Format tag, `opcycle.soc.weather/4` (3: the pressure d from the ADF test in `unit_root`, the
+    /// amount Gamma's truncation point `lower`, wind `Components` by default; 4: the amount Gamma's
+    /// recording step `resolution` (interval-censored fit) and standard errors `se_shape`, `se_rate`,
+    /// and `config.precip_resolution_mm`).
     pub format: String,
     /// Input file name.
     pub input: String,
@@ -33,4 +35,4 @@ pub struct WeatherSocFile {
 }
 
 /// Format tag of [`WeatherSocFile`].
-pub const WEATHER_FORMAT: &str = "opcycle.soc.weather/3";
+pub const WEATHER_FORMAT: &str = "opcycle.soc.weather/4";

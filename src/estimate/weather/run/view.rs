@@ -83,11 +83,12 @@ pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
                 ));
                 match &params.amount {
                     Fit::Fitted { params: g, n_used, .. } => ok.push(format!(
-                        "precipitation {} amount: Gamma shape {:.4}, rate {:.4} 1/mm, truncated at {} mm, from {n_used} wet hours (eq. 2.34)",
+                        "precipitation {} amount: Gamma shape {:.4}, rate {:.4} 1/mm, truncated at {} mm, {}, from {n_used} wet hours (eq. 2.34)",
                         season_name(s),
                         g.shape,
                         g.rate,
-                        g.lower
+                        g.lower,
+                        if g.resolution > 0.0 { format!("amounts recorded in steps of {} mm (interval-censored fit)", g.resolution) } else { "exact amounts".into() }
                     )),
                     Fit::NotFitted { reason } => no.push(format!("precipitation {} amount: {reason}", season_name(s))),
                 }
