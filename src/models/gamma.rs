@@ -385,7 +385,11 @@ pub fn fit_gamma_rounded(x: &[f64], tau: f64, resolution: f64) -> Result<GammaFi
     }
     let r = resolution;
     if !(r > 0.0 && r.is_finite()) {
-        return Err(EstimateError::InvalidInput { model: MODEL, what: "resolution", detail: format!("{r} must be finite and > 0 (0: exact amounts)") });
+        return Err(EstimateError::InvalidInput {
+            model: MODEL,
+            what: "resolution",
+            detail: format!("{r} must be finite and > 0 (0: exact amounts)"),
+        });
     }
     if !(tau >= 0.0 && tau.is_finite()) {
         return Err(EstimateError::InvalidInput { model: MODEL, what: "lower", detail: format!("{tau} must be finite and >= 0") });
@@ -398,7 +402,10 @@ pub fn fit_gamma_rounded(x: &[f64], tau: f64, resolution: f64) -> Result<GammaFi
         return Err(EstimateError::InvalidInput {
             model: MODEL,
             what: "x",
-            detail: format!("sample {i} is {}, not a multiple of the recording step {r}: give the record's resolution (or 0 for exact amounts)", x[i]),
+            detail: format!(
+                "sample {i} is {}, not a multiple of the recording step {r}: give the record's resolution (or 0 for exact amounts)",
+                x[i]
+            ),
         });
     }
     let lower = rounded_lower(tau, r);

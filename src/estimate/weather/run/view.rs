@@ -88,7 +88,11 @@ pub fn summarise(soc: &WeatherSoc) -> (Vec<String>, Vec<String>) {
                         g.shape,
                         g.rate,
                         g.lower,
-                        if g.resolution > 0.0 { format!("amounts recorded in steps of {} mm (interval-censored fit)", g.resolution) } else { "exact amounts".into() }
+                        if g.resolution > 0.0 {
+                            format!("amounts recorded in steps of {} mm (interval-censored fit)", g.resolution)
+                        } else {
+                            "exact amounts".into()
+                        }
                     )),
                     Fit::NotFitted { reason } => no.push(format!("precipitation {} amount: {reason}", season_name(s))),
                 }
