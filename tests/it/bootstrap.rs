@@ -132,7 +132,7 @@ fn percentile_intervals_cover_the_truth() {
     let asserted = 4;
     // Per road and parameter: (covered, estimate, bootstrap SE); None where the sOC did not fit the
     // model (the printed-only urban topography needs 5 km of urban road).
-    let rows: Vec<Vec<Option<(bool, f64, f64, bool)>>> = (0..roads)
+    let rows: Vec<Vec<Option<(bool, f64, f64)>>> = (0..roads)
         .map(|r| {
             let inp = truth_inputs(1000 + r, km, &c);
             let b = boot(&inp, &c);
@@ -142,42 +142,38 @@ fn percentile_intervals_cover_the_truth() {
                 .map(|(k, p)| {
                     let u = if k < asserted { Some(param(&b, p)) } else { b.parameters.iter().find(|u| u.path == *p) };
                     let t = truth[*p];
-                    u.map(|u| (u.ci95[0] <= t && t <= u.ci95[1], u.estimate, u.se, u.bca95.is_some_and(|[a, b]| a <= t && t <= b)))
+                    u.map(|u| (u.ci95[0] <= t && t <= u.ci95[1], u.estimate, u.se))
                 })
                 .chain(std::iter::once({
                     // The asymptotic interval of the rural variance from the sOC's own SE (AR(1) formula).
                     let doc = fit_document(&inp, false, &c).unwrap();
                     let point: HashMap<String, f64> = parameter_leaves(&doc.road, &doc.mission).into_iter().collect();
                     let (x, se) = (point[paths[3]], point["road.per_road_type.rural.topography.params.variance_se_pct2"]);
-                    let covered = (x - truth[paths[3]]).abs() <= 1.96 * se;
-                    Some((covered, x, se, covered))
+                    Some(((x - truth[paths[3]]).abs() <= 1.96 * se, x, se))
                 }))
                 .collect()
         })
         .collect();
-    let (mut all, mut all_bca) = (0, 0);
+    let mut all = 0;
     for (k, p) in paths.iter().enumerate() {
-        let got: Vec<(bool, f64, f64, bool)> = rows.iter().filter_map(|h| h[k]).collect();
+        let got: Vec<(bool, f64, f64)> = rows.iter().filter_map(|h| h[k]).collect();
         let m = got.len();
         let n = got.iter().filter(|h| h.0).count();
-        let n_bca = got.iter().filter(|h| h.3).count();
         if k < asserted {
             all += n;
-            all_bca += n_bca;
         }
         let mean = got.iter().map(|h| h.1).sum::<f64>() / m.max(1) as f64;
         let sd = (got.iter().map(|h| (h.1 - mean).powi(2)).sum::<f64>() / (m.max(2) - 1) as f64).sqrt();
         let se = got.iter().map(|h| h.2).sum::<f64>() / m.max(1) as f64;
         println!(
             "{p}: truth {}, mean estimate {mean:.6} (bias {:+.1} % of truth), spread over roads {sd:.4e}, mean bootstrap SE {se:.4e}; \
-             covered by {n} of {m} percentile intervals ({:.1} %), {n_bca} BCa ({:.1} %)",
+             covered by {n} of {m} intervals ({:.1} %)",
             truth[*p],
             100.0 * (mean / truth[*p] - 1.0),
-            100.0 * n as f64 / m.max(1) as f64,
-            100.0 * n_bca as f64 / m.max(1) as f64
+            100.0 * n as f64 / m.max(1) as f64
         );
     }
-    let asym: Vec<(bool, f64, f64, bool)> = rows.iter().filter_map(|h| h[paths.len()]).collect();
+    let asym: Vec<(bool, f64, f64)> = rows.iter().filter_map(|h| h[paths.len()]).collect();
     println!(
         "{} with its asymptotic 95 % interval (estimate +- 1.96 variance_se_pct2): mean SE {:.4e}, covered by {} of {} ({:.1} %)",
         paths[3],
@@ -187,8 +183,7 @@ fn percentile_intervals_cover_the_truth() {
         100.0 * asym.iter().filter(|h| h.0).count() as f64 / asym.len() as f64
     );
     let share = all as f64 / (roads as usize * asserted) as f64;
-    let share_bca = all_bca as f64 / (roads as usize * asserted) as f64;
-    println!("the first {asserted}: percentile {:.1} %, BCa {:.1} % of {} intervals", 100.0 * share, 100.0 * share_bca, roads as usize * asserted);
+    println!("the first {asserted}: {:.1} % of {} intervals", 100.0 * share, roads as usize * asserted);
     assert!(share >= 0.80, "coverage {share}");
 }
 

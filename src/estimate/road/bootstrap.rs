@@ -125,23 +125,6 @@ pub fn resample(name: &str, blocks: &[RoadInputs], n_cells: usize, seed: u64, r:
     pool(name, drawn)
 }
 
-/// The delete-one-block jackknife sample `k`: every block but block `k`, pooled in order.
-pub fn jackknife_inputs(name: &str, blocks: &[RoadInputs], k: usize) -> RoadInputs {
-    let kept = blocks.iter().enumerate().filter(|(i, _)| *i != k).map(|(i, b)| {
-        let mut b = b.clone();
-        b.sources[0].path = format!("{i:06}:{}", b.sources[0].path);
-        b.sources[0].start_ns = i as u64;
-        b
-    });
-    pool(name, kept.collect())
-}
-
-/// Fits the jackknife sample `k` (the runner calls this in parallel); its parameter leaves.
-pub fn fit_jackknife(name: &str, blocks: &[RoadInputs], cfg: &EstimateRoadConfig, k: usize) -> Result<Vec<(String, f64)>, RoadEstimateError> {
-    let doc = fit_document(&jackknife_inputs(name, blocks, k), true, cfg)?;
-    Ok(parameter_leaves(&doc.road, &doc.mission))
-}
-
 /// Fits replicate `r` (the runner calls this in parallel).
 pub fn fit_replicate(
     name: &str,
@@ -182,11 +165,6 @@ pub struct ParameterUncertainty {
     pub ci95: [f64; 2],
     /// Replicates in which the parameter was fitted (and finite).
     pub n: usize,
-    /// 95 % BCa interval (Efron 1987: bias correction z0 from the replicates, acceleration from the
-    /// delete-one-block jackknife); absent where z0 or the acceleration is undefined (every replicate on
-    /// one side of the estimate, fewer than 3 jackknife fits).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bca95: Option<[f64; 2]>,
 }
 
 /// The bootstrap document written beside the sOC (`<stem>.road.soc.bootstrap.json`).
@@ -223,26 +201,37 @@ pub fn parameter_leaves(road: &RoadSoc, mission: &MissionSoc) -> Vec<(String, f6
     out
 }
 
+/// The numeric leaves under every fitted model's `params` (`{"status": "fitted", "params": ..}`) of `v`,
+/// with their paths from `path`; array items keyed by their `name` or `road_type` when `by_name`, else
+/// by index. Shared by the road and weather bootstraps.
+pub fn fitted_leaves(path: &str, v: &Value, by_name: bool, out: &mut Vec<(String, f64)>) {
+    leaves_in(path, v, false, by_name, out)
+}
+
 fn leaves(path: &str, v: &Value, in_params: bool, out: &mut Vec<(String, f64)>) {
+    leaves_in(path, v, in_params, true, out)
+}
+
+fn leaves_in(path: &str, v: &Value, in_params: bool, by_name: bool, out: &mut Vec<(String, f64)>) {
     match v {
         Value::Object(m) => {
             if let Some(Value::String(status)) = m.get("status") {
                 if status == "fitted"
                     && let Some(p) = m.get("params")
                 {
-                    leaves(&format!("{path}.params"), p, true, out);
+                    leaves_in(&format!("{path}.params"), p, true, by_name, out);
                 }
                 return;
             }
             for (k, x) in m {
-                leaves(&format!("{path}.{k}"), x, in_params, out);
+                leaves_in(&format!("{path}.{k}"), x, in_params, by_name, out);
             }
         }
         Value::Array(a) => {
             for (i, x) in a.iter().enumerate() {
                 let key = x.get("name").and_then(Value::as_str).or_else(|| x.get("road_type").and_then(Value::as_str));
-                let key = key.map_or_else(|| i.to_string(), str::to_string);
-                leaves(&format!("{path}.{key}"), x, in_params, out);
+                let key = key.filter(|_| by_name).map_or_else(|| i.to_string(), str::to_string);
+                leaves_in(&format!("{path}.{key}"), x, in_params, by_name, out);
             }
         }
         Value::Number(n) if in_params => {
@@ -255,7 +244,7 @@ fn leaves(path: &str, v: &Value, in_params: bool, out: &mut Vec<(String, f64)>) 
 }
 
 /// Linear-interpolation quantile (type 7, numpy's default) of sorted values.
-fn quantile(sorted: &[f64], q: f64) -> f64 {
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
@@ -264,17 +253,22 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
-/// Per-parameter SE, percentile and BCa intervals of the point estimate's parameters over the
-/// replicates; `jackknife` holds the parameter leaves of the delete-one-block fits (empty: no BCa).
-pub fn summarize(doc: &RoadSocDocument, reps: &[Replicate], jackknife: &[Vec<(String, f64)>]) -> Vec<ParameterUncertainty> {
-    use std::collections::HashMap;
+/// Per-parameter SE and percentile interval of the point estimate's parameters over the replicates.
+pub fn summarize(doc: &RoadSocDocument, reps: &[Replicate]) -> Vec<ParameterUncertainty> {
     let point = parameter_leaves(&doc.road, &doc.mission);
-    let rep_maps: Vec<HashMap<String, f64>> = reps.iter().map(|r| parameter_leaves(&r.road, &r.mission).into_iter().collect()).collect();
-    let jack_maps: Vec<HashMap<&str, f64>> = jackknife.iter().map(|j| j.iter().map(|(k, v)| (k.as_str(), *v)).collect()).collect();
+    let reps: Vec<Vec<(String, f64)>> = reps.iter().map(|r| parameter_leaves(&r.road, &r.mission)).collect();
+    summarize_leaves(point, &reps)
+}
+
+/// [`summarize`] over parameter leaves: the point estimate's and each replicate's. Shared by the road
+/// and weather bootstraps.
+pub fn summarize_leaves(point: Vec<(String, f64)>, reps: &[Vec<(String, f64)>]) -> Vec<ParameterUncertainty> {
+    use std::collections::HashMap;
+    let rep_maps: Vec<HashMap<&str, f64>> = reps.iter().map(|j| j.iter().map(|(k, v)| (k.as_str(), *v)).collect()).collect();
     point
         .into_iter()
         .map(|(path, estimate)| {
-            let mut xs: Vec<f64> = rep_maps.iter().filter_map(|m| m.get(&path).copied()).filter(|x| x.is_finite()).collect();
+            let mut xs: Vec<f64> = rep_maps.iter().filter_map(|m| m.get(path.as_str()).copied()).filter(|x| x.is_finite()).collect();
             xs.sort_by(f64::total_cmp);
             let n = xs.len();
             let se = if n >= 2 {
@@ -283,67 +277,14 @@ pub fn summarize(doc: &RoadSocDocument, reps: &[Replicate], jackknife: &[Vec<(St
             } else {
                 f64::NAN
             };
-            let jack: Vec<f64> = jack_maps.iter().filter_map(|m| m.get(path.as_str()).copied()).filter(|x| x.is_finite()).collect();
-            let bca95 = bca(&xs, estimate, &jack, 0.95);
-            ParameterUncertainty { path, estimate, se, ci95: [quantile(&xs, 0.025), quantile(&xs, 0.975)], n, bca95 }
+            ParameterUncertainty { path, estimate, se, ci95: [quantile(&xs, 0.025), quantile(&xs, 0.975)], n }
         })
         .collect()
-}
-
-/// BCa interval of level `level` (Efron & Tibshirani 1993, eq. 14.9-14.15) from the sorted replicates,
-/// the point estimate and the jackknife values: z0 = Phi^-1(share of replicates below the estimate, ties
-/// counted half), a = sum d^3 / (6 (sum d^2)^1.5) with d the jackknife mean minus each jackknife value,
-/// end points the replicate quantiles at Phi(z0 + (z0 + z) / (1 - a (z0 + z))) for z = -+ z_(1-alpha/2).
-pub fn bca(sorted: &[f64], estimate: f64, jack: &[f64], level: f64) -> Option<[f64; 2]> {
-    use crate::models::special::{norm_cdf, norm_ppf};
-    let b = sorted.len();
-    if b < 2 || jack.len() < 3 || !estimate.is_finite() {
-        return None;
-    }
-    let below = sorted.iter().filter(|&&x| x < estimate).count() as f64 + 0.5 * sorted.iter().filter(|&&x| x == estimate).count() as f64;
-    let z0 = norm_ppf(below / b as f64);
-    if !z0.is_finite() {
-        return None;
-    }
-    let m = jack.iter().sum::<f64>() / jack.len() as f64;
-    let (s2, s3) = jack.iter().fold((0.0, 0.0), |(s2, s3), x| {
-        let d = m - x;
-        (s2 + d * d, s3 + d * d * d)
-    });
-    let a = if s2 > 0.0 { s3 / (6.0 * s2.powf(1.5)) } else { 0.0 };
-    let z = norm_ppf(0.5 + level / 2.0);
-    let end = |zq: f64| {
-        let w = z0 + zq;
-        let den = 1.0 - a * w;
-        if den <= 0.0 { None } else { Some(quantile(sorted, norm_cdf(z0 + w / den))) }
-    };
-    Some([end(-z)?, end(z)?])
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// With no bias (half the replicates below the estimate) and no acceleration (a symmetric
-    /// jackknife), BCa is the percentile interval; a shifted estimate moves both ends the same way.
-    #[test]
-    fn bca_reduces_to_the_percentile_interval_without_bias_or_acceleration() {
-        let xs: Vec<f64> = (0..1001).map(|i| i as f64 / 1000.0).collect();
-        let jack = [-1.0, 0.0, 1.0];
-        let [lo, hi] = bca(&xs, 0.5, &jack, 0.95).unwrap();
-        assert!((lo - quantile(&xs, 0.025)).abs() < 1e-9 && (hi - quantile(&xs, 0.975)).abs() < 1e-9, "{lo} {hi}");
-        // Estimate at the 60 % replicate quantile: z0 = Phi^-1(0.6) = 0.2533; ends at Phi(2 z0 -+ 1.96).
-        let [lo2, hi2] = bca(&xs, 0.6, &jack, 0.95).unwrap();
-        let z0 = crate::models::special::norm_ppf(600.5 / 1001.0);
-        let want = |z: f64| quantile(&xs, crate::models::special::norm_cdf(2.0 * z0 + z));
-        assert!((lo2 - want(-1.959_963_984_540_054)).abs() < 1e-9 && (hi2 - want(1.959_963_984_540_054)).abs() < 1e-9);
-        assert!(lo2 > lo && hi2 > hi);
-        // Skewed jackknife values: positive acceleration stretches the upper end.
-        let [_, hi3] = bca(&xs, 0.5, &[0.0, 0.0, 0.0, 0.0, -4.0], 0.95).unwrap();
-        assert!(hi3 > hi, "{hi3} vs {hi}");
-        // Every replicate above the estimate: z0 undefined.
-        assert_eq!(bca(&xs, -1.0, &jack, 0.95), None);
-    }
 
     #[test]
     fn quantile_matches_numpy_type7() {

@@ -186,24 +186,6 @@ pub fn bootstrap_document(inp: &RoadInputs, doc: &super::RoadSocDocument, cfg: &
             Err(e) => failed.push(e),
         }
     }
-    // The delete-one-block jackknife for the BCa acceleration (one fit per block, in parallel).
-    let jack: Vec<Vec<(String, f64)>> = if blocks.len() >= 3 {
-        let fits: Vec<Result<Vec<(String, f64)>, String>> = (0..blocks.len())
-            .into_par_iter()
-            .map(|k| bootstrap::fit_jackknife(&inp.name, &blocks, cfg, k).map_err(|e| format!("jackknife without block {k}: {e}")))
-            .collect();
-        fits.into_iter()
-            .filter_map(|f| match f {
-                Ok(j) => Some(j),
-                Err(e) => {
-                    failed.push(e);
-                    None
-                }
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
     bootstrap::RoadBootstrap {
         format: bootstrap::FORMAT.to_string(),
         name: doc.name.clone(),
@@ -212,7 +194,7 @@ pub fn bootstrap_document(inp: &RoadInputs, doc: &super::RoadSocDocument, cfg: &
         replicates: b.replicates,
         seed: b.seed,
         failed,
-        parameters: bootstrap::summarize(doc, &reps, &jack),
+        parameters: bootstrap::summarize(doc, &reps),
         replicate_socs: reps,
     }
 }

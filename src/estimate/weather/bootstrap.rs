@@ -29,15 +29,14 @@
 //!   standard error is the standard deviation over the replicates in which the model was fitted, its
 //!   95 % interval the 2.5 % and 97.5 % quantiles (percentile interval).
 
-use std::collections::HashMap;
 use std::ops::Range;
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
 pub use crate::estimate::road::bootstrap::ParameterUncertainty;
+use crate::estimate::road::bootstrap::{fitted_leaves, summarize_leaves};
 use crate::models::season::{Season, season_runs};
 use crate::models::weather::WeatherSoc;
 use crate::oc::hash::splitmix64;
@@ -213,69 +212,16 @@ pub struct WeatherBootstrap {
 pub fn parameter_leaves(soc: &WeatherSoc) -> Vec<(String, f64)> {
     let mut out = Vec::new();
     if let Ok(v) = serde_json::to_value(soc) {
-        leaves("soc", &v, false, &mut out);
+        fitted_leaves("soc", &v, false, &mut out);
     }
     out.retain(|(p, _)| !p.starts_with("soc.pressure."));
     out
 }
 
-fn leaves(path: &str, v: &Value, in_params: bool, out: &mut Vec<(String, f64)>) {
-    match v {
-        Value::Object(m) => {
-            if let Some(Value::String(status)) = m.get("status") {
-                if status == "fitted"
-                    && let Some(p) = m.get("params")
-                {
-                    leaves(&format!("{path}.params"), p, true, out);
-                }
-                return;
-            }
-            for (k, x) in m {
-                leaves(&format!("{path}.{k}"), x, in_params, out);
-            }
-        }
-        Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                leaves(&format!("{path}.{i}"), x, in_params, out);
-            }
-        }
-        Value::Number(n) if in_params => {
-            if let Some(x) = n.as_f64() {
-                out.push((path.to_string(), x));
-            }
-        }
-        _ => {}
-    }
-}
-
-/// Linear-interpolation quantile (type 7, numpy's default) of sorted values.
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let h = (sorted.len() - 1) as f64 * q;
-    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
-    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
-}
-
 /// Per-parameter SE and percentile interval of the point estimate's parameters over the replicates.
 pub fn summarize(point: &WeatherSoc, reps: &[WeatherReplicate]) -> Vec<ParameterUncertainty> {
-    let rep_maps: Vec<HashMap<String, f64>> = reps.iter().map(|r| parameter_leaves(&r.soc).into_iter().collect()).collect();
-    parameter_leaves(point)
-        .into_iter()
-        .map(|(path, estimate)| {
-            let mut xs: Vec<f64> = rep_maps.iter().filter_map(|m| m.get(&path).copied()).filter(|x| x.is_finite()).collect();
-            xs.sort_by(f64::total_cmp);
-            let n = xs.len();
-            let se = if n >= 2 {
-                let mean = xs.iter().sum::<f64>() / n as f64;
-                (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-            } else {
-                f64::NAN
-            };
-            ParameterUncertainty { path, estimate, se, ci95: [quantile(&xs, 0.025), quantile(&xs, 0.975)], n }
-        })
-        .collect()
+    let reps: Vec<Vec<(String, f64)>> = reps.iter().map(|r| parameter_leaves(&r.soc)).collect();
+    summarize_leaves(parameter_leaves(point), &reps)
 }
 
 #[cfg(test)]
