@@ -8,17 +8,23 @@
 //!
 //! the metadata record `opcycle.synth` (the sOC files, seed, dOC index, mirror flag, the absent
 //! models, one per line) and, when the dOC carries traffic, the metadata record `opcycle.traffic`
-//! ([`TRAFFIC_METADATA`]): the fundamental diagram of each traffic road type and the road-type codes
-//! of the grid its density series applies on:
+//! ([`TRAFFIC_METADATA`]), format 2 ([`TRAFFIC_METADATA_FORMAT`]): the fundamental diagram of each
+//! traffic road type (and posted speed limit), and the road-type codes of the grid its density series
+//! applies on:
 //!
 //! | key | value |
 //! |---|---|
-//! | `diagram` | `greenshields` (v = v_f (1 - rho / rho_jam), thesis eq. 2.39) |
+//! | `format` | `opcycle.traffic/2` |
 //! | `classes` | the road sOC's road-type class names in code order, comma-separated (`urban,rural,motorway`) |
-//! | `road_types` | the traffic road types, comma-separated (the `<road type>` of the density topics) |
-//! | `<road type>.free_flow_speed_kmph` | v_f, km/h |
-//! | `<road type>.jam_density_veh_per_km` | rho_jam (the thesis' rho_c), veh/km/lane |
-//! | `<road type>.road_type_codes` | the `road_type_code` values (class indices) it applies on, comma-separated |
+//! | `road_types` | the density series' names, comma-separated (the `<name>` of `/traffic/<name>/density_veh_per_km`) |
+//! | `<name>.road_type` | the traffic sOC's road type it comes from |
+//! | `<name>.diagram` | `greenshields`, `greenberg`, `underwood` or `triangular` |
+//! | `<name>.<parameter>` | each parameter of the diagram, named with its unit (`free_flow_speed_kmph`, `jam_density_veh_per_km`, `capacity_speed_kmph`, `max_speed_kmph`, `critical_density_veh_per_km`, `wave_speed_kmph`) |
+//! | `<name>.speed_limit_kmph` | the posted speed limit the density model belongs to (absent: the road type's model, any limit) |
+//! | `<name>.road_type_codes` | the `road_type_code` values (class indices) it applies on, comma-separated |
+//!
+//! Format 1 (no `format` key, written before the diagram choice) is read too: one `diagram` key
+//! (`greenshields`) and per road type `free_flow_speed_kmph` and `jam_density_veh_per_km`.
 //!
 //! Numbers are written in Rust's shortest round-trip form, so they read back exactly.
 
@@ -35,21 +41,34 @@ pub const SYNTH_METADATA: &str = "opcycle.synth";
 /// Metadata record name of the traffic model (see the module doc).
 pub const TRAFFIC_METADATA: &str = "opcycle.traffic";
 
+/// The `format` value of the `opcycle.traffic` record written.
+pub const TRAFFIC_METADATA_FORMAT: &str = "opcycle.traffic/2";
+
+/// Keys of a road type that are not diagram parameters.
+const NOT_PARAMS: [&str; 4] = ["road_type", "diagram", "speed_limit_kmph", "road_type_codes"];
+
 /// The `opcycle.traffic` record of `t`.
 pub fn traffic_metadata(t: &DocTraffic) -> BTreeMap<String, String> {
     let mut m = BTreeMap::new();
-    m.insert("diagram".to_string(), t.diagram.clone());
+    m.insert("format".to_string(), TRAFFIC_METADATA_FORMAT.to_string());
     m.insert("classes".to_string(), t.classes.join(","));
     m.insert("road_types".to_string(), t.road_types.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(","));
     for r in &t.road_types {
-        m.insert(format!("{}.free_flow_speed_kmph", r.name), r.free_flow_speed_kmph.to_string());
-        m.insert(format!("{}.jam_density_veh_per_km", r.name), r.jam_density_veh_per_km.to_string());
+        m.insert(format!("{}.road_type", r.name), r.road_type.clone());
+        m.insert(format!("{}.diagram", r.name), r.diagram.clone());
+        for (k, v) in &r.params {
+            m.insert(format!("{}.{k}", r.name), v.to_string());
+        }
+        if let Some(l) = r.speed_limit_kmph {
+            m.insert(format!("{}.speed_limit_kmph", r.name), l.to_string());
+        }
         m.insert(format!("{}.road_type_codes", r.name), r.road_type_codes.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(","));
     }
     m
 }
 
-/// Parses an `opcycle.traffic` record; the error names the key.
+/// Parses an `opcycle.traffic` record (format 2, or format 1 without a `format` key); the error names
+/// the key. Parameter names are not checked here (the simulator knows the diagrams).
 pub fn parse_traffic_metadata(m: &BTreeMap<String, String>) -> Result<DocTraffic, String> {
     let get = |k: &str| m.get(k).ok_or_else(|| format!("{TRAFFIC_METADATA}: key {k} missing"));
     let list = |v: &str| -> Vec<String> { v.split(',').map(str::trim).filter(|x| !x.is_empty()).map(String::from).collect() };
@@ -57,7 +76,11 @@ pub fn parse_traffic_metadata(m: &BTreeMap<String, String>) -> Result<DocTraffic
         let v = get(k)?;
         v.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{TRAFFIC_METADATA}: {k} = {v:?} is not a finite number"))
     };
-    let diagram = get("diagram")?.clone();
+    let v1 = match m.get("format").map(|s| s.as_str()) {
+        None => true,
+        Some(TRAFFIC_METADATA_FORMAT) => false,
+        Some(f) => return Err(format!("{TRAFFIC_METADATA}: format {f:?} is not read by this opcycle ({TRAFFIC_METADATA_FORMAT}, or format 1 without the key)")),
+    };
     let mut road_types = Vec::new();
     for name in list(get("road_types")?.as_str()) {
         let codes_key = format!("{name}.road_type_codes");
@@ -65,14 +88,41 @@ pub fn parse_traffic_metadata(m: &BTreeMap<String, String>) -> Result<DocTraffic
         for c in list(get(&codes_key)?.as_str()) {
             codes.push(c.parse::<u32>().map_err(|_| format!("{TRAFFIC_METADATA}: {codes_key}: {c:?} is not a road-type code"))?);
         }
-        road_types.push(DocTrafficRoadType {
-            free_flow_speed_kmph: num(&format!("{name}.free_flow_speed_kmph"))?,
-            jam_density_veh_per_km: num(&format!("{name}.jam_density_veh_per_km"))?,
-            road_type_codes: codes,
-            name,
-        });
+        let r = if v1 {
+            DocTrafficRoadType {
+                road_type: name.clone(),
+                diagram: get("diagram")?.clone(),
+                params: vec![
+                    ("free_flow_speed_kmph".into(), num(&format!("{name}.free_flow_speed_kmph"))?),
+                    ("jam_density_veh_per_km".into(), num(&format!("{name}.jam_density_veh_per_km"))?),
+                ],
+                speed_limit_kmph: None,
+                road_type_codes: codes,
+                name,
+            }
+        } else {
+            let prefix = format!("{name}.");
+            let mut params = Vec::new();
+            for k in m.keys() {
+                if let Some(p) = k.strip_prefix(&prefix)
+                    && !NOT_PARAMS.contains(&p)
+                {
+                    params.push((p.to_string(), num(k)?));
+                }
+            }
+            let lim_key = format!("{name}.speed_limit_kmph");
+            DocTrafficRoadType {
+                road_type: get(&format!("{name}.road_type"))?.clone(),
+                diagram: get(&format!("{name}.diagram"))?.clone(),
+                params,
+                speed_limit_kmph: if m.contains_key(&lim_key) { Some(num(&lim_key)?) } else { None },
+                road_type_codes: codes,
+                name,
+            }
+        };
+        road_types.push(r);
     }
-    Ok(DocTraffic { diagram, classes: list(m.get("classes").map_or("", |s| s.as_str())), road_types })
+    Ok(DocTraffic { classes: list(m.get("classes").map_or("", |s| s.as_str())), road_types })
 }
 
 /// A series over time for [`write_doc`].
@@ -161,35 +211,69 @@ mod tests {
     #[test]
     fn traffic_metadata_round_trip_and_errors_name_the_key() {
         let t = DocTraffic {
-            diagram: "greenshields".into(),
             classes: vec!["urban".into(), "rural".into(), "motorway".into()],
             road_types: vec![
                 DocTrafficRoadType {
+                    name: "arterial".into(),
+                    road_type: "arterial".into(),
+                    diagram: "greenshields".into(),
+                    params: vec![("free_flow_speed_kmph".into(), 60.0), ("jam_density_veh_per_km".into(), 110.0)],
+                    speed_limit_kmph: None,
+                    road_type_codes: vec![0, 1],
+                },
+                DocTrafficRoadType {
                     name: "mainline".into(),
-                    free_flow_speed_kmph: 101.23456789012345,
-                    jam_density_veh_per_km: 0.1 + 0.2,
+                    road_type: "mainline".into(),
+                    // Parameters in key order (the record is a sorted map).
+                    diagram: "underwood".into(),
+                    params: vec![("critical_density_veh_per_km".into(), 0.1 + 0.2), ("free_flow_speed_kmph".into(), 101.23456789012345)],
+                    speed_limit_kmph: None,
                     road_type_codes: vec![2],
                 },
                 DocTrafficRoadType {
-                    name: "arterial".into(),
-                    free_flow_speed_kmph: 60.0,
-                    jam_density_veh_per_km: 110.0,
-                    road_type_codes: vec![0, 1],
+                    name: "mainline_at_90kmph".into(),
+                    road_type: "mainline".into(),
+                    diagram: "underwood".into(),
+                    params: vec![("critical_density_veh_per_km".into(), 0.1 + 0.2), ("free_flow_speed_kmph".into(), 101.23456789012345)],
+                    speed_limit_kmph: Some(90.0),
+                    road_type_codes: vec![2],
                 },
             ],
         };
         let m = traffic_metadata(&t);
+        assert_eq!(m["format"], "opcycle.traffic/2");
         assert_eq!(m["mainline.road_type_codes"], "2");
         assert_eq!(m["arterial.road_type_codes"], "0,1");
+        assert_eq!(m["mainline_at_90kmph.speed_limit_kmph"], "90");
         assert_eq!(parse_traffic_metadata(&m).unwrap(), t);
         let mut bad = m.clone();
-        bad.insert("arterial.jam_density_veh_per_km".into(), "NaN".into());
-        assert!(parse_traffic_metadata(&bad).unwrap_err().contains("arterial.jam_density_veh_per_km"));
+        bad.insert("mainline.critical_density_veh_per_km".into(), "NaN".into());
+        assert!(parse_traffic_metadata(&bad).unwrap_err().contains("mainline.critical_density_veh_per_km"));
         let mut bad = m.clone();
-        bad.remove("mainline.free_flow_speed_kmph");
-        assert!(parse_traffic_metadata(&bad).unwrap_err().contains("mainline.free_flow_speed_kmph missing"));
-        let mut bad = m;
+        bad.remove("mainline.diagram");
+        assert!(parse_traffic_metadata(&bad).unwrap_err().contains("mainline.diagram missing"));
+        let mut bad = m.clone();
         bad.insert("mainline.road_type_codes".into(), "2,x".into());
         assert!(parse_traffic_metadata(&bad).unwrap_err().contains("mainline.road_type_codes"));
+        let mut bad = m;
+        bad.insert("format".into(), "opcycle.traffic/9".into());
+        assert!(parse_traffic_metadata(&bad).unwrap_err().contains("opcycle.traffic/9"));
+        // Format 1 (dOCs written before the diagram choice): one Greenshields diagram for all.
+        let v1: BTreeMap<String, String> = [
+            ("diagram", "greenshields"),
+            ("classes", "urban,rural,motorway"),
+            ("road_types", "mainline"),
+            ("mainline.free_flow_speed_kmph", "128.5"),
+            ("mainline.jam_density_veh_per_km", "57.5"),
+            ("mainline.road_type_codes", "1,2"),
+        ]
+        .into_iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+        let r = &parse_traffic_metadata(&v1).unwrap().road_types[0];
+        assert_eq!((r.diagram.as_str(), r.param("free_flow_speed_kmph"), r.param("jam_density_veh_per_km")), ("greenshields", Some(128.5), Some(57.5)));
+        let mut bad = v1;
+        bad.remove("mainline.jam_density_veh_per_km");
+        assert!(parse_traffic_metadata(&bad).unwrap_err().contains("mainline.jam_density_veh_per_km missing"));
     }
 }

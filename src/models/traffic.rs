@@ -7,7 +7,21 @@
 //! The density at capacity (maximum flow), often called critical density, is k_j / 2 with capacity
 //! q_max = v_f k_j / 4. Both are reported.
 //!
+//! Other fundamental diagrams (Greenberg, Underwood, triangular) and the rule that picks one live in
+//! [`diagram`]; Greenshields stays the default and is always reported in `fundamental`.
+//!
+//! Sect. 2.3.4 fits the density "for each combination of road type, speed sign and season": a record
+//! that carries more than one posted speed limit gets one density model per (limit, season) in
+//! `per_speed_limit` besides the road type's pooled one ([`fit_road_type`]).
+//!
 //! Units: density veh/km/lane, speed km/h, flow veh/h/lane, time in hours.
+
+pub mod diagram;
+
+pub use diagram::{
+    Diagram, DiagramChoice, DiagramFit, DiagramKind, DiagramRule, choose_diagram, fit_diagram, greenberg_speed_kmph, greenshields_speed_kmph, triangular_speed_kmph,
+    underwood_speed_kmph,
+};
 
 use crate::models::EstimateError;
 use crate::models::ar1::{Ar1, fit_ols_segments};
@@ -47,7 +61,7 @@ pub struct Greenshields {
 impl Greenshields {
     /// Equilibrium speed at density k, km/h (clipped at 0 beyond jam density).
     pub fn speed_kmph(&self, density_veh_per_km: f64) -> f64 {
-        (self.free_flow_speed_kmph * (1.0 - density_veh_per_km / self.jam_density_veh_per_km)).max(0.0)
+        diagram::greenshields_speed_kmph(self.free_flow_speed_kmph, self.jam_density_veh_per_km, density_veh_per_km)
     }
 }
 
@@ -113,15 +127,79 @@ pub fn fit_density(t_h: &[f64], density_veh_per_km: &[f64], step_h: f64) -> Resu
     Ok(DensityModel { deterministic: det, residual, step_h })
 }
 
+/// Density models of one posted speed limit of a road type (Sect. 2.3.4: per road type, speed sign
+/// and season).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitDensity {
+    /// The posted speed limit, km/h.
+    pub speed_limit_kmph: f64,
+    /// Samples of the record at this limit.
+    pub samples: usize,
+    /// Density model per season (not fitted, `absent: ...`, where the record has no such samples).
+    pub density: PerSeason<Fit<DensityModel>>,
+}
+
 /// Traffic of one road type: the fundamental diagram and the density per season.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RoadTypeTraffic {
     /// Road type label (e.g. speed-limit class).
     pub road_type: String,
-    /// Greenshields diagram (depends on the road type only).
+    /// Greenshields diagram (depends on the road type only; the default diagram, always reported).
     pub fundamental: Fit<Greenshields>,
-    /// Density model per season.
+    /// Every fundamental diagram fitted on the same samples and the one chosen (sOC format 3; None in
+    /// a format-2 file: Greenshields is the diagram).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diagrams: Option<DiagramChoice>,
+    /// Density model per season (every sample of the road type, whatever its speed limit).
     pub density: PerSeason<Fit<DensityModel>>,
+    /// The distinct posted speed limits of the record, km/h, ascending (empty: not known).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub speed_limits_kmph: Vec<f64>,
+    /// Density per (speed limit, season), when the record has more than one limit.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub per_speed_limit: Vec<LimitDensity>,
+}
+
+impl RoadTypeTraffic {
+    /// The diagram the dOC uses: the chosen one, or Greenshields for a format-2 sOC (None: not fitted).
+    pub fn chosen_diagram(&self) -> Option<Diagram> {
+        match &self.diagrams {
+            Some(c) => c.chosen_fit().map(|f| f.diagram),
+            None => self
+                .fundamental
+                .params()
+                .map(|g| Diagram::Greenshields { free_flow_speed_kmph: g.free_flow_speed_kmph, jam_density_veh_per_km: g.jam_density_veh_per_km }),
+        }
+    }
+
+    /// Why [`Self::chosen_diagram`] is None.
+    pub fn diagram_absent_reason(&self) -> String {
+        match &self.diagrams {
+            Some(c) => {
+                let want = match c.rule {
+                    DiagramRule::Auto => return "auto: no candidate diagram could be fitted".into(),
+                    DiagramRule::Greenshields => DiagramKind::Greenshields,
+                    DiagramRule::Greenberg => DiagramKind::Greenberg,
+                    DiagramRule::Underwood => DiagramKind::Underwood,
+                    DiagramRule::Triangular => DiagramKind::Triangular,
+                };
+                match c.candidates.iter().find(|x| x.kind == want).map(|x| &x.fit) {
+                    Some(Fit::NotFitted { reason }) => format!("{}: {reason}", want.name()),
+                    _ => format!("{}: not fitted", want.name()),
+                }
+            }
+            None => match &self.fundamental {
+                Fit::NotFitted { reason } => reason.clone(),
+                Fit::Fitted { .. } => String::new(),
+            },
+        }
+    }
+}
+
+/// Rounds a posted limit to 0.1 km/h (mph limits converted to km/h compare equal).
+pub fn limit_key_kmph(v: f64) -> f64 {
+    (v * 10.0).round() / 10.0
 }
 
 /// The traffic sOC T_s (eq. 2.14): one entry per road type.
@@ -131,7 +209,33 @@ pub struct TrafficSoc {
     pub road_types: Vec<RoadTypeTraffic>,
 }
 
-/// Fit one road type from a record with per-sample season, density and speed.
+const SEASON_NAMES: [&str; 4] = ["DJF", "MAM", "JJA", "SON"];
+
+/// Density per season over the samples where `keep` holds (others missing: AR(1) segments break
+/// there). A season without any kept sample is `absent: ...` (`what` names the subset).
+fn density_per_season(
+    t_h: &[f64],
+    season: &[Season],
+    density_veh_per_km: &[f64],
+    step_h: f64,
+    keep: &dyn Fn(usize) -> bool,
+    what: &str,
+) -> PerSeason<Fit<DensityModel>> {
+    PerSeason::from_fn(|s| {
+        let x: Vec<f64> =
+            density_veh_per_km.iter().zip(season).enumerate().map(|(i, (&d, &ss))| if ss == s && keep(i) { d } else { f64::NAN }).collect();
+        if !what.is_empty() && !x.iter().any(|v| v.is_finite()) {
+            return Fit::not_fitted(format!("absent: the record has no samples {what} in {}", SEASON_NAMES[s.index()]));
+        }
+        Fit::from_result(fit_density(t_h, &x, step_h), UsedUnit::Samples, |m| m.deterministic.n)
+    })
+}
+
+/// Fit one road type from a record with per-sample season, density, speed and (optionally) posted
+/// speed limit (km/h; None or every value missing: not known). The diagrams are fitted by `rule`
+/// ([`choose_diagram`]); with more than one distinct limit (0.1 km/h apart) the density is also
+/// fitted per (limit, season), and every (limit, season) without samples is reported `absent`.
+#[allow(clippy::too_many_arguments)]
 pub fn fit_road_type(
     road_type: &str,
     t_h: &[f64],
@@ -139,18 +243,34 @@ pub fn fit_road_type(
     density_veh_per_km: &[f64],
     speed_kmph: &[f64],
     step_h: f64,
+    rule: DiagramRule,
+    speed_limit_kmph: Option<&[f64]>,
 ) -> Result<RoadTypeTraffic, EstimateError> {
-    if season.len() != t_h.len() || density_veh_per_km.len() != t_h.len() {
+    if season.len() != t_h.len() || density_veh_per_km.len() != t_h.len() || speed_limit_kmph.is_some_and(|l| l.len() != t_h.len()) {
         return Err(EstimateError::InvalidInput { model: "traffic", what: "season", detail: "lengths differ".into() });
     }
-    let density = PerSeason::from_fn(|s| {
-        let x: Vec<f64> = density_veh_per_km.iter().zip(season).map(|(&d, &ss)| if ss == s { d } else { f64::NAN }).collect();
-        Fit::from_result(fit_density(t_h, &x, step_h), UsedUnit::Samples, |m| m.deterministic.n)
-    });
+    let density = density_per_season(t_h, season, density_veh_per_km, step_h, &|_| true, "");
+    let mut limits: Vec<f64> = speed_limit_kmph.unwrap_or(&[]).iter().filter(|v| v.is_finite()).map(|&v| limit_key_kmph(v)).collect();
+    limits.sort_by(f64::total_cmp);
+    limits.dedup();
+    let mut per_speed_limit = Vec::new();
+    if let (Some(lim), true) = (speed_limit_kmph, limits.len() > 1) {
+        for &l in &limits {
+            let at = |i: usize| limit_key_kmph(lim[i]) == l;
+            per_speed_limit.push(LimitDensity {
+                speed_limit_kmph: l,
+                samples: (0..lim.len()).filter(|&i| at(i)).count(),
+                density: density_per_season(t_h, season, density_veh_per_km, step_h, &at, &format!("at {l} km/h")),
+            });
+        }
+    }
     Ok(RoadTypeTraffic {
         road_type: road_type.to_string(),
         fundamental: Fit::from_result(fit_greenshields(density_veh_per_km, speed_kmph), UsedUnit::Samples, |g| g.n),
+        diagrams: Some(choose_diagram(rule, density_veh_per_km, speed_kmph)),
         density,
+        speed_limits_kmph: limits,
+        per_speed_limit,
     })
 }
 

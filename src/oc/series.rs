@@ -150,16 +150,15 @@ impl DocSeries {
     }
 }
 
-/// The traffic model a synthetic dOC carries (thesis Sect. 2.3.4): per traffic road type, its
-/// fundamental diagram and the road-type codes of the grid (`road_type_code`, the road sOC's class
-/// indices, eq. 2.21) on which its density series `/traffic/<name>/density_veh_per_km` applies.
+/// The traffic model a synthetic dOC carries (thesis Sect. 2.3.4): per traffic road type (and posted
+/// speed limit, when the traffic sOC has density models per limit), its fundamental diagram and the
+/// road-type codes of the grid (`road_type_code`, the road sOC's class indices, eq. 2.21) on which its
+/// density series `/traffic/<name>/density_veh_per_km` applies.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DocTraffic {
-    /// Name of the fundamental diagram (`greenshields`, eq. 2.39).
-    pub diagram: String,
     /// The road sOC's road-type class names, in code order (for reading; codes index them).
     pub classes: Vec<String>,
-    /// One per traffic road type that applies somewhere.
+    /// One per traffic road type (and limit) that applies somewhere.
     pub road_types: Vec<DocTrafficRoadType>,
 }
 
@@ -168,10 +167,22 @@ pub struct DocTraffic {
 pub struct DocTrafficRoadType {
     /// Topic segment of its density series (`/traffic/<name>/density_veh_per_km`).
     pub name: String,
-    /// Free-flow speed v_f, km/h.
-    pub free_flow_speed_kmph: f64,
-    /// Jam density (the thesis' rho_c of eq. 2.39), veh/km/lane.
-    pub jam_density_veh_per_km: f64,
+    /// The traffic sOC's road type it comes from.
+    pub road_type: String,
+    /// Fundamental diagram (`greenshields` eq. 2.39, `greenberg`, `underwood`, `triangular`).
+    pub diagram: String,
+    /// The diagram's parameters by name (units in the names: `free_flow_speed_kmph`, ...).
+    pub params: Vec<(String, f64)>,
+    /// The posted speed limit its density model belongs to, km/h (None: the road type's model, for
+    /// any limit).
+    pub speed_limit_kmph: Option<f64>,
     /// Road-type codes (class indices) it applies on.
     pub road_type_codes: Vec<u32>,
+}
+
+impl DocTrafficRoadType {
+    /// The parameter `name`, if carried.
+    pub fn param(&self, name: &str) -> Option<f64> {
+        self.params.iter().find(|(n, _)| n == name).map(|p| p.1)
+    }
 }

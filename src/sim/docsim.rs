@@ -6,8 +6,9 @@
 //! - the legal speed limit (Table 2.2, piecewise constant);
 //! - the curve speed `sqrt(a_lat / |kappa|)` from the lateral-acceleration limit
 //!   `DriverSpec::lateral_accel_mps2` and the curvature (linear);
-//! - the speed of the traffic stream, Greenshields `v_e = v_f (1 - rho / rho_c)` (eq. 2.39) from the
-//!   density where the dOC has one (never below `DriverSpec::min_traffic_kmh`);
+//! - the speed of the traffic stream, the dOC's fundamental diagram at the density where the dOC has
+//!   one (Greenshields `v_e = v_f (1 - rho / rho_c)`, eq. 2.39, or Greenberg, Underwood, triangular:
+//!   `models::traffic::diagram`; never below `DriverSpec::min_traffic_kmh`);
 //! - at events: 0 at stops (mission stops, road stops, stop signs, red lights, give-way signs with a
 //!   standstill time), `speed_bump_kmh` over a bump, `give_way_kmh` at a give-way sign without one.
 //!

@@ -1,7 +1,7 @@
 //! Tests of the dOC simulator on a hand-made truck whose every number is known.
 
 use super::*;
-use crate::models::traffic::Greenshields;
+use crate::models::traffic::Diagram;
 use crate::sim::route::{PointKind, RoutePoint, RouteTraffic, SimRoute};
 use crate::sim::vehspec::*;
 
@@ -234,14 +234,7 @@ fn sensitivities_have_the_right_sign() {
     let dens: Vec<f64> = (0..tr.grade_pct.len()).map(|i| if (i / 50) % 2 == 0 { 5.0 } else { 90.0 }).collect();
     tr.traffic = Some(RouteTraffic::uniform(
         dens,
-        Greenshields {
-            free_flow_speed_kmph: 90.0,
-            jam_density_veh_per_km: 120.0,
-            capacity_density_veh_per_km: 60.0,
-            capacity_veh_per_h: 2700.0,
-            speed_residual_sd_kmph: 0.0,
-            n: 0,
-        },
+        Diagram::Greenshields { free_flow_speed_kmph: 90.0, jam_density_veh_per_km: 120.0 },
     ));
     let jam = run(&t, &tr, 0.5, Some(19_300.0));
     assert!(jam.summary.l_per_100km > base * 1.2, "traffic: {} vs {base}", jam.summary.l_per_100km);
@@ -369,13 +362,17 @@ fn a_docs_traffic_reaches_the_grid_points_of_its_road_types() {
     // Motorway density 10 veh/km until t = 200 s, then 80; urban 40 throughout.
     s.topics.insert("/traffic/mainline/density_veh_per_km".into(), (vec![0, 200_000_000_000], vec![10.0, 80.0]));
     s.topics.insert("/traffic/city/density_veh_per_km".into(), (vec![0], vec![40.0]));
-    s.traffic = Some(DocTraffic {
+    let gs = |name: &str, vf: f64, kj: f64, codes: Vec<u32>| DocTrafficRoadType {
+        name: name.into(),
+        road_type: name.into(),
         diagram: "greenshields".into(),
+        params: vec![("free_flow_speed_kmph".into(), vf), ("jam_density_veh_per_km".into(), kj)],
+        speed_limit_kmph: None,
+        road_type_codes: codes,
+    };
+    s.traffic = Some(DocTraffic {
         classes: vec!["urban".into(), "rural".into(), "motorway".into()],
-        road_types: vec![
-            DocTrafficRoadType { name: "mainline".into(), free_flow_speed_kmph: 100.0, jam_density_veh_per_km: 100.0, road_type_codes: vec![2] },
-            DocTrafficRoadType { name: "city".into(), free_flow_speed_kmph: 50.0, jam_density_veh_per_km: 80.0, road_type_codes: vec![0] },
-        ],
+        road_types: vec![gs("mainline", 100.0, 100.0, vec![2]), gs("city", 50.0, 80.0, vec![0])],
     });
     let free = r.clone();
     r.apply_series(&grid_t, &s);
@@ -398,6 +395,45 @@ fn a_docs_traffic_reaches_the_grid_points_of_its_road_types() {
     let mut r2 = free.clone();
     r2.apply_series(&grid_t, &s2);
     assert!(r2.traffic.is_none() && r2.notes.iter().any(|x| x.starts_with("traffic not applied: no grid point")), "{:?}", r2.notes);
+
+    // Sect. 2.3.4, density per speed sign: a mainline series at the posted limit 79.2 km/h (22 m/s,
+    // the limit of the first 2,000 m here) applies there; beyond, where the limit is 90 km/h, the road
+    // type's pooled series is the fallback; the notes say which applied where. An Underwood diagram
+    // (v_f 100, k_c 50): v(10) = 100 exp(-0.2), v(40) = 100 exp(-0.8).
+    let mut r3 = free.clone();
+    r3.road_type_code = vec![2.0; n];
+    for i in 200..n {
+        r3.speed_limit_mps[i] = 25.0;
+    }
+    let mut s3 = DocSeries::default();
+    s3.topics.insert("/traffic/mainline/density_veh_per_km".into(), (vec![0], vec![10.0]));
+    s3.topics.insert("/traffic/mainline_at_79p2kmph/density_veh_per_km".into(), (vec![0], vec![40.0]));
+    let uw = |name: &str, limit: Option<f64>| DocTrafficRoadType {
+        name: name.into(),
+        road_type: "mainline".into(),
+        diagram: "underwood".into(),
+        params: vec![("critical_density_veh_per_km".into(), 50.0), ("free_flow_speed_kmph".into(), 100.0)],
+        speed_limit_kmph: limit,
+        road_type_codes: vec![2],
+    };
+    s3.traffic = Some(DocTraffic { classes: vec!["urban".into(), "rural".into(), "motorway".into()], road_types: vec![uw("mainline", None), uw("mainline_at_79p2kmph", Some(79.2))] });
+    r3.apply_series(&grid_t, &s3);
+    let tr3 = r3.traffic.as_ref().expect("traffic applied");
+    assert!((tr3.stream_speed_kmph(100).unwrap() - 100.0 * (-0.8f64).exp()).abs() < 1e-12);
+    assert!((tr3.stream_speed_kmph(300).unwrap() - 100.0 * (-0.2f64).exp()).abs() < 1e-12);
+    assert!(r3.notes.iter().any(|x| x.contains("mainline_at_79p2kmph on 200 of") && x.contains("posted limit 79.2 km/h")), "{:?}", r3.notes);
+    assert!(r3.notes.iter().any(|x| x.contains("fallback: no model of the point's posted limit")), "{:?}", r3.notes);
+    // An unknown diagram or a missing parameter is not applied, and said so.
+    let mut s4 = s3.clone();
+    if let Some(t) = s4.traffic.as_mut() {
+        t.road_types[0].diagram = "s3".into();
+        t.road_types[1].params.pop();
+    }
+    let mut r4 = free.clone();
+    r4.road_type_code = vec![2.0; n];
+    r4.apply_series(&grid_t, &s4);
+    assert!(r4.notes.iter().any(|x| x.contains("\"s3\" is not known")), "{:?}", r4.notes);
+    assert!(r4.notes.iter().any(|x| x.contains("parameter free_flow_speed_kmph missing")), "{:?}", r4.notes);
     // Density series without a model: not applied, and said so.
     s2.traffic = None;
     let mut r3 = free;

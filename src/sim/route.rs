@@ -6,7 +6,7 @@
 //! limit, wind, precipitation and traffic density right-continuous piecewise constant; events and
 //! mission stops at points.
 
-use crate::models::traffic::Greenshields;
+use crate::models::traffic::{Diagram, DiagramKind};
 use crate::oc::{EventKind, GridSignal, MissionOc};
 
 /// What happens at a point of the route.
@@ -39,20 +39,21 @@ pub struct RoutePoint {
     pub payload_change_kg: f64,
 }
 
-/// Traffic stream along the route: density and fundamental diagram per grid point (eq. 2.39).
+/// Traffic stream along the route: density and fundamental diagram per grid point (eq. 2.39 or
+/// another diagram of `models::traffic::diagram`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RouteTraffic {
     /// Density, veh/km/lane, per grid point (piecewise constant; NaN: free flow).
     pub density_veh_per_km: Vec<f64>,
     /// Per grid point: the index into `diagrams` of the diagram that applies there.
     pub diagram_of: Vec<u16>,
-    /// The Greenshields diagrams (one per traffic road type).
-    pub diagrams: Vec<Greenshields>,
+    /// The diagrams (one per density series of the dOC's traffic model).
+    pub diagrams: Vec<Diagram>,
 }
 
 impl RouteTraffic {
     /// One diagram for every grid point.
-    pub fn uniform(density_veh_per_km: Vec<f64>, diagram: Greenshields) -> RouteTraffic {
+    pub fn uniform(density_veh_per_km: Vec<f64>, diagram: Diagram) -> RouteTraffic {
         RouteTraffic { diagram_of: vec![0; density_veh_per_km.len()], density_veh_per_km, diagrams: vec![diagram] }
     }
 
@@ -68,16 +69,23 @@ impl RouteTraffic {
     }
 }
 
-/// A Greenshields diagram from its two parameters (v_f km/h, jam density veh/km/lane), as a dOC carries it.
-pub fn greenshields(free_flow_speed_kmph: f64, jam_density_veh_per_km: f64) -> Greenshields {
-    Greenshields {
-        free_flow_speed_kmph,
-        jam_density_veh_per_km,
-        capacity_density_veh_per_km: jam_density_veh_per_km / 2.0,
-        capacity_veh_per_h: free_flow_speed_kmph * jam_density_veh_per_km / 4.0,
-        speed_residual_sd_kmph: f64::NAN,
-        n: 0,
+/// A Greenshields diagram from its two parameters (v_f km/h, jam density veh/km/lane).
+pub fn greenshields(free_flow_speed_kmph: f64, jam_density_veh_per_km: f64) -> Diagram {
+    Diagram::Greenshields { free_flow_speed_kmph, jam_density_veh_per_km }
+}
+
+/// The diagram a dOC's traffic road type carries (name and named parameters); the error says what is
+/// wrong (unknown diagram, a missing, extra or non-positive parameter).
+pub fn doc_diagram(r: &crate::oc::DocTrafficRoadType) -> Result<Diagram, String> {
+    let kind = DiagramKind::from_name(&r.diagram).ok_or_else(|| {
+        format!("fundamental diagram {:?} is not known ({})", r.diagram, DiagramKind::ALL.map(|k| k.name()).join(", "))
+    })?;
+    let names = kind.param_names();
+    if let Some((extra, _)) = r.params.iter().find(|(n, _)| !names.contains(&n.as_str())) {
+        return Err(format!("{}: parameter {extra:?} is not one of {}", kind.name(), names.join(", ")));
     }
+    let p: Vec<f64> = names.iter().map(|n| r.param(n).ok_or_else(|| format!("{}: parameter {n} missing", kind.name()))).collect::<Result<_, _>>()?;
+    Diagram::from_params(kind, &p)
 }
 
 /// The route the simulator drives.
@@ -390,31 +398,36 @@ impl SimRoute {
             });
             return;
         };
-        if t.diagram != "greenshields" {
-            self.notes.push(format!("traffic not applied: fundamental diagram {:?} is not known (greenshields)", t.diagram));
-            return;
-        }
         let mut density = vec![f64::NAN; n];
         let mut diagram_of = vec![0u16; n];
         let mut diagrams = Vec::new();
         let mut used = Vec::new();
-        for r in &t.road_types {
+        // Sect. 2.3.4: density per road type and speed sign. The series of a posted limit apply first,
+        // on the grid points of their classes whose legal limit is that limit (within 0.5 km/h); the
+        // road type's own series then fills the points left (its other limits, or no limit model).
+        let mut order: Vec<&crate::oc::DocTrafficRoadType> = t.road_types.iter().filter(|r| r.speed_limit_kmph.is_some()).collect();
+        order.extend(t.road_types.iter().filter(|r| r.speed_limit_kmph.is_none()));
+        for r in order {
             let topic = format!("/traffic/{}/density_veh_per_km", r.name);
-            let ok = r.free_flow_speed_kmph.is_finite()
-                && r.free_flow_speed_kmph > 0.0
-                && r.jam_density_veh_per_km.is_finite()
-                && r.jam_density_veh_per_km > 0.0;
-            let Some(d) = sample(&topic).filter(|_| ok && diagrams.len() < u16::MAX as usize) else {
-                self.notes.push(format!("traffic of road type {} not applied: no {topic} series or no usable diagram", r.name));
+            let diagram = match doc_diagram(r) {
+                Ok(d) => d,
+                Err(e) => {
+                    self.notes.push(format!("traffic of {} not applied: {e}", r.name));
+                    continue;
+                }
+            };
+            let Some(d) = sample(&topic).filter(|_| diagrams.len() < u16::MAX as usize) else {
+                self.notes.push(format!("traffic of {} not applied: no {topic} series", r.name));
                 continue;
             };
             let k = diagrams.len() as u16;
-            diagrams.push(greenshields(r.free_flow_speed_kmph, r.jam_density_veh_per_km));
+            diagrams.push(diagram);
             let mut on = 0usize;
             let mut sum = 0.0;
             for i in 0..n {
                 let c = self.road_type_code.get(i).copied().unwrap_or(f64::NAN);
-                if c.is_finite() && c >= 0.0 && r.road_type_codes.contains(&(c.round() as u32)) && density[i].is_nan() {
+                let limit_ok = r.speed_limit_kmph.is_none_or(|l| self.speed_limit_mps.get(i).is_some_and(|v| (v * 3.6 - l).abs() < 0.5));
+                if c.is_finite() && c >= 0.0 && r.road_type_codes.contains(&(c.round() as u32)) && density[i].is_nan() && limit_ok {
                     density[i] = d[i];
                     diagram_of[i] = k;
                     on += 1;
@@ -422,13 +435,14 @@ impl SimRoute {
                 }
             }
             if on > 0 {
-                used.push(format!(
-                    "{} on {on} of {n} grid points (mean density {:.1} veh/km/lane; Greenshields v_f {:.1} km/h, jam density {:.1} veh/km/lane)",
-                    r.name,
-                    sum / on as f64,
-                    r.free_flow_speed_kmph,
-                    r.jam_density_veh_per_km
-                ));
+                let which = match r.speed_limit_kmph {
+                    Some(l) => format!("the density model of the posted limit {l} km/h"),
+                    None if t.road_types.iter().any(|x| x.speed_limit_kmph.is_some() && x.road_type == r.road_type) => {
+                        "the road type's density model (fallback: no model of the point's posted limit)".to_string()
+                    }
+                    None => "the road type's density model".to_string(),
+                };
+                used.push(format!("{} on {on} of {n} grid points ({which}; mean density {:.1} veh/km/lane; {})", r.name, sum / on as f64, diagram.describe()));
             }
         }
         if used.is_empty() {

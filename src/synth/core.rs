@@ -13,7 +13,7 @@ use super::SynthError;
 use super::mission::{SampledMission, mirror_mission, reference_mission, sample_mission, sample_pto};
 use super::road::{SampledRoad, mirror_road, sample_road};
 use super::route::{Route, RouteOrigin, integrate_route};
-use super::traffic::{TrafficRoadTypes, doc_traffic, resolve_traffic_map, topic_name};
+use super::traffic::{TrafficRoadTypes, doc_traffic, resolve_traffic_map, series_name};
 use super::weather::{SampledWeather, WeatherSettings, sample_traffic, sample_weather, season_and_start};
 use crate::models::mission::MissionSoc;
 use crate::models::road::{PointEventKind, RoadSoc};
@@ -330,7 +330,7 @@ fn assemble(
             traffic = doc_traffic(tr, &map, &ts, road.road_type.as_deref(), &mut absent);
             for x in ts {
                 series.push(TimeTopic {
-                    topic: format!("/traffic/{}/density_veh_per_km", topic_name(&x.road_type)),
+                    topic: format!("/traffic/{}/density_veh_per_km", series_name(&x.road_type, x.speed_limit_kmph)),
                     t_ns: x.t_s.iter().map(|&v| ns(v)).collect(),
                     values: x.density_veh_per_km,
                 });

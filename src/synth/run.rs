@@ -20,7 +20,7 @@ use super::traffic::resolve_traffic_map;
 use super::validate::{json_error_field, validate_mission, validate_road, validate_traffic, validate_weather};
 use crate::estimate::road::RoadSocDocument;
 use crate::estimate::road::bootstrap::RoadBootstrap;
-use crate::estimate::traffic::doc::TrafficSocFile;
+use crate::estimate::traffic::doc::{TrafficSocFile, check_format};
 use crate::estimate::weather::doc::WeatherSocFile;
 use crate::mcapio::contract::read_mission;
 use crate::mcapio::synth::{Series, write_doc};
@@ -222,6 +222,7 @@ pub fn load(args: &SynthArgs) -> Result<Loaded, SynthStageError> {
     let traffic = match &args.traffic {
         Some(p) => {
             let t: TrafficSocFile = read_json(p)?;
+            check_format(&t.format).map_err(|detail| SynthStageError::Invalid { path: p.clone(), field: "format".into(), detail })?;
             validate_traffic(&t.soc).map_err(|e| invalid(p, e))?;
             Some(t)
         }

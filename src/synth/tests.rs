@@ -340,9 +340,9 @@ fn runner_byte_identical_across_threads_and_readable() {
     // The traffic model the sim reads: the ADOT diagram on the motorway code.
     let ser = crate::mcapio::synth::read_series(&first).unwrap();
     let tr = ser.traffic.clone().expect("opcycle.traffic metadata");
-    assert_eq!((tr.diagram.as_str(), tr.classes.len(), tr.road_types.len()), ("greenshields", 3, 1));
+    assert_eq!((tr.road_types[0].diagram.as_str(), tr.classes.len(), tr.road_types.len()), ("greenshields", 3, 1));
     assert_eq!((tr.road_types[0].name.as_str(), tr.road_types[0].road_type_codes.as_slice()), ("mainline", &[2u32][..]));
-    assert!((tr.road_types[0].free_flow_speed_kmph - 128.36128697752915).abs() < 1e-12, "{tr:?}");
+    assert!((tr.road_types[0].param("free_flow_speed_kmph").unwrap() - 128.36128697752915).abs() < 1e-12, "{tr:?}");
     assert!(ser.get("/traffic/mainline/density_veh_per_km").is_some_and(|(t, v)| !t.is_empty() && t.len() == v.len()));
     // The VECTO cycle imports back to the same grid.
     let vdri = std::fs::read_to_string(first.with_file_name(first.file_name().unwrap().to_string_lossy().replace(".oc.mcap", ".vdri"))).unwrap();
@@ -543,10 +543,29 @@ fn traffic_round_trip() {
         road_types: vec![RoadTypeTraffic {
             road_type: "mainline".into(),
             fundamental: crate::models::fit::Fit::NotFitted { reason: "truth".into() },
+            diagrams: None,
             density: crate::models::fit::PerSeason::from_fn(|_| fitted(&truth)),
+            speed_limits_kmph: Vec::new(),
+            per_speed_limit: Vec::new(),
         }],
     };
+    // A per-speed-limit model (Sect. 2.3.4) is sampled after the pooled one, from the same stream, and
+    // its absent seasons are listed; the pooled series is unchanged by it.
+    let mut with_limit = soc.clone();
+    with_limit.road_types[0].speed_limits_kmph = vec![90.0, 110.0];
+    with_limit.road_types[0].per_speed_limit = vec![crate::models::traffic::LimitDensity {
+        speed_limit_kmph: 90.0,
+        samples: 1,
+        density: crate::models::fit::PerSeason::from_fn(|s| if s == Season::Mam { fitted(&truth) } else { crate::models::fit::Fit::not_fitted("absent: none") }),
+    }];
+    let (tl, al) = super::weather::sample_traffic(&with_limit, Season::Mam, 0, 1_700_000_000, 86_400.0, 9, 0);
+    assert_eq!((tl.len(), tl[1].speed_limit_kmph, tl[0].speed_limit_kmph), (2, Some(90.0), None));
+    assert!(al.is_empty());
+    let (_, al) = super::weather::sample_traffic(&with_limit, Season::Djf, 0, 1_700_000_000, 86_400.0, 9, 0);
+    assert!(al.iter().any(|a| a == "traffic.mainline at 90 km/h.density.djf: absent: none"), "{al:?}");
     let (ts, absent) = super::weather::sample_traffic(&soc, Season::Mam, 0, 1_700_000_000, 60.0 * 86_400.0, 9, 0);
+    let (t1, _) = super::weather::sample_traffic(&soc, Season::Mam, 0, 1_700_000_000, 86_400.0, 9, 0);
+    assert_eq!(t1[0].density_veh_per_km, tl[0].density_veh_per_km);
     assert!(absent.is_empty() && ts.len() == 1);
     let s = &ts[0];
     assert_eq!(s.t_s.len(), 60 * 288 + 1);

@@ -45,6 +45,20 @@ pub fn topic_name(road_type: &str) -> String {
     road_type.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect()
 }
 
+/// The density series' name of a traffic road type's pooled model (`mainline`), or of its model at a
+/// posted speed limit (`mainline_at_90kmph`, `mainline_at_112p7kmph`: the limit to 0.1 km/h, `p` for
+/// the decimal point, so the name stays a topic segment and a metadata key without dots).
+pub fn series_name(road_type: &str, speed_limit_kmph: Option<f64>) -> String {
+    let base = topic_name(road_type);
+    match speed_limit_kmph {
+        None => base,
+        Some(l) => {
+            let t = (l * 10.0).round() as i64;
+            if t % 10 == 0 { format!("{base}_at_{}kmph", t / 10) } else { format!("{base}_at_{}p{}kmph", t / 10, t % 10) }
+        }
+    }
+}
+
 fn err(detail: String) -> SynthError {
     SynthError::Invalid { field: "[synth] traffic_road_types".into(), detail }
 }
@@ -98,9 +112,10 @@ pub fn resolve_traffic_map(road: &RoadSoc, traffic: &TrafficSoc, mapping: &Traff
 }
 
 /// The traffic model a dOC carries: per traffic road type that stands for some class and was sampled
-/// (`sampled`), its fitted fundamental diagram and its class codes. Adds to `absent` a road type whose
-/// diagram is not fitted, and each class of the grid (`codes`, the dOC's `road_type_code`) without
-/// traffic. None when no road type applies anywhere.
+/// (`sampled`: its pooled density and any per-speed-limit ones), its chosen fundamental diagram
+/// (`diagrams.chosen`; Greenshields for a format-2 sOC) and its class codes. Adds to `absent` a road
+/// type whose diagram is not fitted, and each class of the grid (`codes`, the dOC's `road_type_code`)
+/// without traffic. None when no road type applies anywhere.
 pub fn doc_traffic(
     traffic: &TrafficSoc,
     map: &TrafficMap,
@@ -108,20 +123,27 @@ pub fn doc_traffic(
     codes: Option<&[f64]>,
     absent: &mut Vec<String>,
 ) -> Option<DocTraffic> {
-    let mut road_types = Vec::new();
+    let mut road_types: Vec<DocTrafficRoadType> = Vec::new();
     for (i, rt) in traffic.road_types.iter().enumerate() {
         let mine: Vec<u32> = map.per_class.iter().enumerate().filter(|(_, x)| **x == Some(i)).map(|(c, _)| c as u32).collect();
-        if mine.is_empty() || !sampled.iter().any(|s| s.road_type == rt.road_type) {
+        let series: Vec<&SampledTraffic> = sampled.iter().filter(|s| s.road_type == rt.road_type).collect();
+        if mine.is_empty() || series.is_empty() {
             continue;
         }
-        match &rt.fundamental {
-            Fit::Fitted { params, .. } => road_types.push(DocTrafficRoadType {
-                name: topic_name(&rt.road_type),
-                free_flow_speed_kmph: params.free_flow_speed_kmph,
-                jam_density_veh_per_km: params.jam_density_veh_per_km,
-                road_type_codes: mine,
-            }),
-            Fit::NotFitted { reason } => absent.push(format!("traffic.{}.fundamental: {reason}", rt.road_type)),
+        match rt.chosen_diagram() {
+            Some(d) => {
+                for s in series {
+                    road_types.push(DocTrafficRoadType {
+                        name: series_name(&rt.road_type, s.speed_limit_kmph),
+                        road_type: rt.road_type.clone(),
+                        diagram: d.kind().name().to_string(),
+                        params: d.named_params().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
+                        speed_limit_kmph: s.speed_limit_kmph,
+                        road_type_codes: mine.clone(),
+                    });
+                }
+            }
+            None => absent.push(format!("traffic.{}.fundamental: {}", rt.road_type, rt.diagram_absent_reason())),
         }
     }
     if let Some(codes) = codes {
@@ -144,7 +166,7 @@ pub fn doc_traffic(
     if road_types.is_empty() {
         return None;
     }
-    Some(DocTraffic { diagram: "greenshields".into(), classes: map.classes.clone(), road_types })
+    Some(DocTraffic { classes: map.classes.clone(), road_types })
 }
 
 #[cfg(test)]
@@ -168,7 +190,10 @@ mod tests {
                 .map(|n| RoadTypeTraffic {
                     road_type: n.to_string(),
                     fundamental: Fit::Fitted { params: g, n_used: 10, unit: UsedUnit::Samples },
+                    diagrams: None,
                     density: PerSeason::from_fn(|_| Fit::<DensityModel>::not_fitted("test")),
+                    speed_limits_kmph: Vec::new(),
+                    per_speed_limit: Vec::new(),
                 })
                 .collect(),
         }
@@ -213,12 +238,17 @@ mod tests {
         let m = resolve_traffic_map(&road, &t, &map(&[("mainline", &["motorway", "rural"]), ("arterial", &["urban"])])).unwrap();
         let sampled: Vec<SampledTraffic> = ["mainline", "arterial"]
             .iter()
-            .map(|n| SampledTraffic { road_type: n.to_string(), t_s: vec![0.0], density_veh_per_km: vec![1.0] })
+            .map(|n| SampledTraffic { road_type: n.to_string(), speed_limit_kmph: None, t_s: vec![0.0], density_veh_per_km: vec![1.0] })
             .collect();
         let mut absent = Vec::new();
         let d = doc_traffic(&t, &m, &sampled, Some(&[0.0, 1.0, 2.0, 2.0]), &mut absent).unwrap();
         assert_eq!(d.road_types.len(), 1);
         assert_eq!((d.road_types[0].name.as_str(), d.road_types[0].road_type_codes.as_slice()), ("mainline", &[1u32, 2][..]));
+        // A format-2 sOC (no diagram choice): Greenshields.
+        assert_eq!(d.road_types[0].diagram, "greenshields");
+        assert_eq!(d.road_types[0].param("jam_density_veh_per_km"), Some(100.0));
+        assert_eq!(series_name("main line", Some(112.65)), "main_line_at_112p7kmph");
+        assert_eq!(series_name("mainline", Some(90.0)), "mainline_at_90kmph");
         assert!(absent.iter().any(|a| a.starts_with("traffic.arterial.fundamental: speed does not fall")), "{absent:?}");
         assert!(absent.iter().any(|a| a.contains("class(es) urban:")), "{absent:?}");
         // Nothing sampled: no model in the dOC.

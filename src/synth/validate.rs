@@ -324,12 +324,39 @@ pub fn validate_traffic(t: &TrafficSoc) -> Result<(), SynthError> {
             v.positive(&format!("{f}.free_flow_speed_kmph"), params.free_flow_speed_kmph);
             v.positive(&format!("{f}.jam_density_veh_per_km"), params.jam_density_veh_per_km);
         }
-        for (k, s) in Season::ALL.iter().enumerate() {
-            if let WFit::Fitted { params, .. } = rt.density.get(*s) {
-                let f = format!("soc.road_types[{i}].density.{}", SEASONS[k]);
-                v.finite(&format!("{f}.deterministic.mean"), params.deterministic.mean);
-                v.ar1(&format!("{f}.residual"), &params.residual);
-                v.positive(&format!("{f}.step_h"), params.step_h);
+        if let Some(c) = &rt.diagrams {
+            if let Some(k) = c.chosen
+                && !c.candidates.iter().any(|x| x.kind == k && x.fit.is_fitted())
+            {
+                v.fail(format!("soc.road_types[{i}].diagrams.chosen"), format!("{} has no fitted candidate", k.name()));
+            }
+            for (j, cand) in c.candidates.iter().enumerate() {
+                if let WFit::Fitted { params, .. } = &cand.fit {
+                    if params.diagram.kind() != cand.kind {
+                        v.fail(format!("soc.road_types[{i}].diagrams.candidates[{j}].fit.params.diagram.kind"), format!("is not {}", cand.kind.name()));
+                    }
+                    for (name, x) in params.diagram.named_params() {
+                        v.positive(&format!("soc.road_types[{i}].diagrams.candidates[{j}].fit.params.diagram.{name}"), x);
+                    }
+                }
+            }
+        }
+        let mut models = vec![(format!("soc.road_types[{i}].density"), &rt.density)];
+        for (j, l) in rt.per_speed_limit.iter().enumerate() {
+            v.positive(&format!("soc.road_types[{i}].per_speed_limit[{j}].speed_limit_kmph"), l.speed_limit_kmph);
+            if rt.per_speed_limit[..j].iter().any(|x| x.speed_limit_kmph == l.speed_limit_kmph) {
+                v.fail(format!("soc.road_types[{i}].per_speed_limit[{j}].speed_limit_kmph"), format!("{} km/h appears twice", l.speed_limit_kmph));
+            }
+            models.push((format!("soc.road_types[{i}].per_speed_limit[{j}].density"), &l.density));
+        }
+        for (base, density) in models {
+            for (k, s) in Season::ALL.iter().enumerate() {
+                if let WFit::Fitted { params, .. } = density.get(*s) {
+                    let f = format!("{base}.{}", SEASONS[k]);
+                    v.finite(&format!("{f}.deterministic.mean"), params.deterministic.mean);
+                    v.ar1(&format!("{f}.residual"), &params.residual);
+                    v.positive(&format!("{f}.step_h"), params.step_h);
+                }
             }
         }
     }

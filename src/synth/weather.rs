@@ -87,6 +87,8 @@ pub struct SampledWeather {
 pub struct SampledTraffic {
     /// Road type label of the traffic sOC.
     pub road_type: String,
+    /// The posted speed limit of its density model, km/h (None: the road type's pooled model).
+    pub speed_limit_kmph: Option<f64>,
     /// Sample times, Unix s (UTC).
     pub t_s: Vec<f64>,
     /// Density, veh/km/lane.
@@ -223,18 +225,26 @@ pub fn sample_traffic(
     let mut rng = stream(seed, index, Stream::Traffic);
     let sname = ["djf", "mam", "jja", "son"][season.index()];
     let (mut out, mut absent) = (Vec::new(), Vec::new());
+    // Per road type: its pooled model, then one per posted speed limit (Sect. 2.3.4), in the sOC's
+    // order, all from the one traffic stream (so a sOC without limits draws as before).
     for rt in &soc.road_types {
-        match rt.density.get(season) {
-            Fit::Fitted { params, .. } if params.step_h > 0.0 => {
-                let step_s = params.step_h * 3600.0;
-                let t0 = (start_s as f64 / step_s).floor() * step_s;
-                let n = (duration_s / step_s).ceil().max(0.0) as usize + 1;
-                let t_s: Vec<f64> = (0..n).map(|k| t0 + k as f64 * step_s).collect();
-                let t_h: Vec<f64> = t_s.iter().map(|t| (t + utc_offset_s as f64) / 3600.0).collect();
-                let d = simulate_density(params, &t_h, &mut rng);
-                out.push(SampledTraffic { road_type: rt.road_type.clone(), t_s, density_veh_per_km: d });
+        let models = std::iter::once((None, rt.density.get(season))).chain(rt.per_speed_limit.iter().map(|l| (Some(l.speed_limit_kmph), l.density.get(season))));
+        for (limit, model) in models {
+            match model {
+                Fit::Fitted { params, .. } if params.step_h > 0.0 => {
+                    let step_s = params.step_h * 3600.0;
+                    let t0 = (start_s as f64 / step_s).floor() * step_s;
+                    let n = (duration_s / step_s).ceil().max(0.0) as usize + 1;
+                    let t_s: Vec<f64> = (0..n).map(|k| t0 + k as f64 * step_s).collect();
+                    let t_h: Vec<f64> = t_s.iter().map(|t| (t + utc_offset_s as f64) / 3600.0).collect();
+                    let d = simulate_density(params, &t_h, &mut rng);
+                    out.push(SampledTraffic { road_type: rt.road_type.clone(), speed_limit_kmph: limit, t_s, density_veh_per_km: d });
+                }
+                f => match limit {
+                    None => absent.push(format!("traffic.{}.density.{sname}: {}", rt.road_type, reason(f))),
+                    Some(l) => absent.push(format!("traffic.{} at {l} km/h.density.{sname}: {}", rt.road_type, reason(f))),
+                },
             }
-            f => absent.push(format!("traffic.{}.density.{sname}: {}", rt.road_type, reason(f))),
         }
     }
     (out, absent)

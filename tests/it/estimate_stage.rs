@@ -450,3 +450,98 @@ wind_direction = { column = "wdir", unit = "compass" }
         assert!(text(&o).contains(want), "{}", text(&o));
     }
 }
+
+/// Sect. 2.3.4, density per road type, speed sign and season (issue 13). The ADOT mainline record
+/// with a posted-limit column added (65 mph until 2022-03-15, 55 mph after: the record has two limits)
+/// gets one density model per (limit, season) besides the pooled one, which stays the shipped sOC's
+/// (the same samples); the (limit, season) combinations without samples are reported absent in
+/// `not_fitted`. A limit from the pipeline's table gives the limit without per-limit models; a bad
+/// limit value is an error naming the file, the column and the line.
+#[test]
+fn density_per_posted_speed_limit() {
+    let dir = tmp("traffic-limits");
+    let src = std::fs::read_to_string(crate::support::data().join("traffic/adot_fd/adot_formatted_data_6am_8pm_main.csv")).unwrap();
+    let mut csv = String::new();
+    for (i, line) in src.lines().enumerate() {
+        if i == 0 {
+            csv.push_str(&format!("{line},Limit\n"));
+            continue;
+        }
+        let date = line.split(',').next().unwrap();
+        let f: Vec<u32> = date.split('/').map(|x| x.parse().unwrap()).collect();
+        let (m, d, y) = (f[0], f[1], f[2]);
+        let early = y == 2021 || (y == 2022 && (m < 3 || (m == 3 && d < 15)));
+        csv.push_str(&format!("{line},{}\n", if early { 65 } else { 55 }));
+    }
+    let path = dir.join("limits.csv");
+    std::fs::write(&path, &csv).unwrap();
+    let base = std::fs::read_to_string(manifest().join("examples/soc/traffic_adot.toml")).unwrap();
+    let toml = dir.join("limits.toml");
+    std::fs::write(&toml, format!("{base}speed_limit = {{ column = \"Limit\", unit = \"mph\" }}\n")).unwrap();
+    let input = format!("mainline={}", path.display());
+    let o = opcycle(&["estimate", "traffic", &input, "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "limits"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let got = read_json(&dir.join("limits.json"));
+    let shipped = read_json(&manifest().join("examples/soc/traffic_adot_mainline.json"));
+    let g = &got["soc"]["road_types"][0];
+    same(&g["density"], &shipped["soc"]["road_types"][0]["density"], "pooled density");
+    assert_eq!(g["speed_limits_kmph"], serde_json::json!([88.5, 104.6]));
+    let per = g["per_speed_limit"].as_array().unwrap();
+    assert_eq!(per.len(), 2);
+    // 55 mph: from 2022-03-15 (MAM, JJA, SON); 65 mph: until then (DJF, MAM).
+    let status = |k: usize, s: &str| per[k]["density"][s]["status"].as_str().unwrap().to_string();
+    assert_eq!((status(0, "djf"), status(0, "mam"), status(0, "jja"), status(0, "son")), ("not_fitted".into(), "fitted".into(), "fitted".into(), "fitted".into()));
+    assert_eq!((status(1, "djf"), status(1, "mam"), status(1, "jja"), status(1, "son")), ("fitted".into(), "fitted".into(), "not_fitted".into(), "not_fitted".into()));
+    let not_fitted: Vec<&str> = got["not_fitted"].as_array().unwrap().iter().map(|x| x.as_str().unwrap()).collect();
+    println!("absent combinations: {:?}", not_fitted.iter().filter(|x| x.contains("absent")).collect::<Vec<_>>());
+    for want in [
+        "mainline at 88.5 km/h density DJF: absent: the record has no samples at 88.5 km/h in DJF",
+        "mainline at 104.6 km/h density JJA: absent: the record has no samples at 104.6 km/h in JJA",
+        "mainline at 104.6 km/h density SON: absent: the record has no samples at 104.6 km/h in SON",
+    ] {
+        assert!(not_fitted.contains(&want), "{want}: {not_fitted:?}");
+    }
+    assert!(got["road_inputs"][0]["speed_limit"].as_str().unwrap().contains("Limit"), "{}", got["road_inputs"][0]);
+    // The file reads back and synth accepts it.
+    let f: opcycle::estimate::traffic::run::TrafficSocFile = serde_json::from_value(got.clone()).unwrap();
+    opcycle::synth::validate::validate_traffic(&f.soc).unwrap();
+    // A limit from the table: known, one limit, so no per-limit models.
+    std::fs::write(&toml, base.replace("[estimate.traffic.csv]", "speed_limits_kmph = { mainline = 100 }\n\n[estimate.traffic.csv]")).unwrap();
+    let o = opcycle(&["estimate", "traffic", &input, "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "table"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = read_json(&dir.join("table.json"));
+    assert_eq!(t["soc"]["road_types"][0]["speed_limits_kmph"], serde_json::json!([100.0]));
+    assert!(t["soc"]["road_types"][0].get("per_speed_limit").is_none());
+    assert!(t["road_inputs"][0]["speed_limit"].as_str().unwrap().contains("speed_limits_kmph"));
+    // A bad limit in line 10 (and a bad table entry) are refused, naming what and where.
+    let bad: String = csv.lines().enumerate().map(|(i, l)| if i == 9 { format!("{},abc\n", l.rsplit_once(',').unwrap().0) } else { format!("{l}\n") }).collect();
+    std::fs::write(&path, bad).unwrap();
+    std::fs::write(&toml, format!("{base}speed_limit = {{ column = \"Limit\", unit = \"mph\" }}\n")).unwrap();
+    let o = opcycle(&["estimate", "traffic", &input, "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "bad"]);
+    let msg = text(&o);
+    assert!(!o.status.success() && msg.contains("limits.csv") && msg.contains("Limit") && msg.contains("10"), "{msg}");
+    std::fs::write(&toml, base.replace("[estimate.traffic.csv]", "speed_limits_kmph = { mainline = -5 }\n\n[estimate.traffic.csv]")).unwrap();
+    let o = opcycle(&["estimate", "traffic", &input, "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "bad"]);
+    assert!(!o.status.success() && text(&o).contains("speed_limits_kmph"), "{}", text(&o));
+    // An unknown diagram name is refused by the pipeline's `deny_unknown_fields` / enum.
+    std::fs::write(&toml, base.replace("[estimate.traffic.csv]", "diagram = \"s3\"\n\n[estimate.traffic.csv]")).unwrap();
+    let o = opcycle(&["estimate", "traffic", &input, "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "bad"]);
+    assert!(!o.status.success() && text(&o).contains("s3"), "{}", text(&o));
+}
+
+/// An old (format 2) traffic sOC is still read: Greenshields is its diagram; an unknown format is
+/// refused by synth naming the formats it reads.
+#[test]
+fn old_traffic_soc_formats() {
+    let shipped = read_json(&manifest().join("examples/soc/traffic_adot_mainline.json"));
+    let mut v2 = shipped.clone();
+    v2["format"] = "opcycle.soc.traffic/2".into();
+    let rt = v2["soc"]["road_types"][0].as_object_mut().unwrap();
+    rt.remove("diagrams");
+    let f: opcycle::estimate::traffic::run::TrafficSocFile = serde_json::from_value(v2).unwrap();
+    opcycle::estimate::traffic::doc::check_format(&f.format).unwrap();
+    let d = f.soc.road_types[0].chosen_diagram().unwrap();
+    assert_eq!(d.kind(), opcycle::models::traffic::DiagramKind::Greenshields);
+    let e = opcycle::estimate::traffic::doc::check_format("opcycle.soc.traffic/1").unwrap_err();
+    assert!(e.contains("opcycle.soc.traffic/3") && e.contains("opcycle.soc.traffic/2"), "{e}");
+}

@@ -88,6 +88,34 @@ fn synth_into(dir: &Path, traffic: Option<&TrafficSocFile>, n: u64) -> Vec<Vec<S
         .collect()
 }
 
+/// Runs `opcycle sim` (the runner) on the dOCs in `docs` with the 40 t truck; (doc, l/100km, trip
+/// time s, notes) sorted by dOC.
+fn simulate(docs: &Path, out: &Path, n: u64) -> Vec<(String, f64, f64, Vec<String>)> {
+    let out = out.to_path_buf();
+    let args = SimArgs {
+        inputs: vec![docs.to_path_buf()],
+        vehicle: vec![PathBuf::from(format!("{}/pipelines/vehicles/vecto_40t_long_haul.toml", root()))],
+        out: out.clone(),
+        payload_kg: Some(19_300.0),
+        pipeline: None,
+    };
+    run(&args, &SimConfig::default()).unwrap();
+    let rep: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("sim-report.json")).unwrap()).unwrap();
+    let mut runs: Vec<(String, f64, f64, Vec<String>)> = rep["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            assert!(r["error"].is_null(), "{r}");
+            let notes = r["notes"].as_array().unwrap().iter().map(|x| x.as_str().unwrap().to_string()).collect();
+            (r["doc"].as_str().unwrap().to_string(), r["l_per_100km"].as_f64().unwrap(), r["trip_time_s"].as_f64().unwrap(), notes)
+        })
+        .collect();
+    runs.sort_by(|a, b| a.0.cmp(&b.0));
+    assert_eq!(runs.len(), n as usize);
+    runs
+}
+
 #[test]
 fn congested_traffic_slows_a_simulated_truck_end_to_end() {
     let dir = common::tmpdir("sim-traffic");
@@ -105,29 +133,9 @@ fn congested_traffic_slows_a_simulated_truck_end_to_end() {
             assert!(absent.iter().any(|a| a.iter().any(|x| x.contains("class(es) urban:"))), "{absent:?}");
             assert!(absent.iter().flatten().all(|x| !x.contains("rural") && !x.contains("motorway")), "{absent:?}");
         }
-        let out = dir.join(name).join("sim");
-        let args = SimArgs {
-            inputs: vec![docs],
-            vehicle: vec![PathBuf::from(format!("{}/pipelines/vehicles/vecto_40t_long_haul.toml", root()))],
-            out: out.clone(),
-            payload_kg: Some(19_300.0),
-            pipeline: None,
-        };
-        run(&args, &SimConfig::default()).unwrap();
-        let rep: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("sim-report.json")).unwrap()).unwrap();
-        let mut runs: Vec<(String, f64, f64, Vec<String>)> = rep["runs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| {
-                assert!(r["error"].is_null(), "{r}");
-                let notes = r["notes"].as_array().unwrap().iter().map(|x| x.as_str().unwrap().to_string()).collect();
-                (r["doc"].as_str().unwrap().to_string(), r["l_per_100km"].as_f64().unwrap(), r["trip_time_s"].as_f64().unwrap(), notes)
-            })
-            .collect();
-        runs.sort_by(|a, b| a.0.cmp(&b.0));
-        assert_eq!(runs.len(), n as usize);
+        let runs = simulate(&docs, &dir.join(name).join("sim"), n);
         res.push(runs.into_iter().map(|(_, f, t, notes)| (f, t, notes)).collect());
+    }        res.push(runs.into_iter().map(|(_, f, t, notes)| (f, t, notes)).collect());
     }
     for (k, (name, _)) in cases.iter().enumerate() {
         for (f, t, notes) in &res[k] {
@@ -166,5 +174,50 @@ fn congested_traffic_slows_a_simulated_truck_end_to_end() {
         assert!(jam.1 > free.1 * 1.1, "dOC {i}: stop-and-go, trip time {} -> {} s", free.1, jam.1);
         assert!(jam.0 > free.0, "dOC {i}: stop-and-go, fuel {} -> {} l/100km", free.0, jam.0);
         assert!(jam.0 > slow.0, "dOC {i}: waves cost fuel over a steady stream of the same mean: {} -> {} l/100km", slow.0, jam.0);
+    }
+}
+
+/// The driver follows the traffic sOC's chosen diagram, not only Greenshields (issue 13). The shipped
+/// ADOT sOC carries every candidate fitted on the same record (`diagrams.candidates`); choosing
+/// capped Greenberg there is what `[estimate.traffic] diagram = "greenberg"` writes. Same dOCs (same
+/// seed, same density stream: the `slow` congested copy, mean 45 veh/km/lane) with Greenshields and
+/// with Greenberg: at 45 veh/km Greenshields gives 128.36 (1 - 45 / 57.48) = 27.9 km/h and the ADOT
+/// Greenberg 53.39 ln(84.46 / 45) = 33.6 km/h, so on the congested rural and motorway cells (about
+/// 95 % of the route) the Greenberg truck is faster: trip time about 27.9 / 33.6 = 0.83 of the
+/// Greenshields one. Asserted per dOC below 0.95 (a sim ignoring the diagram gives 1.0), with the
+/// notes naming the diagram; the dOC's `opcycle.traffic` record carries it (format 2).
+#[test]
+fn the_driver_follows_a_non_greenshields_diagram() {
+    use opcycle::models::traffic::{DiagramKind, greenberg_speed_kmph};
+    let dir = common::tmpdir("sim-traffic-diagram");
+    let adot: TrafficSocFile =
+        serde_json::from_str(&std::fs::read_to_string(format!("{}/examples/soc/traffic_adot_mainline.json", root())).unwrap()).unwrap();
+    let slow = congested(&adot, false);
+    let mut gb = slow.clone();
+    let c = gb.soc.road_types[0].diagrams.as_mut().expect("format 3: every candidate diagram");
+    assert_eq!(c.chosen, Some(DiagramKind::Greenshields), "the shipped example keeps the default diagram");
+    c.chosen = Some(DiagramKind::Greenberg);
+    let d = gb.soc.road_types[0].chosen_diagram().unwrap();
+    let p = d.params();
+    let (gs_v, gb_v) = (slow.soc.road_types[0].chosen_diagram().unwrap().speed_kmph(45.0), greenberg_speed_kmph(p[0], p[1], p[2], 45.0));
+    println!("stream speed at 45 veh/km: Greenshields {gs_v:.2} km/h, Greenberg {gb_v:.2} km/h ({})", d.describe());
+    assert!(gb_v > gs_v * 1.1);
+    let n = 3;
+    let mut res = Vec::new();
+    for (name, t) in [("greenshields", &slow), ("greenberg", &gb)] {
+        let docs = dir.join(name).join("docs");
+        synth_into(&docs, Some(t), n);
+        // The dOC carries the chosen diagram.
+        let first = std::fs::read_dir(&docs).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).find(|p| p.to_string_lossy().ends_with(".oc.mcap")).unwrap();
+        let ser = opcycle::mcapio::synth::read_series(&first).unwrap();
+        let tr = ser.traffic.expect("opcycle.traffic");
+        assert_eq!(tr.road_types[0].diagram, name);
+        res.push(simulate(&docs, &dir.join(name).join("sim"), n));
+    }
+    for (i, (a, b)) in res[0].iter().zip(&res[1]).enumerate() {
+        println!("dOC {i}: Greenshields {:.2} l/100km {:.0} s; Greenberg {:.2} l/100km {:.0} s (trip time ratio {:.3})", a.1, a.2, b.1, b.2, b.2 / a.2);
+        assert!(a.3.iter().any(|x| x.contains("Greenshields v_f")), "{:?}", a.3);
+        assert!(b.3.iter().any(|x| x.contains("traffic from the dOC's") && x.contains("Greenberg v_c")), "{:?}", b.3);
+        assert!(b.2 < 0.95 * a.2, "dOC {i}: Greenberg trip {} s vs Greenshields {} s", b.2, a.2);
     }
 }

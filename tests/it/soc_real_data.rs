@@ -14,7 +14,7 @@ use crate::support::weather as common;
 
 use opcycle::models::fit::Fit;
 use opcycle::models::season::Season;
-use opcycle::models::traffic::{TrafficSoc, fit_road_type};
+use opcycle::models::traffic::{Diagram, DiagramChoice, DiagramKind, DiagramRule, TrafficSoc, choose_diagram, fit_road_type};
 use opcycle::models::weather::{WeatherConfig, WeatherSoc, fit_weather_soc};
 use serde_json::{Value, json};
 
@@ -178,6 +178,91 @@ fn jokioinen_one_year_wind_absent() {
     assert!(soc.pressure.params().is_some());
 }
 
+/// Tolerances of the diagram fits against scipy's `curve_fit` (Levenberg-Marquardt at tolerances
+/// 1e-15, from a start made in the Python script): both minimise the same residual sum of squares, so
+/// the RSS agree to 1e-9 relative (opcycle's golden-section search stops at a relative bracket of
+/// 1e-13 in the profiled parameter; the RSS is flat to second order there); the parameters to 1e-5
+/// relative (a flat RSS moves the minimiser by about sqrt(1e-9 relative RSS change / curvature), and the
+/// kinked diagrams' RSS has kinks at the data points that stop LM a little early).
+const DIAGRAM_RSS_TOL: f64 = 1e-9;
+const DIAGRAM_PARAM_TOL: f64 = 1e-5;
+
+/// Compares every fitted candidate with scipy; a candidate opcycle did not fit must be one scipy fits
+/// only outside the physical range (a parameter <= 0). Returns the fitted kinds.
+fn check_diagrams(what: &str, c: &DiagramChoice, r: &Value) -> Vec<DiagramKind> {
+    let mut fitted = Vec::new();
+    for cand in &c.candidates {
+        let rr = &r[cand.kind.name()];
+        let theirs: Vec<f64> = rr["params"].as_array().unwrap().iter().map(num).collect();
+        match cand.fit.params() {
+            Some(f) => {
+                let ours = f.diagram.params();
+                let rss_rel = rel(f.rss_kmph2, num(&rr["rss"]));
+                println!(
+                    "{what} {}: opcycle {:?} RSS {:.6} AIC {:.3}; scipy {:?} RSS {:.6}; RSS {:.1e} relative",
+                    cand.kind.name(),
+                    ours,
+                    f.rss_kmph2,
+                    f.aic,
+                    theirs,
+                    num(&rr["rss"]),
+                    rss_rel
+                );
+                assert!(rss_rel < DIAGRAM_RSS_TOL, "{what} {}: RSS {} vs scipy {}", cand.kind.name(), f.rss_kmph2, num(&rr["rss"]));
+                // Never worse than scipy beyond the tolerance: opcycle's search finds the least squares.
+                assert!(f.rss_kmph2 <= num(&rr["rss"]) * (1.0 + DIAGRAM_RSS_TOL));
+                for (j, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+                    let name = cand.kind.param_names()[j];
+                    assert!(rel(*a, *b) < DIAGRAM_PARAM_TOL, "{what} {} {name}: ours {a} vs scipy {b} ({:.1e})", cand.kind.name(), rel(*a, *b));
+                }
+                assert_eq!(f.n as u64, rr["n"].as_u64().unwrap());
+                fitted.push(cand.kind);
+            }
+            None => {
+                println!("{what} {}: not fitted ({:?}); scipy {:?}", cand.kind.name(), cand.fit, theirs);
+                assert!(theirs.iter().any(|x| *x <= 0.0), "{what} {}: not fitted but scipy has {theirs:?}", cand.kind.name());
+            }
+        }
+    }
+    fitted
+}
+
+/// Known truth, fitted by opcycle and by scipy `curve_fit` on the same simulated samples (4,000
+/// densities uniform over both branches, speed noise N(0, 3 km/h), seeded): every diagram fitted by
+/// both and equal within the tolerances above, and `auto` picks the generating diagram.
+#[test]
+fn diagrams_match_scipy_on_simulated_data() {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal, Uniform};
+    let truths = [
+        (Diagram::Greenshields { free_flow_speed_kmph: 110.0, jam_density_veh_per_km: 90.0 }, 85.0),
+        (Diagram::Greenberg { capacity_speed_kmph: 35.0, jam_density_veh_per_km: 110.0, max_speed_kmph: 100.0 }, 105.0),
+        (Diagram::Underwood { free_flow_speed_kmph: 115.0, critical_density_veh_per_km: 28.0 }, 84.0),
+        (Diagram::Triangular { free_flow_speed_kmph: 105.0, wave_speed_kmph: 18.0, jam_density_veh_per_km: 120.0 }, 114.0),
+    ];
+    let mut cases = serde_json::Map::new();
+    let mut data = Vec::new();
+    for (i, (d, top)) in truths.iter().enumerate() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(700 + i as u64);
+        let u = Uniform::new(0.5, *top).unwrap();
+        let e = Normal::new(0.0, 3.0).unwrap();
+        let k: Vec<f64> = (0..4000).map(|_| u.sample(&mut rng)).collect();
+        let v: Vec<f64> = k.iter().map(|&x| d.speed_kmph(x) + e.sample(&mut rng)).collect();
+        cases.insert(d.kind().name().into(), json!({"kind": "diagrams", "density": jv(&k), "speed": jv(&v)}));
+        data.push((d, k, v));
+    }
+    let r = run_cases("ref_soc.py", &Value::Object(cases));
+    for (d, k, v) in &data {
+        let c = choose_diagram(DiagramRule::Auto, k, v);
+        let what = format!("simulated {}", d.kind().name());
+        let fitted = check_diagrams(&what, &c, &r[d.kind().name()]);
+        assert!(fitted.contains(&d.kind()), "{what}: {c:?}");
+        let truth_fit = c.candidates.iter().find(|x| x.kind == d.kind()).unwrap().fit.params().unwrap();
+        println!("{what}: truth {:?}, fitted {:?}; auto chose {:?}", d.params(), truth_fit.diagram.params(), c.chosen);
+        assert_eq!(c.chosen, Some(d.kind()), "{what}");
+    }
+}
+
 #[test]
 fn adot_traffic_soc() {
     let mut road_types = Vec::new();
@@ -185,7 +270,7 @@ fn adot_traffic_soc() {
         let t = common::adot(which);
         let t_h: Vec<f64> = t.t_min.iter().map(|m| m / 60.0).collect();
         let seasons: Vec<Season> = t.month.iter().map(|&m| Season::from_month(m).unwrap()).collect();
-        road_types.push(fit_road_type(which, &t_h, &seasons, &t.density_veh_per_km, &t.speed_kmph, 5.0 / 60.0).unwrap());
+        road_types.push(fit_road_type(which, &t_h, &seasons, &t.density_veh_per_km, &t.speed_kmph, 5.0 / 60.0, DiagramRule::Auto, None).unwrap());
     }
     let soc = TrafficSoc { road_types };
     // statsmodels on the same records.
@@ -206,12 +291,20 @@ fn adot_traffic_soc() {
         close(&format!("{} k_j", rt.road_type), g.jam_density_veh_per_km, &rr["jam_density_veh_per_km"]);
         close(&format!("{} speed sd", rt.road_type), g.speed_residual_sd_kmph, &rr["speed_residual_sd_kmph"]);
         assert_eq!(g.n as u64, rr["n"].as_u64().unwrap());
+        let c = rt.diagrams.as_ref().unwrap();
+        let fitted = check_diagrams(&rt.road_type, c, &rr["diagrams"]);
+        println!("ADOT {}: diagrams fitted {fitted:?}, auto (lowest AIC) chose {:?}", rt.road_type, c.chosen);
         for s in Season::ALL {
             let d = rt.density.get(s).params().unwrap_or_else(|| panic!("{} {s:?}", rt.road_type));
             let what = format!("{} {s:?} density", rt.road_type);
             check_sinusoids(&what, &d.deterministic, &rr["density"][s.index()]["deterministic"]);
             check_ar1(&format!("{what} residual"), &d.residual, &rr["density"][s.index()]["residual"]);
         }
+    }
+    // On both detectors the capped Greenberg diagram has the lowest AIC (the congested speeds fall
+    // convexly: a logarithm fits them better than a line or an exponential).
+    for rt in &soc.road_types {
+        assert_eq!(rt.diagrams.as_ref().unwrap().chosen, Some(DiagramKind::Greenberg), "{}", rt.road_type);
     }
     let main = soc.road_types[0].fundamental.params().unwrap();
     // Free-flow speed of an Arizona freeway: 70-78 mph = 113-126 km/h.

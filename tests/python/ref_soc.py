@@ -12,6 +12,7 @@ import warnings
 
 try:
     import numpy as np
+    import scipy.optimize
     import scipy.stats
     from statsmodels.regression.linear_model import OLS
 except ImportError as e:  # pragma: no cover
@@ -181,6 +182,69 @@ def wind(case):
     return out
 
 
+def _v_greenshields(k, vf, kj):
+    return np.maximum(vf * (1.0 - k / kj), 0.0)
+
+
+def _v_greenberg(k, vc, kj, vmax):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.where(k > 0, vc * np.log(kj / np.where(k > 0, k, 1.0)), np.inf)
+    return np.maximum(np.minimum(v, vmax), 0.0)
+
+
+def _v_underwood(k, vf, kc):
+    return vf * np.exp(-np.maximum(k, 0.0) / kc)
+
+
+def _v_triangular(k, vf, w, kj):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.where(k > 0, w * (kj / np.where(k > 0, k, 1.0) - 1.0), np.inf)
+    return np.maximum(np.minimum(v, vf), 0.0)
+
+
+def _breakpoint_start(k, v, reg):
+    """Start for the kinked diagrams, made here: numpy lstsq of both speeds at 60 breakpoints (density
+    quantiles 5 %..95 %); the best one's (speed1, speed2, breakpoint)."""
+    best = None
+    for kb in np.quantile(k[k > 0], np.linspace(0.05, 0.95, 60)):
+        x = reg(k, kb)
+        beta, *_ = np.linalg.lstsq(x, v, rcond=None)
+        rss = float(((v - x @ beta) ** 2).sum())
+        if best is None or rss < best[0]:
+            best = (rss, beta[0], beta[1], kb)
+    return best[1:]
+
+
+def diagrams(k, v):
+    """Every fundamental diagram by scipy.optimize.curve_fit (Levenberg-Marquardt, tolerances 1e-15)
+    on the same speed-density samples, each from a start made here, independently of opcycle."""
+    ok = np.isfinite(k) & np.isfinite(v)
+    k, v = k[ok], v[ok]
+    tol = dict(ftol=1e-15, xtol=1e-15, gtol=1e-15, maxfev=20000)
+    out = {}
+    b = np.polyfit(k, v, 1)
+    p, _ = scipy.optimize.curve_fit(_v_greenshields, k, v, p0=[b[1], -b[1] / b[0]], **tol)
+    out["greenshields"] = (p, _v_greenshields(k, *p))
+    pos = v > 0
+    b = np.polyfit(k[pos], np.log(v[pos]), 1)
+    p, _ = scipy.optimize.curve_fit(_v_underwood, k, v, p0=[math.exp(b[1]), -1.0 / b[0]], **tol)
+    out["underwood"] = (p, _v_underwood(k, *p))
+    reg = lambda k, kb: np.column_stack([np.ones_like(k), np.where(k > kb, np.log(kb / np.where(k > 0, k, 1.0)), 0.0)])  # noqa: E731
+    vmax, vc, kb = _breakpoint_start(k, v, reg)
+    p, _ = scipy.optimize.curve_fit(_v_greenberg, k, v, p0=[vc, kb * math.exp(vmax / vc), vmax], **tol)
+    out["greenberg"] = (p, _v_greenberg(k, *p))
+    reg = lambda k, kb: np.column_stack([np.where(k > kb, kb / np.where(k > 0, k, 1.0), 1.0), np.where(k > kb, kb / np.where(k > 0, k, 1.0) - 1.0, 0.0)])  # noqa: E731
+    vf, w, kb = _breakpoint_start(k, v, reg)
+    p, _ = scipy.optimize.curve_fit(_v_triangular, k, v, p0=[vf, w, kb * (vf + w) / w], **tol)
+    out["triangular"] = (p, _v_triangular(k, *p))
+    n = len(k)
+    res = {}
+    for name, (p, fit) in out.items():
+        rss = float(((v - fit) ** 2).sum())
+        res[name] = {"params": [float(x) for x in p], "rss": rss, "aic": n * math.log(rss / n) + 2 * (len(p) + 1), "n": n}
+    return res
+
+
 def traffic(case):
     """Greenshields (OLS of speed on density) and, per season, the density's mean + daily harmonic with
     the AR(1) of its residual on runs broken at gaps and at time steps other than step_h."""
@@ -189,7 +253,7 @@ def traffic(case):
     r = OLS(v[ok], np.column_stack([np.ones(ok.sum()), k[ok]])).fit()
     a, b = r.params
     out = {"free_flow_speed_kmph": a, "jam_density_veh_per_km": -a / b, "speed_residual_sd_kmph": math.sqrt(r.mse_resid),
-           "n": int(r.nobs), "density": []}
+           "n": int(r.nobs), "density": [], "diagrams": diagrams(k, v)}
     seasons = [season_of(m) for m in case["month"]]
     step = case["step_h"]
     for s in range(4):
@@ -207,7 +271,8 @@ def traffic(case):
 
 
 def main():
-    serve({"sinusoid_ar1": sinusoid_ar1, "precipitation": precipitation, "wind": wind, "traffic": traffic, "arima": arima})
+    serve({"sinusoid_ar1": sinusoid_ar1, "precipitation": precipitation, "wind": wind, "traffic": traffic, "arima": arima,
+           "diagrams": lambda c: diagrams(arr(c["density"]), arr(c["speed"]))})
 
 
 if __name__ == "__main__":

@@ -2,7 +2,11 @@
 //! topic fields); `deny_unknown_fields`, checked by `validate` without I/O, once, when the pipeline is
 //! loaded.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
+
+use crate::models::traffic::DiagramRule;
 
 use crate::estimate::records::mapping::{ConfigError, CsvColumn, CsvSource, Mapping, TopicField, validate_csv_untimed, validate_mapping};
 use crate::estimate::records::units::Quantity;
@@ -19,6 +23,9 @@ pub struct TrafficColumns<C> {
     pub speed: Option<C>,
     /// Flow (`veh/h`, `veh/min`), per lane.
     pub flow: Option<C>,
+    /// Posted speed limit at the detector (`km/h`, `mph`, `m/s`), optional (Sect. 2.3.4: density per
+    /// road type, speed sign and season). Every row must carry a valid limit.
+    pub speed_limit: Option<C>,
 }
 
 impl<C> TrafficColumns<C> {
@@ -26,6 +33,7 @@ impl<C> TrafficColumns<C> {
         [("density", Quantity::Density, &self.density), ("speed", Quantity::TrafficSpeed, &self.speed), ("flow", Quantity::Flow, &self.flow)]
             .into_iter()
             .filter_map(|(name, quantity, m)| m.as_ref().map(|map| VarSpec { name, quantity, map }))
+            .chain(self.speed_limit.as_ref().map(|map| VarSpec { name: "speed_limit", quantity: Quantity::TrafficSpeed, map }))
             .collect()
     }
 }
@@ -41,6 +49,15 @@ pub struct TrafficStageConfig {
     pub csv: Option<CsvSource<TrafficColumns<CsvColumn>>>,
     /// Mapping for `.mcap` inputs.
     pub mcap: Option<TrafficColumns<TopicField>>,
+    /// Fundamental diagram: `greenshields` (eq. 2.39, the default), `greenberg`, `underwood`,
+    /// `triangular`, or `auto` (lowest AIC on the same speed residuals). Every candidate is fitted and
+    /// reported whatever the choice.
+    #[serde(default)]
+    pub diagram: DiagramRule,
+    /// Posted speed limit per road type (the `ROAD_TYPE` of `ROAD_TYPE=FILE`), km/h, for records
+    /// without a `speed_limit` column (a mapped column wins).
+    #[serde(default)]
+    pub speed_limits_kmph: BTreeMap<String, f64>,
 }
 
 fn check_columns<C: Mapping>(c: &TrafficColumns<C>, table: &str) -> Result<(), ConfigError> {
@@ -74,6 +91,15 @@ impl TrafficStageConfig {
                 field: "csv".into(),
                 problem: "give a [estimate.traffic.csv] or [estimate.traffic.mcap] mapping".into(),
             });
+        }
+        for (road, v) in &self.speed_limits_kmph {
+            if !(v.is_finite() && *v > 0.0 && *v <= 250.0) {
+                return Err(ConfigError {
+                    table: "estimate.traffic.speed_limits_kmph".into(),
+                    field: road.clone(),
+                    problem: format!("{v} km/h is not a posted speed limit (0 < limit <= 250)"),
+                });
+            }
         }
         if let Some(c) = &self.csv {
             // `time` left out: an untimed speed-density scatter (the diagram alone).

@@ -35,12 +35,21 @@ pub struct RoadInput {
     /// `last_utc` empty, and only the fundamental diagram is fitted. Written only when true.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub untimed: bool,
+    /// Where the posted speed limit came from (a column, or the pipeline's table), if known (format 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_limit: Option<String>,
 }
 
 /// The traffic sOC file.
+///
+/// Format 3 (`opcycle.soc.traffic/3`) adds, per road type, `diagrams` (every fundamental diagram
+/// fitted on the same samples, each with its parameters, RSS and AIC, the rule and the chosen one),
+/// `speed_limits_kmph` and `per_speed_limit` (density per posted limit and season), and per input
+/// `speed_limit` (its source). A format-2 file reads as before: no `diagrams`, so Greenshields
+/// (`fundamental`) is the diagram, and no speed limits. Any other format is refused ([`check_format`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrafficSocFile {
-    /// Format tag, `opcycle.soc.traffic/2`.
+    /// Format tag, `opcycle.soc.traffic/3` (`/2` read too).
     pub format: String,
     /// Local standard time used, h from UTC.
     pub local_utc_offset_h: f64,
@@ -54,5 +63,17 @@ pub struct TrafficSocFile {
     pub soc: TrafficSoc,
 }
 
-/// Format tag of [`TrafficSocFile`].
-pub const TRAFFIC_FORMAT: &str = "opcycle.soc.traffic/2";
+/// Format tag of [`TrafficSocFile`] written.
+pub const TRAFFIC_FORMAT: &str = "opcycle.soc.traffic/3";
+
+/// Format tags read: the current one and format 2 (no diagram choice, no speed limits).
+pub const TRAFFIC_FORMATS_READ: [&str; 2] = [TRAFFIC_FORMAT, "opcycle.soc.traffic/2"];
+
+/// Refuses a traffic sOC of a format this build does not read, naming the formats it does.
+pub fn check_format(format: &str) -> Result<(), String> {
+    if TRAFFIC_FORMATS_READ.contains(&format) {
+        Ok(())
+    } else {
+        Err(format!("format {format:?} is not a traffic sOC this opcycle reads ({}); re-run `opcycle estimate traffic`", TRAFFIC_FORMATS_READ.join(", ")))
+    }
+}

@@ -1,6 +1,8 @@
 //! `opcycle estimate traffic`: detector records (CSV or MCAP topics), one road type each, become
 //! the traffic part T_s of the sOC (thesis Sect. 2.3.4, eq. 2.37-2.39): density per road type and
-//! season (mean, daily sinusoid, AR(1) residual) and the Greenshields diagram per road type.
+//! season (mean, daily sinusoid, AR(1) residual), per (road type, posted speed limit, season) when a
+//! record carries more than one limit, and the fundamental diagrams per road type (Greenshields,
+//! Greenberg, Underwood, triangular; `[estimate.traffic] diagram` picks the one the dOC uses).
 //!
 //! A CSV record without timestamps (`time` left out of `[estimate.traffic.csv]`: a speed-density
 //! scatter, as fundamental-diagram studies publish them) gives the fundamental diagram alone; its
@@ -19,7 +21,7 @@ use crate::estimate::records::grid::common_times;
 use crate::estimate::records::series::{RawVar, read_csv, read_mcap};
 use crate::models::fit::{Fit, PerSeason, UsedUnit};
 use crate::models::season::{Season, civil_from_unix_s};
-use crate::models::traffic::{RoadTypeTraffic, TrafficSoc, fit_greenshields, fit_road_type};
+use crate::models::traffic::{DiagramRule, RoadTypeTraffic, TrafficSoc, choose_diagram, fit_greenshields, fit_road_type, limit_key_kmph};
 
 /// Why an untimed record has no density model.
 pub const UNTIMED_DENSITY: &str = "the record has no timestamps (a speed-density scatter): the density time series (eq. 2.37-2.38) cannot be fitted";
@@ -62,6 +64,8 @@ pub struct RoadRecord {
     pub t_h: Vec<f64>,
     /// Season per sample.
     pub seasons: Vec<Season>,
+    /// Posted speed limit per sample, km/h (None: not known).
+    pub speed_limit_kmph: Option<Vec<f64>>,
     /// What was read.
     pub input: RoadInput,
 }
@@ -77,15 +81,36 @@ pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<Ro
         let c = cfg.csv.as_ref().ok_or_else(|| StageError::NoMapping { path: path.to_path_buf(), table: "estimate.traffic.csv".into() })?;
         read_csv(path, c, &c.columns.specs())?
     };
+    // A posted limit per row: every row must carry a valid one (untrusted input: the error names the
+    // file, the column and the line).
+    if let Some(v) = vars.iter().find(|v| v.name == "speed_limit")
+        && let Some(bad) = v.samples.iter().find(|s| !(s.v > 0.0))
+    {
+        return Err(StageError::BadLine {
+            path: path.to_path_buf(),
+            line: bad.at as usize,
+            detail: format!("speed_limit ({}): missing, not a number or outside the plausible range: every row needs a posted speed limit", v.report.source),
+        });
+    }
     let (t_s, cols_in) = common_times(&vars);
     let n = t_s.len();
     let mut cols: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; n]);
     let mut have = [false; 3];
+    let mut limit_col = None;
     for (v, c) in vars.iter().zip(cols_in) {
-        let k = ["density", "speed", "flow"].iter().position(|x| *x == v.name).unwrap_or(0);
-        cols[k] = c;
-        have[k] = true;
+        match ["density", "speed", "flow"].iter().position(|x| *x == v.name) {
+            Some(k) => {
+                cols[k] = c;
+                have[k] = true;
+            }
+            None => limit_col = Some((c, v.report.source.clone())),
+        }
     }
+    let (speed_limit_kmph, speed_limit) = match (limit_col, cfg.speed_limits_kmph.get(road)) {
+        (Some((c, src)), _) => (Some(c), Some(format!("{src} (per row)"))),
+        (None, Some(&l)) => (Some(vec![l; n]), Some(format!("[estimate.traffic.speed_limits_kmph] {road} = {l} km/h"))),
+        (None, None) => (None, None),
+    };
     let derived = if !have[0] {
         cols[0] = cols[2].iter().zip(&cols[1]).map(|(q, v)| if *v > 0.0 { q / v } else { f64::NAN }).collect();
         Some("density = flow / speed".to_string())
@@ -115,9 +140,10 @@ pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<Ro
             inputs: vars.into_iter().map(|v| v.report).collect(),
             warnings,
             untimed: true,
+            speed_limit,
         };
         // Row numbers stand in for the times; no season or local time is derived from them.
-        return Ok(RoadRecord { t_h: vec![f64::NAN; n], seasons: vec![Season::Djf; n], t_s, cols, input });
+        return Ok(RoadRecord { t_h: vec![f64::NAN; n], seasons: vec![Season::Djf; n], t_s, cols, speed_limit_kmph, input });
     }
     let d: Vec<f64> = t_s.windows(2).map(|w| w[1] - w[0]).collect();
     let samples: Vec<crate::estimate::records::series::Sample> =
@@ -145,21 +171,37 @@ pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<Ro
         inputs: vars.into_iter().map(|v| v.report).collect(),
         warnings,
         untimed: false,
+        speed_limit,
     };
-    Ok(RoadRecord { t_s, cols, t_h, seasons, input })
+    Ok(RoadRecord { t_s, cols, t_h, seasons, speed_limit_kmph, input })
 }
 
 /// Fits one road type.
-pub fn fit_road(path: &Path, rec: &RoadRecord) -> Result<RoadTypeTraffic, StageError> {
+pub fn fit_road(path: &Path, rec: &RoadRecord, rule: DiagramRule) -> Result<RoadTypeTraffic, StageError> {
     if rec.input.untimed {
+        let mut limits: Vec<f64> = rec.speed_limit_kmph.iter().flatten().map(|&v| limit_key_kmph(v)).collect();
+        limits.sort_by(f64::total_cmp);
+        limits.dedup();
         return Ok(RoadTypeTraffic {
             road_type: rec.input.road_type.clone(),
             fundamental: Fit::from_result(fit_greenshields(&rec.cols[0], &rec.cols[1]), UsedUnit::Samples, |g| g.n),
+            diagrams: Some(choose_diagram(rule, &rec.cols[0], &rec.cols[1])),
             density: PerSeason::from_fn(|_| Fit::not_fitted(UNTIMED_DENSITY)),
+            speed_limits_kmph: limits,
+            per_speed_limit: Vec::new(),
         });
     }
-    fit_road_type(&rec.input.road_type, &rec.t_h, &rec.seasons, &rec.cols[0], &rec.cols[1], rec.input.step_s / 3600.0)
-        .map_err(|source| StageError::Estimate { path: path.to_path_buf(), source })
+    fit_road_type(
+        &rec.input.road_type,
+        &rec.t_h,
+        &rec.seasons,
+        &rec.cols[0],
+        &rec.cols[1],
+        rec.input.step_s / 3600.0,
+        rule,
+        rec.speed_limit_kmph.as_deref(),
+    )
+    .map_err(|source| StageError::Estimate { path: path.to_path_buf(), source })
 }
 
 /// Result of a traffic run.
@@ -180,7 +222,7 @@ pub fn run(inputs: &[(String, PathBuf)], cfg: &TrafficStageConfig, out: &Path, n
     let mut recs = Vec::new();
     let mut run = TrafficRun { written: None, done: Vec::new(), failed: Vec::new(), file: None };
     for (road, path) in inputs {
-        match read_road(road, path, cfg).and_then(|r| fit_road(path, &r).map(|f| (r, f))) {
+        match read_road(road, path, cfg).and_then(|r| fit_road(path, &r, cfg.diagram).map(|f| (r, f))) {
             Ok((r, f)) => {
                 run.done.push((road.clone(), path.clone()));
                 recs.push((r, f));

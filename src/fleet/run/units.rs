@@ -587,6 +587,7 @@ fn env_one(s: &Setup, m: &Manifest, what: &str, src: &Source) -> Result<((String
             let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
             let t: crate::estimate::traffic::run::TrafficSocFile =
                 serde_json::from_str(&text).map_err(|e| format!("{}: not a traffic sOC: {e}", p.display()))?;
+            crate::estimate::traffic::doc::check_format(&t.format).map_err(|e| format!("{}: {e}", p.display()))?;
             crate::synth::validate::validate_traffic(&t.soc).map_err(|e| format!("{}: {e}", p.display()))?;
             crate::io::atomic::write_json(&json, &t).map_err(|e| e.to_string())?;
         }

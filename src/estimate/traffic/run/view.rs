@@ -9,7 +9,8 @@ use crate::mcapio::ros2::LogLevel;
 use crate::mcapio::soc::{LogLine, ScalarSeries, SocMcap, flatten_json};
 use crate::models::fit::Fit;
 use crate::models::season::Season;
-use crate::models::traffic::TrafficSoc;
+use crate::models::traffic::{DensityModel, DiagramKind, TrafficSoc};
+use crate::models::fit::PerSeason;
 
 /// Topic prefix of the traffic sOC file.
 pub const PREFIX: &str = "/traffic";
@@ -32,22 +33,48 @@ pub fn summarise(soc: &TrafficSoc) -> (Vec<String>, Vec<String>) {
             )),
             Fit::NotFitted { reason } => no.push(format!("{r} fundamental diagram: {reason}")),
         }
-        for s in Season::ALL {
-            let sn = ["DJF", "MAM", "JJA", "SON"][s.index()];
-            match rt.density.get(s) {
-                Fit::Fitted { params: d, n_used, .. } => ok.push(format!(
-                    "{r} density {sn}: mean {:.3} veh/km, daily amplitude {:.3} veh/km, AR(1) phi {:.4} at a {:.1} min step, sigma2_e {:.4}, from {n_used} samples (eq. 2.37-2.38)",
-                    d.deterministic.mean,
-                    d.deterministic.daily.amplitude,
-                    d.residual.phi,
-                    d.step_h * 60.0,
-                    d.residual.sigma2_e
-                )),
-                Fit::NotFitted { reason } => no.push(format!("{r} density {sn}: {reason}")),
+        if let Some(c) = &rt.diagrams {
+            for cand in &c.candidates {
+                let mark = if c.chosen == Some(cand.kind) { " (chosen)" } else { "" };
+                match &cand.fit {
+                    Fit::Fitted { params: f, .. } => ok.push(format!(
+                        "{r} diagram {}{mark}: {}, RSS {:.1} km2/h2, AIC {:.1}, residual sd {:.3} km/h",
+                        cand.kind.name(),
+                        f.diagram.describe(),
+                        f.rss_kmph2,
+                        f.aic,
+                        f.speed_residual_sd_kmph
+                    )),
+                    Fit::NotFitted { reason } => no.push(format!("{r} diagram {}: {reason}", cand.kind.name())),
+                }
             }
+            if c.chosen.is_none() {
+                no.push(format!("{r} diagram ({:?} rule): {}", c.rule, rt.diagram_absent_reason()));
+            }
+        }
+        density_lines(r, &rt.density, &mut ok, &mut no);
+        for l in &rt.per_speed_limit {
+            density_lines(&format!("{r} at {} km/h", l.speed_limit_kmph), &l.density, &mut ok, &mut no);
         }
     }
     (ok, no)
+}
+
+fn density_lines(r: &str, density: &PerSeason<Fit<DensityModel>>, ok: &mut Vec<String>, no: &mut Vec<String>) {
+    for s in Season::ALL {
+        let sn = ["DJF", "MAM", "JJA", "SON"][s.index()];
+        match density.get(s) {
+            Fit::Fitted { params: d, n_used, .. } => ok.push(format!(
+                "{r} density {sn}: mean {:.3} veh/km, daily amplitude {:.3} veh/km, AR(1) phi {:.4} at a {:.1} min step, sigma2_e {:.4}, from {n_used} samples (eq. 2.37-2.38)",
+                d.deterministic.mean,
+                d.deterministic.daily.amplitude,
+                d.residual.phi,
+                d.step_h * 60.0,
+                d.residual.sigma2_e
+            )),
+            Fit::NotFitted { reason } => no.push(format!("{r} density {sn}: {reason}")),
+        }
+    }
 }
 
 /// The MCAP contents of a traffic sOC.
@@ -71,6 +98,9 @@ pub fn mcap_contents(recs: &[&RoadRecord], file: &TrafficSocFile) -> SocMcap {
         push("speed/observed", rec.cols[1].clone());
         if let Some(g) = rt.fundamental.params() {
             push("speed/greenshields", rec.cols[0].iter().map(|&k| if k.is_finite() { g.speed_kmph(k) } else { f64::NAN }).collect());
+        }
+        if let Some(d) = rt.chosen_diagram().filter(|d| d.kind() != DiagramKind::Greenshields) {
+            push(&format!("speed/{}", d.kind().name()), rec.cols[0].iter().map(|&k| if k.is_finite() { d.speed_kmph(k) } else { f64::NAN }).collect());
         }
         push("flow/observed", rec.cols[2].clone());
     }
