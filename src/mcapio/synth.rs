@@ -79,7 +79,11 @@ pub fn parse_traffic_metadata(m: &BTreeMap<String, String>) -> Result<DocTraffic
     let v1 = match m.get("format").map(|s| s.as_str()) {
         None => true,
         Some(TRAFFIC_METADATA_FORMAT) => false,
-        Some(f) => return Err(format!("{TRAFFIC_METADATA}: format {f:?} is not read by this opcycle ({TRAFFIC_METADATA_FORMAT}, or format 1 without the key)")),
+        Some(f) => {
+            return Err(format!(
+                "{TRAFFIC_METADATA}: format {f:?} is not read by this opcycle ({TRAFFIC_METADATA_FORMAT}, or format 1 without the key)"
+            ));
+        }
     };
     let mut road_types = Vec::new();
     for name in list(get("road_types")?.as_str()) {
@@ -271,7 +275,10 @@ mod tests {
         .map(|(a, b)| (a.to_string(), b.to_string()))
         .collect();
         let r = &parse_traffic_metadata(&v1).unwrap().road_types[0];
-        assert_eq!((r.diagram.as_str(), r.param("free_flow_speed_kmph"), r.param("jam_density_veh_per_km")), ("greenshields", Some(128.5), Some(57.5)));
+        assert_eq!(
+            (r.diagram.as_str(), r.param("free_flow_speed_kmph"), r.param("jam_density_veh_per_km")),
+            ("greenshields", Some(128.5), Some(57.5))
+        );
         let mut bad = v1;
         bad.remove("mainline.jam_density_veh_per_km");
         assert!(parse_traffic_metadata(&bad).unwrap_err().contains("mainline.jam_density_veh_per_km missing"));

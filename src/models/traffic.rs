@@ -19,8 +19,8 @@
 pub mod diagram;
 
 pub use diagram::{
-    Diagram, DiagramChoice, DiagramFit, DiagramKind, DiagramRule, choose_diagram, fit_diagram, greenberg_speed_kmph, greenshields_speed_kmph, triangular_speed_kmph,
-    underwood_speed_kmph,
+    Diagram, DiagramChoice, DiagramFit, DiagramKind, DiagramRule, choose_diagram, fit_diagram, greenberg_speed_kmph, greenshields_speed_kmph,
+    triangular_speed_kmph, underwood_speed_kmph,
 };
 
 use crate::models::EstimateError;

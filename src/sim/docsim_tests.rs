@@ -232,10 +232,7 @@ fn sensitivities_have_the_right_sign() {
     // 500 m on Greenshields v_f 90 km/h, k_j 120 veh/km: stop-and-go between 80 and 22.5 km/h.
     let mut tr = base_r.clone();
     let dens: Vec<f64> = (0..tr.grade_pct.len()).map(|i| if (i / 50) % 2 == 0 { 5.0 } else { 90.0 }).collect();
-    tr.traffic = Some(RouteTraffic::uniform(
-        dens,
-        Diagram::Greenshields { free_flow_speed_kmph: 90.0, jam_density_veh_per_km: 120.0 },
-    ));
+    tr.traffic = Some(RouteTraffic::uniform(dens, Diagram::Greenshields { free_flow_speed_kmph: 90.0, jam_density_veh_per_km: 120.0 }));
     let jam = run(&t, &tr, 0.5, Some(19_300.0));
     assert!(jam.summary.l_per_100km > base * 1.2, "traffic: {} vs {base}", jam.summary.l_per_100km);
     assert!(jam.trace.iter().any(|x| x.limit == Limit::Traffic as u8));
@@ -416,7 +413,10 @@ fn a_docs_traffic_reaches_the_grid_points_of_its_road_types() {
         speed_limit_kmph: limit,
         road_type_codes: vec![2],
     };
-    s3.traffic = Some(DocTraffic { classes: vec!["urban".into(), "rural".into(), "motorway".into()], road_types: vec![uw("mainline", None), uw("mainline_at_79p2kmph", Some(79.2))] });
+    s3.traffic = Some(DocTraffic {
+        classes: vec!["urban".into(), "rural".into(), "motorway".into()],
+        road_types: vec![uw("mainline", None), uw("mainline_at_79p2kmph", Some(79.2))],
+    });
     r3.apply_series(&grid_t, &s3);
     let tr3 = r3.traffic.as_ref().expect("traffic applied");
     assert!((tr3.stream_speed_kmph(100).unwrap() - 100.0 * (-0.8f64).exp()).abs() < 1e-12);

@@ -77,9 +77,8 @@ pub fn greenshields(free_flow_speed_kmph: f64, jam_density_veh_per_km: f64) -> D
 /// The diagram a dOC's traffic road type carries (name and named parameters); the error says what is
 /// wrong (unknown diagram, a missing, extra or non-positive parameter).
 pub fn doc_diagram(r: &crate::oc::DocTrafficRoadType) -> Result<Diagram, String> {
-    let kind = DiagramKind::from_name(&r.diagram).ok_or_else(|| {
-        format!("fundamental diagram {:?} is not known ({})", r.diagram, DiagramKind::ALL.map(|k| k.name()).join(", "))
-    })?;
+    let kind = DiagramKind::from_name(&r.diagram)
+        .ok_or_else(|| format!("fundamental diagram {:?} is not known ({})", r.diagram, DiagramKind::ALL.map(|k| k.name()).join(", ")))?;
     let names = kind.param_names();
     if let Some((extra, _)) = r.params.iter().find(|(n, _)| !names.contains(&n.as_str())) {
         return Err(format!("{}: parameter {extra:?} is not one of {}", kind.name(), names.join(", ")));
@@ -442,7 +441,12 @@ impl SimRoute {
                     }
                     None => "the road type's density model".to_string(),
                 };
-                used.push(format!("{} on {on} of {n} grid points ({which}; mean density {:.1} veh/km/lane; {})", r.name, sum / on as f64, diagram.describe()));
+                used.push(format!(
+                    "{} on {on} of {n} grid points ({which}; mean density {:.1} veh/km/lane; {})",
+                    r.name,
+                    sum / on as f64,
+                    diagram.describe()
+                ));
             }
         }
         if used.is_empty() {

@@ -556,7 +556,9 @@ fn traffic_round_trip() {
     with_limit.road_types[0].per_speed_limit = vec![crate::models::traffic::LimitDensity {
         speed_limit_kmph: 90.0,
         samples: 1,
-        density: crate::models::fit::PerSeason::from_fn(|s| if s == Season::Mam { fitted(&truth) } else { crate::models::fit::Fit::not_fitted("absent: none") }),
+        density: crate::models::fit::PerSeason::from_fn(|s| {
+            if s == Season::Mam { fitted(&truth) } else { crate::models::fit::Fit::not_fitted("absent: none") }
+        }),
     }];
     let (tl, al) = super::weather::sample_traffic(&with_limit, Season::Mam, 0, 1_700_000_000, 86_400.0, 9, 0);
     assert_eq!((tl.len(), tl[1].speed_limit_kmph, tl[0].speed_limit_kmph), (2, Some(90.0), None));

@@ -333,7 +333,10 @@ pub fn validate_traffic(t: &TrafficSoc) -> Result<(), SynthError> {
             for (j, cand) in c.candidates.iter().enumerate() {
                 if let WFit::Fitted { params, .. } = &cand.fit {
                     if params.diagram.kind() != cand.kind {
-                        v.fail(format!("soc.road_types[{i}].diagrams.candidates[{j}].fit.params.diagram.kind"), format!("is not {}", cand.kind.name()));
+                        v.fail(
+                            format!("soc.road_types[{i}].diagrams.candidates[{j}].fit.params.diagram.kind"),
+                            format!("is not {}", cand.kind.name()),
+                        );
                     }
                     for (name, x) in params.diagram.named_params() {
                         v.positive(&format!("soc.road_types[{i}].diagrams.candidates[{j}].fit.params.diagram.{name}"), x);

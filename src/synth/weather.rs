@@ -228,7 +228,8 @@ pub fn sample_traffic(
     // Per road type: its pooled model, then one per posted speed limit (Sect. 2.3.4), in the sOC's
     // order, all from the one traffic stream (so a sOC without limits draws as before).
     for rt in &soc.road_types {
-        let models = std::iter::once((None, rt.density.get(season))).chain(rt.per_speed_limit.iter().map(|l| (Some(l.speed_limit_kmph), l.density.get(season))));
+        let models = std::iter::once((None, rt.density.get(season)))
+            .chain(rt.per_speed_limit.iter().map(|l| (Some(l.speed_limit_kmph), l.density.get(season))));
         for (limit, model) in models {
             match model {
                 Fit::Fitted { params, .. } if params.step_h > 0.0 => {

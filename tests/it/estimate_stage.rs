@@ -490,8 +490,14 @@ fn density_per_posted_speed_limit() {
     assert_eq!(per.len(), 2);
     // 55 mph: from 2022-03-15 (MAM, JJA, SON); 65 mph: until then (DJF, MAM).
     let status = |k: usize, s: &str| per[k]["density"][s]["status"].as_str().unwrap().to_string();
-    assert_eq!((status(0, "djf"), status(0, "mam"), status(0, "jja"), status(0, "son")), ("not_fitted".into(), "fitted".into(), "fitted".into(), "fitted".into()));
-    assert_eq!((status(1, "djf"), status(1, "mam"), status(1, "jja"), status(1, "son")), ("fitted".into(), "fitted".into(), "not_fitted".into(), "not_fitted".into()));
+    assert_eq!(
+        (status(0, "djf"), status(0, "mam"), status(0, "jja"), status(0, "son")),
+        ("not_fitted".into(), "fitted".into(), "fitted".into(), "fitted".into())
+    );
+    assert_eq!(
+        (status(1, "djf"), status(1, "mam"), status(1, "jja"), status(1, "son")),
+        ("fitted".into(), "fitted".into(), "not_fitted".into(), "not_fitted".into())
+    );
     let not_fitted: Vec<&str> = got["not_fitted"].as_array().unwrap().iter().map(|x| x.as_str().unwrap()).collect();
     println!("absent combinations: {:?}", not_fitted.iter().filter(|x| x.contains("absent")).collect::<Vec<_>>());
     for want in [
@@ -514,7 +520,8 @@ fn density_per_posted_speed_limit() {
     assert!(t["soc"]["road_types"][0].get("per_speed_limit").is_none());
     assert!(t["road_inputs"][0]["speed_limit"].as_str().unwrap().contains("speed_limits_kmph"));
     // A bad limit in line 10 (and a bad table entry) are refused, naming what and where.
-    let bad: String = csv.lines().enumerate().map(|(i, l)| if i == 9 { format!("{},abc\n", l.rsplit_once(',').unwrap().0) } else { format!("{l}\n") }).collect();
+    let bad: String =
+        csv.lines().enumerate().map(|(i, l)| if i == 9 { format!("{},abc\n", l.rsplit_once(',').unwrap().0) } else { format!("{l}\n") }).collect();
     std::fs::write(&path, bad).unwrap();
     std::fs::write(&toml, format!("{base}speed_limit = {{ column = \"Limit\", unit = \"mph\" }}\n")).unwrap();
     let o = opcycle(&["estimate", "traffic", &input, "--pipeline", toml.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "bad"]);

@@ -135,7 +135,6 @@ fn congested_traffic_slows_a_simulated_truck_end_to_end() {
         }
         let runs = simulate(&docs, &dir.join(name).join("sim"), n);
         res.push(runs.into_iter().map(|(_, f, t, notes)| (f, t, notes)).collect());
-    }        res.push(runs.into_iter().map(|(_, f, t, notes)| (f, t, notes)).collect());
     }
     for (k, (name, _)) in cases.iter().enumerate() {
         for (f, t, notes) in &res[k] {
@@ -208,14 +207,22 @@ fn the_driver_follows_a_non_greenshields_diagram() {
         let docs = dir.join(name).join("docs");
         synth_into(&docs, Some(t), n);
         // The dOC carries the chosen diagram.
-        let first = std::fs::read_dir(&docs).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).find(|p| p.to_string_lossy().ends_with(".oc.mcap")).unwrap();
+        let first =
+            std::fs::read_dir(&docs).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).find(|p| p.to_string_lossy().ends_with(".oc.mcap")).unwrap();
         let ser = opcycle::mcapio::synth::read_series(&first).unwrap();
         let tr = ser.traffic.expect("opcycle.traffic");
         assert_eq!(tr.road_types[0].diagram, name);
         res.push(simulate(&docs, &dir.join(name).join("sim"), n));
     }
     for (i, (a, b)) in res[0].iter().zip(&res[1]).enumerate() {
-        println!("dOC {i}: Greenshields {:.2} l/100km {:.0} s; Greenberg {:.2} l/100km {:.0} s (trip time ratio {:.3})", a.1, a.2, b.1, b.2, b.2 / a.2);
+        println!(
+            "dOC {i}: Greenshields {:.2} l/100km {:.0} s; Greenberg {:.2} l/100km {:.0} s (trip time ratio {:.3})",
+            a.1,
+            a.2,
+            b.1,
+            b.2,
+            b.2 / a.2
+        );
         assert!(a.3.iter().any(|x| x.contains("Greenshields v_f")), "{:?}", a.3);
         assert!(b.3.iter().any(|x| x.contains("traffic from the dOC's") && x.contains("Greenberg v_c")), "{:?}", b.3);
         assert!(b.2 < 0.95 * a.2, "dOC {i}: Greenberg trip {} s vs Greenshields {} s", b.2, a.2);

@@ -216,14 +216,17 @@ def _breakpoint_start(k, v, reg):
 
 
 def diagrams(k, v):
-    """Every fundamental diagram by scipy.optimize.curve_fit (Levenberg-Marquardt, tolerances 1e-15)
-    on the same speed-density samples, each from a start made here, independently of opcycle."""
+    """Every fundamental diagram on the same speed-density samples: Greenshields by statsmodels OLS, the
+    others by scipy.optimize.curve_fit (Levenberg-Marquardt, tolerances 1e-15), each from a start made
+    here, independently of opcycle. RSS of the diagrams as used (speeds clipped at 0)."""
     ok = np.isfinite(k) & np.isfinite(v)
     k, v = k[ok], v[ok]
     tol = dict(ftol=1e-15, xtol=1e-15, gtol=1e-15, maxfev=20000)
     out = {}
-    b = np.polyfit(k, v, 1)
-    p, _ = scipy.optimize.curve_fit(_v_greenshields, k, v, p0=[b[1], -b[1] / b[0]], **tol)
+    # Greenshields is the OLS of speed on density (eq. 2.39, as the statsmodels reference above); its
+    # RSS is that of the diagram the dOC uses, clipped at 0 beyond k_j.
+    r = OLS(v, np.column_stack([np.ones(len(k)), k])).fit()
+    p = np.array([r.params[0], -r.params[0] / r.params[1]])
     out["greenshields"] = (p, _v_greenshields(k, *p))
     pos = v > 0
     b = np.polyfit(k[pos], np.log(v[pos]), 1)

@@ -74,6 +74,9 @@ pub fn check_format(format: &str) -> Result<(), String> {
     if TRAFFIC_FORMATS_READ.contains(&format) {
         Ok(())
     } else {
-        Err(format!("format {format:?} is not a traffic sOC this opcycle reads ({}); re-run `opcycle estimate traffic`", TRAFFIC_FORMATS_READ.join(", ")))
+        Err(format!(
+            "format {format:?} is not a traffic sOC this opcycle reads ({}); re-run `opcycle estimate traffic`",
+            TRAFFIC_FORMATS_READ.join(", ")
+        ))
     }
 }

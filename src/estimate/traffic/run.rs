@@ -89,7 +89,10 @@ pub fn read_road(road: &str, path: &Path, cfg: &TrafficStageConfig) -> Result<Ro
         return Err(StageError::BadLine {
             path: path.to_path_buf(),
             line: bad.at as usize,
-            detail: format!("speed_limit ({}): missing, not a number or outside the plausible range: every row needs a posted speed limit", v.report.source),
+            detail: format!(
+                "speed_limit ({}): missing, not a number or outside the plausible range: every row needs a posted speed limit",
+                v.report.source
+            ),
         });
     }
     let (t_s, cols_in) = common_times(&vars);

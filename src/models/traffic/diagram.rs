@@ -363,7 +363,8 @@ fn ls2(rows: impl Iterator<Item = (f64, f64, f64)>) -> (f64, f64, f64) {
     (b1, b2, (svv - b1 * s1v - b2 * s2v).max(0.0))
 }
 
-/// Greenshields (eq. 2.39) as a [`DiagramFit`]: OLS of speed on density.
+/// Greenshields (eq. 2.39) as a [`DiagramFit`]: OLS of speed on density (the thesis' fit); its RSS
+/// and AIC are those of the diagram as used, clipped at 0 beyond k_j (as for every diagram).
 pub fn fit_greenshields_diagram(density_veh_per_km: &[f64], speed_kmph: &[f64]) -> Result<DiagramFit, EstimateError> {
     let g = super::fit_greenshields(density_veh_per_km, speed_kmph)?;
     let pts = finite_pairs("greenshields", density_veh_per_km, speed_kmph)?;
@@ -433,11 +434,13 @@ fn fit_breakpoint(
     let (lo, hi) = (2, ks.len() - 3);
     let m = 400.min(hi - lo);
     let grid: Vec<f64> = (0..=m).map(|i| ks[lo + (i * (hi - lo)) / m]).collect();
-    let rss = |kb: f64| ls2(pts.iter().map(|&(k, v)| {
-        let (a, b) = reg(k, kb);
-        (a, b, v)
-    }))
-    .2;
+    let rss = |kb: f64| {
+        ls2(pts.iter().map(|&(k, v)| {
+            let (a, b) = reg(k, kb);
+            (a, b, v)
+        }))
+        .2
+    };
     let kb = grid_then_golden(&rss, &grid);
     let (b1, b2, _) = ls2(pts.iter().map(|&(k, v)| {
         let (a, b) = reg(k, kb);
@@ -598,8 +601,11 @@ mod tests {
                 assert!((est - tru).abs() < 5.0 * s, "{} {}: {est} vs {tru} (SE {s})", truth.kind().name(), names[j]);
             }
             let c = choose_diagram(DiagramRule::Auto, &k, &v);
-            let aics: Vec<String> =
-                c.candidates.iter().map(|x| format!("{} {}", x.kind.name(), x.fit.params().map_or("-".into(), |f| format!("{:.1}", f.aic)))).collect();
+            let aics: Vec<String> = c
+                .candidates
+                .iter()
+                .map(|x| format!("{} {}", x.kind.name(), x.fit.params().map_or("-".into(), |f| format!("{:.1}", f.aic))))
+                .collect();
             println!("auto on {} data: {:?}; AIC {}", truth.kind().name(), c.chosen, aics.join(", "));
             assert_eq!(c.chosen, Some(truth.kind()), "{aics:?}");
             // A configured rule keeps its diagram even when another fits better.

@@ -8,9 +8,9 @@ use super::{RoadRecord, TrafficSocFile};
 use crate::mcapio::ros2::LogLevel;
 use crate::mcapio::soc::{LogLine, ScalarSeries, SocMcap, flatten_json};
 use crate::models::fit::Fit;
+use crate::models::fit::PerSeason;
 use crate::models::season::Season;
 use crate::models::traffic::{DensityModel, DiagramKind, TrafficSoc};
-use crate::models::fit::PerSeason;
 
 /// Topic prefix of the traffic sOC file.
 pub const PREFIX: &str = "/traffic";
@@ -100,7 +100,10 @@ pub fn mcap_contents(recs: &[&RoadRecord], file: &TrafficSocFile) -> SocMcap {
             push("speed/greenshields", rec.cols[0].iter().map(|&k| if k.is_finite() { g.speed_kmph(k) } else { f64::NAN }).collect());
         }
         if let Some(d) = rt.chosen_diagram().filter(|d| d.kind() != DiagramKind::Greenshields) {
-            push(&format!("speed/{}", d.kind().name()), rec.cols[0].iter().map(|&k| if k.is_finite() { d.speed_kmph(k) } else { f64::NAN }).collect());
+            push(
+                &format!("speed/{}", d.kind().name()),
+                rec.cols[0].iter().map(|&k| if k.is_finite() { d.speed_kmph(k) } else { f64::NAN }).collect(),
+            );
         }
         push("flow/observed", rec.cols[2].clone());
     }
