@@ -20,6 +20,9 @@ use serde::{Deserialize, Serialize};
 use super::config::{ClassifyConfig, VarianceBasis, bin_lower_inclusive, bin_upper_inclusive};
 use super::gta::GtaClass;
 use crate::models::road::Fit;
+use crate::models::road::grade_fusion::{
+    DriveBin, ForceCells, FusedGrade, FusionRules, MissionCells, VehiclePriors, fit_scale, force_cells, fuse, slope_kernel,
+};
 use crate::models::road::topography::{fit_topography_ols, grade_moments, hill_length_m};
 use crate::oc::{GridSignal, MissionId, MissionOc};
 
@@ -316,4 +319,77 @@ pub fn classify_mission(oc: &MissionOc, cfg: &ClassifyConfig) -> MissionClass {
         speed_band_share,
         weight: weight(oc, cfg),
     }
+}
+
+/// The mission's time bins as the grade fusion reads them (`models::road::grade_fusion`), or why not: it
+/// needs wheel speed, engine speed, actual engine percent torque and the combination weight over time; the
+/// gear, when logged, marks shifts; pressure and temperature, when logged, give the air density (eq. 2.13).
+pub fn drive_bins(oc: &MissionOc) -> Result<Vec<DriveBin>, String> {
+    use crate::oc::Signal;
+    let t = &oc.time;
+    let need = |s: Signal| t.get(s).filter(|v| v.iter().any(|x| x.is_finite())).ok_or_else(|| format!("no {} over time", s.name()));
+    let v = need(Signal::WheelSpeedMps)?;
+    let rpm = need(Signal::EngineSpeedRpm)?;
+    let pct = need(Signal::EngineTorquePct)?;
+    let mass = need(Signal::CombinationWeightKg)?;
+    let gear = t.get(Signal::CurrentGear);
+    let (kpa, temp) = (t.get(Signal::BarometricPressureKpa), t.get(Signal::AmbientTempC));
+    let n = t.t_ns.len();
+    let dt = t.step_s;
+    // The last measured mass carries forward (CVW is sent once a second, or once per weighing).
+    let mut last_mass = f64::NAN;
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        if mass[k].is_finite() && mass[k] > 0.0 {
+            last_mass = mass[k];
+        }
+        let accel = if k > 0 && k + 1 < n { (v[k + 1] - v[k - 1]) / (2.0 * dt) } else { f64::NAN };
+        let steady_gear = match gear {
+            Some(g) => k > 0 && k + 1 < n && g[k].is_finite() && g[k] == g[k - 1] && g[k] == g[k + 1] && g[k] > 0.0,
+            None => true,
+        };
+        let rho = match (kpa, temp) {
+            (Some(p), Some(c)) => p[k] * 1000.0 / (287.05 * (c[k] + 273.15)),
+            _ => f64::NAN,
+        };
+        out.push(DriveBin {
+            dist_m: t.dist_m[k],
+            speed_mps: v[k],
+            accel_mps2: accel,
+            engine_rpm: rpm[k],
+            torque_pct: pct[k],
+            mass_kg: last_mass,
+            air_density_kgpm3: rho,
+            steady_gear,
+        });
+    }
+    Ok(out)
+}
+
+/// The force feature of a mission on its grid, or why there is none.
+pub fn mission_force(oc: &MissionOc, p: &VehiclePriors, r: &FusionRules) -> Result<ForceCells, String> {
+    let bins = drive_bins(oc)?;
+    let f = force_cells(&bins, oc.time.step_s, oc.grid.spacing_m, oc.grid.len(), p, r);
+    if f.bins == 0 {
+        return Err("no bin in which the engine drives".into());
+    }
+    Ok(f)
+}
+
+/// The fused grade of a mission, with K and b fitted on `pool` (missions of the same vehicle, this one
+/// included; each with its force feature), or why not.
+pub fn fuse_mission(
+    oc: &MissionOc,
+    force: &ForceCells,
+    pool: &[(&MissionOc, &ForceCells)],
+    window_m: f64,
+    r: &FusionRules,
+) -> Result<FusedGrade, String> {
+    let grade = oc.grid.get(GridSignal::GradePct).ok_or("no GNSS grade")?;
+    let alt = oc.grid.get(GridSignal::AltitudeM).ok_or("no GNSS altitude")?;
+    let kernel = slope_kernel(window_m, oc.grid.spacing_m);
+    let cells: Vec<MissionCells<'_>> =
+        pool.iter().filter_map(|(o, f)| o.grid.get(GridSignal::GradePct).map(|g| MissionCells { gnss_grade_pct: g, force: f })).collect();
+    let scale = fit_scale(&cells, &kernel, r)?;
+    fuse(alt, grade, force, oc.grid.spacing_m, &scale)
 }

@@ -244,3 +244,87 @@ fn command_line() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("distance_bins_km"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// The force-balance grade (`models::road::grade_fusion`, two constants K and b fitted by regression on the
+/// GNSS grade, pooled over the vehicle's missions) against the generator's true profile: on the cells where
+/// the engine drives it is closer to the truth than the GNSS grade on the same cells, for every graded
+/// sample mission. The joint fusion (likelihood over K, b and the noise parameters, then the smoother) is
+/// printed for the record but does not decide the class: its estimates are not identified on these
+/// missions (module docs, "Status").
+#[test]
+fn force_grade_beats_gnss_where_the_engine_drives() {
+    use opcycle::classify::mission::{fuse_mission, mission_force};
+    use opcycle::models::road::grade_fusion::{FusionRules, MissionCells, VehiclePriors, fit_scale, slope_kernel};
+    use opcycle::oc::GridSignal;
+    let (_, rep) = fleet();
+    let lib = opcycle::samplegen::run::load_library(&crate::support::data()).unwrap();
+    let (p, r) = (VehiclePriors::default(), FusionRules::default());
+    let mut checked = 0;
+    for spec in opcycle::samplegen::sample_fleet() {
+        let truth = opcycle::samplegen::generate(&spec, &lib, &mut |_| {}).unwrap();
+        let ocs: Vec<_> = (0..truth.missions.len())
+            .map(|k| {
+                let c = rep.classified.iter().find(|c| c.mission.id.log == spec.log_id && c.mission.id.index == k).unwrap();
+                opcycle::mcapio::contract::read_mission(&c.input).unwrap()
+            })
+            .collect();
+        let forces: Vec<_> = ocs.iter().map(|o| mission_force(o, &p, &r).unwrap()).collect();
+        if ocs[0].grid.get(GridSignal::GradePct).is_none() {
+            assert!(spec.gnss.altitude_missing, "{}", spec.log_id);
+            continue;
+        }
+        let kernel = slope_kernel(300.0, ocs[0].grid.spacing_m);
+        let cells: Vec<_> =
+            ocs.iter().zip(&forces).map(|(o, f)| MissionCells { gnss_grade_pct: o.grid.get(GridSignal::GradePct).unwrap(), force: f }).collect();
+        let scale = fit_scale(&cells, &kernel, &r).unwrap();
+        let truck = lib.truck(spec.truck).unwrap();
+        let k_true = truck.driveline_efficiency * truck.full_load.max_torque_nm();
+        println!(
+            "{}: K {:.0} +- {:.0} Nm (eta T_ref of the generator's truck {k_true:.0}), b {:.3} %, {} cells",
+            spec.log_id, scale.k_nm, scale.k_se_nm, scale.offset_pct, scale.cells
+        );
+        for (k, mt) in truth.missions.iter().enumerate() {
+            let (oc, f) = (&ocs[k], &forces[k]);
+            let g = oc.grid.get(GridSignal::GradePct).unwrap();
+            let tg: Vec<f64> = (0..oc.grid.len())
+                .map(|i| {
+                    let x = (i as f64 + 0.5) * oc.grid.spacing_m;
+                    mt.grade_profile.iter().take_while(|q| q.0 <= x).last().map_or(mt.grade_profile[0].1, |q| q.1)
+                })
+                .collect();
+            let z = |i: usize| scale.k_nm * f.u[i] - f.w[i] - scale.offset_pct;
+            let both: Vec<usize> = (0..tg.len()).filter(|&i| f.u[i].is_finite() && g[i].is_finite()).collect();
+            // Error variance about the mean error (the mean grade is not what the class uses).
+            let err = |a: &dyn Fn(usize) -> f64| {
+                let n = both.len() as f64;
+                let m = both.iter().map(|&i| a(i) - tg[i]).sum::<f64>() / n;
+                both.iter().map(|&i| (a(i) - tg[i] - m).powi(2)).sum::<f64>() / n
+            };
+            let (ef, eg) = (err(&z), err(&|i| g[i]));
+            let fused = fuse_mission(oc, f, &ocs.iter().zip(&forces).collect::<Vec<_>>(), 300.0, &r);
+            println!(
+                "  m{k}: {} of {} cells driving; error variance vs truth: force {ef:.4} %^2, GNSS {eg:.4} %^2; true sigma_Y^2 {:.3}, joint fusion {}",
+                both.len(),
+                tg.len(),
+                true_variance(&mt.grade_profile, mt.distance_m),
+                match fused {
+                    Ok(fg) => format!(
+                        "{:.3} (K {:.0}, force share {:.3}, force noise {:.4} %^2, GNSS white {:.4} m^2, bias var {:.1} m^2 phi {:.5})",
+                        fg.variance_pct2,
+                        fg.k_nm,
+                        fg.force_share,
+                        fg.force_noise_var_pct2,
+                        fg.gnss_white_var_m2,
+                        fg.gnss_bias_var_m2,
+                        fg.gnss_bias_phi
+                    ),
+                    Err(e) => e,
+                }
+            );
+            assert!(both.len() >= 200, "{} m{k}: {} driving cells", spec.log_id, both.len());
+            assert!(ef < eg, "{} m{k}: force error {ef} vs GNSS {eg}", spec.log_id);
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 6);
+}
