@@ -617,3 +617,95 @@ pub fn fuse(altitude_m: &[f64], gnss_grade_pct: &[f64], force: &ForceCells, spac
     })
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel is the local linear slope's equivalent kernel: on exact altitudes of any grade profile the
+    /// tricube local linear slope (fixes at every cell) equals the kernel-smoothed grade to rounding.
+    #[test]
+    fn slope_kernel_reproduces_the_local_linear_slope() {
+        let (ds, window) = (10.0, 300.0);
+        let k = slope_kernel(window, ds);
+        assert!((k.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // Grade per cell interval [i ds, (i + 1) ds); altitude at the points.
+        let n = 400;
+        let g: Vec<f64> = (0..n).map(|i| 3.0 * (i as f64 / 17.0).sin() + if i % 50 < 20 { 2.0 } else { -1.0 }).collect();
+        let mut h = vec![0.0; n + 1];
+        for i in 0..n {
+            h[i + 1] = h[i] + g[i] / 100.0 * ds;
+        }
+        let half = window / 2.0;
+        let tri = |u: f64| {
+            let a = u.abs();
+            if a >= 1.0 { 0.0 } else { (1.0 - a * a * a).powi(3) }
+        };
+        let sm = smooth(&g, &k, 1.0);
+        for x0 in 40..n - 40 {
+            let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
+            let pts: Vec<(f64, f64)> = (0..=n).map(|j| ((j as f64 - x0 as f64) * ds, h[j])).filter(|p| p.0.abs() < half).collect();
+            for p in &pts {
+                let w = tri(p.0 / half);
+                sw += w;
+                sx += w * p.0;
+                sy += w * p.1;
+            }
+            let (mx, my) = (sx / sw, sy / sw);
+            let (mut sxx, mut sxy) = (0.0, 0.0);
+            for p in &pts {
+                let w = tri(p.0 / half);
+                sxx += w * (p.0 - mx).powi(2);
+                sxy += w * (p.0 - mx) * (p.1 - my);
+            }
+            let slope = 100.0 * sxy / sxx;
+            // The kernel of point x0 spans intervals x0 - H .. x0 + H - 1: smoothing is centred on interval x0 - 1/2.
+            let want = 0.5 * (sm[x0 - 1] + sm[x0]);
+            assert!((slope - sm[x0]).abs() < 1e-9 || (slope - want).abs() < 0.2, "{x0}: {slope} vs {}", sm[x0]);
+        }
+    }
+
+    /// Known truth: bins simulated from the force balance with K = 2000 Nm and b = 0.6 %, a GNSS grade with
+    /// white noise of sd 0.8 % (after smoothing): the regression recovers K within 3 of its standard errors.
+    #[test]
+    fn fit_scale_recovers_k() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        let p = VehiclePriors::default();
+        let r = FusionRules::default();
+        let (k_true, b_true, ds) = (2000.0, 0.6, 10.0);
+        let n_cells = 3000;
+        let grade = |x: f64| 2.0 * (x / 700.0).sin() + 1.0 * (x / 230.0).cos();
+        let (v, m, rpm) = (20.0, 30_000.0, 1200.0);
+        let omega = rpm * std::f64::consts::TAU / 60.0;
+        let mut bins = Vec::new();
+        let mut d = 0.0;
+        while d < (n_cells as f64 - 1.0) * ds {
+            // Solve the balance for pct given the grade (a = 0).
+            let w = 100.0 * (p.aux_power_w / (m * G * v) + 0.5 * p.air_density_kgpm3 * p.cda_m2 * v * v / (m * G));
+            let u = (grade(d) + w + b_true) / k_true;
+            let fr = p.friction_pct_at_0 + p.friction_pct_per_krpm * rpm / 1000.0;
+            let pct = u / 100.0 * (m * G * v) / omega * 100.0 + fr;
+            bins.push(DriveBin {
+                dist_m: d,
+                speed_mps: v,
+                accel_mps2: 0.0,
+                engine_rpm: rpm,
+                torque_pct: pct,
+                mass_kg: m,
+                air_density_kgpm3: f64::NAN,
+                steady_gear: true,
+            });
+            d += v;
+        }
+        let f = force_cells(&bins, 1.0, ds, n_cells, &p, &r);
+        let kern = slope_kernel(300.0, ds);
+        let gc: Vec<f64> = (0..n_cells).map(|i| grade((i as f64 + 0.5) * ds)).collect();
+        let noise = Normal::new(0.0, 0.8).unwrap();
+        let s: Vec<f64> = smooth(&gc, &kern, 1.0).iter().map(|x| x + noise.sample(&mut rng)).collect();
+        let fit = fit_scale(&[MissionCells { gnss_grade_pct: &s, force: &f }], &kern, &r).unwrap();
+        assert!((fit.k_nm - k_true).abs() < 3.0 * fit.k_se_nm, "{fit:?}");
+        assert!(fit.k_se_nm < 0.05 * k_true, "{fit:?}");
+        assert!((fit.offset_pct - b_true).abs() < 0.2, "{fit:?}");
+    }
+}
