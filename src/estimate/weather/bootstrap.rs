@@ -312,8 +312,10 @@ mod tests {
         // Replicates: seams missing, the rest copied from donors, the same for the same (seed, r).
         let x: Vec<f64> = (0..t_s.len()).map(|i| i as f64).collect();
         let a = resample(&p, std::slice::from_ref(&x), 3, 5);
-        assert_eq!(a, resample(&p, std::slice::from_ref(&x), 3, 5));
-        assert_ne!(a, resample(&p, std::slice::from_ref(&x), 3, 6));
+        // Compared bit for bit (the seams are NaN, and NaN != NaN).
+        let bits = |v: &[Vec<f64>]| v[0].iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        assert_eq!(bits(&a), bits(&resample(&p, std::slice::from_ref(&x), 3, 5)));
+        assert_ne!(bits(&a), bits(&resample(&p, std::slice::from_ref(&x), 3, 6)));
         for pos in &p {
             assert!(a[0][pos.hours.start].is_nan());
             let d = a[0][pos.hours.start + 1..pos.hours.end].windows(2).all(|w| w[1] - w[0] == 1.0);
