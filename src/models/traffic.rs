@@ -103,16 +103,10 @@ pub fn fit_greenshields(density_veh_per_km: &[f64], speed_kmph: &[f64]) -> Resul
     })
 }
 
-/// Fit the density model on samples at times `t_h` (hours since 1970 local, increasing), NaN =
-/// missing. Consecutive samples are those `step_h` apart (within 1 %); any larger time jump (e.g.
-/// overnight in a 06:00-21:00 record) or a NaN starts a new AR(1) segment: nothing is interpolated.
-pub fn fit_density(t_h: &[f64], density_veh_per_km: &[f64], step_h: f64) -> Result<DensityModel, EstimateError> {
-    if !(step_h > 0.0) {
-        return Err(EstimateError::InvalidInput { model: "traffic", what: "step_h", detail: format!("{step_h} must be > 0") });
-    }
-    let det = fit_sinusoids(t_h, density_veh_per_km, false)?;
-    let resid = det.residuals(t_h, density_veh_per_km);
-    let mut segs: Vec<&[f64]> = Vec::new();
+/// The AR(1) segments of a density residual: a NaN or a time jump other than `step_h` (within 1 %)
+/// breaks a segment; segments of one sample are dropped.
+pub fn density_segments<'a>(t_h: &[f64], resid: &'a [f64], step_h: f64) -> Vec<&'a [f64]> {
+    let mut segs = Vec::new();
     let mut start = 0;
     for i in 0..=resid.len() {
         let brk = i == resid.len() || !resid[i].is_finite() || (i > start && ((t_h[i] - t_h[i - 1]) - step_h).abs() > 0.01 * step_h);
@@ -123,6 +117,19 @@ pub fn fit_density(t_h: &[f64], density_veh_per_km: &[f64], step_h: f64) -> Resu
             start = if i < resid.len() && resid[i].is_finite() { i } else { i + 1 };
         }
     }
+    segs
+}
+
+/// Fit the density model on samples at times `t_h` (hours since 1970 local, increasing), NaN =
+/// missing. Consecutive samples are those `step_h` apart (within 1 %); any larger time jump (e.g.
+/// overnight in a 06:00-21:00 record) or a NaN starts a new AR(1) segment: nothing is interpolated.
+pub fn fit_density(t_h: &[f64], density_veh_per_km: &[f64], step_h: f64) -> Result<DensityModel, EstimateError> {
+    if !(step_h > 0.0) {
+        return Err(EstimateError::InvalidInput { model: "traffic", what: "step_h", detail: format!("{step_h} must be > 0") });
+    }
+    let det = fit_sinusoids(t_h, density_veh_per_km, false)?;
+    let resid = det.residuals(t_h, density_veh_per_km);
+    let segs = density_segments(t_h, &resid, step_h);
     let residual = fit_ols_segments(&segs)?;
     Ok(DensityModel { deterministic: det, residual, step_h })
 }

@@ -42,7 +42,7 @@ use crate::models::gamma::GammaFit;
 use crate::models::markov2::{DryWetChain, is_wet};
 use crate::models::season::{Season, finite_runs, season_runs};
 use crate::models::sinusoid::{OMEGA_D_RAD_PER_H, Sinusoids, day_number, hour_of_day};
-use crate::models::traffic::{DensityModel, Greenshields, RoadTypeTraffic};
+use crate::models::traffic::{DensityModel, Greenshields, RoadTypeTraffic, density_segments};
 use crate::models::var::Var;
 use crate::models::weather::{WeatherRecord, WeatherSoc};
 use crate::models::wind::{WindModel, var_variables};
@@ -482,23 +482,6 @@ pub fn greenshields_se(density: &[f64], speed: &[f64], g: &Greenshields) -> Opti
     let kj = quad(-1.0 / b, a / (b * b));
     let cap = quad(-a / (2.0 * b), a * a / (4.0 * b * b));
     Some([vaa.sqrt(), kj, kj / 2.0, cap, g.speed_residual_sd_kmph / (2.0 * (nf - 2.0)).sqrt()])
-}
-
-/// The AR(1) segments of a density model's residual, rebuilt as [`crate::models::traffic::fit_density`]
-/// builds them (a NaN or a time jump other than `step_h` breaks a segment).
-fn density_segments<'a>(t_h: &[f64], resid: &'a [f64], step_h: f64) -> Vec<&'a [f64]> {
-    let mut segs = Vec::new();
-    let mut start = 0;
-    for i in 0..=resid.len() {
-        let brk = i == resid.len() || !resid[i].is_finite() || (i > start && ((t_h[i] - t_h[i - 1]) - step_h).abs() > 0.01 * step_h);
-        if brk {
-            if i > start + 1 {
-                segs.push(&resid[start..i]);
-            }
-            start = if i < resid.len() && resid[i].is_finite() { i } else { i + 1 };
-        }
-    }
-    segs
 }
 
 /// Every asymptotic SE of one road type's traffic fitted from (t_h, season, density, speed) (paths under
