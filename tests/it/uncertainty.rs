@@ -95,7 +95,7 @@ fn truth() -> Truth {
     });
     let chain = [(950, 50, 40, 60), (960, 40, 35, 65), (970, 30, 30, 70), (955, 45, 38, 62)]
         .map(|(a, b, c, d)| DryWetChain::from_counts(a, b, c, d, 0.1).unwrap());
-    let gamma = [(0.7, 0.6), (0.9, 0.8), (1.1, 1.0), (0.8, 0.7)].map(|(shape, rate)| GammaFit { shape, rate, n: 0, lower: 0.1 });
+    let gamma = [(0.7, 0.6), (0.9, 0.8), (1.1, 1.0), (0.8, 0.7)].map(|(shape, rate)| GammaFit::new(shape, rate, 0.1));
     Truth { temp: SinusoidAr1 { deterministic: det, residual }, chain, gamma }
 }
 
