@@ -257,6 +257,30 @@ fn upper_fraction(a: f64, x: f64) -> Option<f64> {
     None
 }
 
+/// Two-sample Kolmogorov-Smirnov statistic and its asymptotic p-value (Q_KS of sqrt(n1 n2 / (n1 + n2)) D;
+/// nominal for autocorrelated samples, whose effective sizes are smaller; Numerical Recipes' small-sample
+/// correction). Used by the tests that compare a simulator with its record.
+pub fn ks_two_sample(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let (mut x, mut y) = (a.to_vec(), b.to_vec());
+    x.sort_by(f64::total_cmp);
+    y.sort_by(f64::total_cmp);
+    let (mut i, mut j, mut d) = (0usize, 0usize, 0.0f64);
+    while i < x.len() && j < y.len() {
+        let v = x[i].min(y[j]);
+        while i < x.len() && x[i] <= v {
+            i += 1;
+        }
+        while j < y.len() && y[j] <= v {
+            j += 1;
+        }
+        d = d.max((i as f64 / x.len() as f64 - j as f64 / y.len() as f64).abs());
+    }
+    let ne = (x.len() * y.len()) as f64 / (x.len() + y.len()) as f64;
+    let lam = (ne.sqrt() + 0.12 + 0.11 / ne.sqrt()) * d;
+    let p = (1..=100).map(|k| 2.0 * (-1f64).powi(k - 1) * (-2.0 * (k as f64 * lam).powi(2)).exp()).sum::<f64>();
+    (d, p.clamp(0.0, 1.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,6 @@
 //! thread counts.
 
 use super::core::{SynthInputs, SynthSettings, synthesize};
-use super::route::RouteOrigin;
 use super::truth::{curviness_truth, truth};
 use super::weather::WeatherSettings;
 use crate::estimate::road::{EstimateRoadConfig, RoadSocDocument, fit_document, inputs};
@@ -14,21 +13,7 @@ use crate::models::road::{Fit, RoadSoc};
 use crate::oc::{EventKind, GridSignal};
 
 pub(crate) fn settings(seed: u64, distance_m: f64) -> SynthSettings {
-    SynthSettings {
-        seed,
-        distance_m: Some(distance_m),
-        days: None,
-        start_s: 1_704_096_000,
-        origin: RouteOrigin { lat_deg: 57.7, lon_deg: 12.0, heading_deg: 0.0 },
-        start_altitude_m: 100.0,
-        default_speed_kmh: 80.0,
-        weather: WeatherSettings::default(),
-        track_every: 10,
-        traffic_road_types: Default::default(),
-        customer: "c".into(),
-        vehicle: "v".into(),
-        log: "truth-synth".into(),
-    }
+    crate::synth::truth::truth_settings(seed, distance_m, "truth-synth")
 }
 
 fn inputs_of<'a>(road: &'a RoadSoc, mission: &'a MissionSoc) -> SynthInputs<'a> {
@@ -587,7 +572,7 @@ fn traffic_round_trip() {
     assert!((f.deterministic.daily.amplitude - 8.0).abs() < 4.0 * se_amp, "{f:?}");
 }
 
-use crate::models::road::curviness::tests::ks_two_sample;
+use crate::models::special::ks_two_sample;
 
 /// The VECTO RegionalDelivery cycle imported, fitted (`estimate road`) and re-synthesised 200 times: the
 /// synthetic dOCs' GTA class matches the original's (P-FLAT, sigma_Y^2 3.06 %^2, 46 % above the FLAT

@@ -173,3 +173,24 @@ pub fn truth() -> (RoadSoc, MissionSoc) {
     };
     (road, mission)
 }
+
+/// Settings for drawing `distance_m` of known-truth dOCs (seed `seed`, log name `log`): a fixed start
+/// (2024-01-01, 57.7 N 12.0 E, heading north, 100 m), 80 km/h default speed, no weather or traffic.
+/// Shared by the synth tests and the bootstrap tests, which sample [`truth`].
+pub fn truth_settings(seed: u64, distance_m: f64, log: &str) -> crate::synth::core::SynthSettings {
+    crate::synth::core::SynthSettings {
+        seed,
+        distance_m: Some(distance_m),
+        days: None,
+        start_s: 1_704_096_000,
+        origin: crate::synth::route::RouteOrigin { lat_deg: 57.7, lon_deg: 12.0, heading_deg: 0.0 },
+        start_altitude_m: 100.0,
+        default_speed_kmh: 80.0,
+        weather: crate::synth::weather::WeatherSettings::default(),
+        track_every: 10,
+        traffic_road_types: Default::default(),
+        customer: "c".into(),
+        vehicle: "v".into(),
+        log: log.into(),
+    }
+}

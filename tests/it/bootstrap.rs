@@ -8,26 +8,10 @@ use opcycle::estimate::road::bootstrap::{RoadBootstrap, parameter_leaves};
 use opcycle::estimate::road::config::BootstrapConfig;
 use opcycle::estimate::road::{EstimateRoadConfig, RoadInputs, bootstrap_document, fit_document, inputs};
 use opcycle::synth::core::{SynthInputs, SynthSettings, synthesize};
-use opcycle::synth::route::RouteOrigin;
-use opcycle::synth::truth::truth;
-use opcycle::synth::weather::WeatherSettings;
+use opcycle::synth::truth::{truth, truth_settings};
 
 fn settings(seed: u64, distance_m: f64) -> SynthSettings {
-    SynthSettings {
-        seed,
-        distance_m: Some(distance_m),
-        days: None,
-        start_s: 1_704_096_000,
-        origin: RouteOrigin { lat_deg: 57.7, lon_deg: 12.0, heading_deg: 0.0 },
-        start_altitude_m: 100.0,
-        default_speed_kmh: 80.0,
-        weather: WeatherSettings::default(),
-        track_every: 10,
-        customer: "c".into(),
-        vehicle: "v".into(),
-        log: "boot".into(),
-        traffic_road_types: Default::default(),
-    }
+    truth_settings(seed, distance_m, "boot")
 }
 
 /// One known-truth dOC of `km` km (seed `seed`) as the road stage's inputs.

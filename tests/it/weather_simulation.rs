@@ -20,6 +20,7 @@ use opcycle::models::fit::Fit;
 use opcycle::models::gamma::{BOUNDARY_SHAPE, rounded_lower};
 use opcycle::models::markov2::simulate_precipitation;
 use opcycle::models::season::Season;
+use opcycle::models::special::ks_two_sample;
 use opcycle::models::weather::{WeatherConfig, WeatherSoc, fit_weather_soc};
 use opcycle::models::wind::{simulate_wind, wrap_deg};
 use rand::SeedableRng;
@@ -59,28 +60,6 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[i] + f * (sorted[(i + 1).min(sorted.len() - 1)] - sorted[i])
 }
 
-/// Two-sample Kolmogorov-Smirnov statistic D and its asymptotic (nominal) p-value.
-fn ks(a: &[f64], b: &[f64]) -> (f64, f64) {
-    let (mut x, mut y) = (a.to_vec(), b.to_vec());
-    x.sort_by(f64::total_cmp);
-    y.sort_by(f64::total_cmp);
-    let (mut i, mut j, mut d) = (0usize, 0usize, 0.0f64);
-    while i < x.len() && j < y.len() {
-        let v = x[i].min(y[j]);
-        while i < x.len() && x[i] <= v {
-            i += 1;
-        }
-        while j < y.len() && y[j] <= v {
-            j += 1;
-        }
-        d = d.max((i as f64 / x.len() as f64 - j as f64 / y.len() as f64).abs());
-    }
-    let ne = (x.len() * y.len()) as f64 / (x.len() + y.len()) as f64;
-    let lam = (ne.sqrt() + 0.12 + 0.11 / ne.sqrt()) * d;
-    let p = (1..=100).map(|k| 2.0 * (-1f64).powi(k - 1) * (-2.0 * (k as f64 * lam).powi(2)).exp()).sum::<f64>();
-    (d, p.clamp(0.0, 1.0))
-}
-
 /// Failures are collected so the whole table prints before the test fails.
 struct Checks {
     station: &'static str,
@@ -105,7 +84,7 @@ impl Checks {
     }
 
     fn ks(&mut self, what: &str, rec: &[f64], sim: &[f64]) {
-        let (d, p) = ks(rec, sim);
+        let (d, p) = ks_two_sample(rec, sim);
         eprintln!("{:<10} {what:<44} KS D {d:.4} nominal p {p:.3e} (n {} / {})", self.station, rec.len(), sim.len());
     }
 }

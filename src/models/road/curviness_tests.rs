@@ -94,29 +94,6 @@ fn plain_lognormal_gives_r_turn_zero_or_small() {
     assert!(rt < 0.5 * min, "r_turn {rt} vs min radius {min}");
 }
 
-/// Two-sample Kolmogorov-Smirnov statistic and its asymptotic p-value (Q_KS of sqrt(n1 n2 / (n1 + n2)) D;
-/// nominal for autocorrelated samples, whose effective sizes are smaller). Shared with the synth tests.
-pub(crate) fn ks_two_sample(a: &[f64], b: &[f64]) -> (f64, f64) {
-    let (mut x, mut y) = (a.to_vec(), b.to_vec());
-    x.sort_by(f64::total_cmp);
-    y.sort_by(f64::total_cmp);
-    let (mut i, mut j, mut d) = (0usize, 0usize, 0.0f64);
-    while i < x.len() && j < y.len() {
-        let v = x[i].min(y[j]);
-        while i < x.len() && x[i] <= v {
-            i += 1;
-        }
-        while j < y.len() && y[j] <= v {
-            j += 1;
-        }
-        d = d.max((i as f64 / x.len() as f64 - j as f64 / y.len() as f64).abs());
-    }
-    let ne = (x.len() * y.len()) as f64 / (x.len() + y.len()) as f64;
-    let lam = (ne.sqrt() + 0.12 + 0.11 / ne.sqrt()) * d;
-    let p = (1..=100).map(|k| 2.0 * (-1f64).powi(k - 1) * (-2.0 * (k as f64 * lam).powi(2)).exp()).sum::<f64>();
-    (d, p.clamp(0.0, 1.0))
-}
-
 /// Known truth with the detector's cut in play: radii 20 + LN(ln 400, 0.8) (13 % beyond 1000 m) and lengths
 /// LN(ln 40, 0.6) (12 % below 20 m), 0.5 curves per km of straight, drawn *without* the cut (the road has
 /// gentle and short bends too), 8000 km on a 2 m grid, detected with the default rules (~3000 curves kept).
@@ -163,8 +140,14 @@ fn truncated_known_truth_and_same_cut_in_simulation() {
     let sim = simulate_curves(&m, known, &mut rng).unwrap();
     assert!(sim.iter().all(|c| c.radius_m <= rules.max_radius_m && c.length_m >= rules.min_length_m));
     let again = detect_curves(&curves_to_grid(&sim, ls, n_cells), ls, &rules).unwrap();
-    let (dr, pr) = ks_two_sample(&detected.iter().map(|c| c.radius_m).collect::<Vec<_>>(), &again.iter().map(|c| c.radius_m).collect::<Vec<_>>());
-    let (dl, pl) = ks_two_sample(&detected.iter().map(|c| c.length_m).collect::<Vec<_>>(), &again.iter().map(|c| c.length_m).collect::<Vec<_>>());
+    let (dr, pr) = crate::models::special::ks_two_sample(
+        &detected.iter().map(|c| c.radius_m).collect::<Vec<_>>(),
+        &again.iter().map(|c| c.radius_m).collect::<Vec<_>>(),
+    );
+    let (dl, pl) = crate::models::special::ks_two_sample(
+        &detected.iter().map(|c| c.length_m).collect::<Vec<_>>(),
+        &again.iter().map(|c| c.length_m).collect::<Vec<_>>(),
+    );
     eprintln!("re-simulated vs record: radius KS D {dr:.4} p {pr:.3}; length KS D {dl:.4} p {pl:.3}; {} vs {} curves", again.len(), detected.len());
     assert!(pr > 1e-3 && pl > 1e-3, "radius p {pr}, length p {pl}");
 }
