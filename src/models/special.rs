@@ -7,6 +7,32 @@
 //! and then the asymptotic (Bernoulli) series; the truncation error there is below 1e-16 relative.
 //! Only positive arguments are needed (Gamma shape), so reflection is not implemented.
 
+/// Quantile of sorted data, type 7 (numpy's and R's default): `x[(n-1) q]` linearly interpolated; NaN
+/// for no data. Shared by the bootstrap intervals, the topography intervals and the fuel distributions.
+pub fn quantile_sorted(x: &[f64], q: f64) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let h = (x.len() - 1) as f64 * q;
+    let i = h.floor() as usize;
+    let j = (i + 1).min(x.len() - 1);
+    x[i] + (x[j] - x[i]) * (h - i as f64)
+}
+
+/// Quantile of sorted data, type 6 (Weibull plotting position `h = (n + 1) q`, clamped to the data): the
+/// order statistic whose exceedance probability by one more draw of the same law is exactly `q` when
+/// `(n + 1) q` is an integer, so a simulated test with n = 399 draws has exactly 2.5 % in each tail (type 7
+/// puts about 3 % there for n = 200: 94 % coverage instead of 95).
+pub fn quantile_sorted_type6(x: &[f64], q: f64) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let h = ((x.len() + 1) as f64 * q).clamp(1.0, x.len() as f64) - 1.0;
+    let i = h.floor() as usize;
+    let j = (i + 1).min(x.len() - 1);
+    x[i] + (x[j] - x[i]) * (h - i as f64)
+}
+
 /// ln Gamma(x) for x > 0 (Lanczos approximation, g = 7, n = 9; relative error about 1e-15).
 /// Returns NaN for x <= 0 or non-finite x.
 pub fn ln_gamma(x: f64) -> f64 {

@@ -137,16 +137,7 @@ pub struct Distribution {
     pub histogram: Vec<usize>,
 }
 
-/// Quantile of sorted data, type 7 (R's default): `x[(n-1) q]` interpolated.
-pub fn quantile_sorted(x: &[f64], q: f64) -> f64 {
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    let h = (x.len() - 1) as f64 * q;
-    let i = h.floor() as usize;
-    let j = (i + 1).min(x.len() - 1);
-    x[i] + (x[j] - x[i]) * (h - i as f64)
-}
+pub use crate::models::special::quantile_sorted;
 
 /// Distributions of every vehicle over shared bins `edges` (n_bins + 1 edges from the overall
 /// minimum to maximum; a value equal to the top edge goes into the last bin).

@@ -30,6 +30,7 @@ mod sim_vecto;
 mod soc_real_data;
 mod synth_viewer;
 mod topography_altitude;
+mod topography_intervals;
 mod uncertainty;
 mod untrusted;
 mod vecto_topography;

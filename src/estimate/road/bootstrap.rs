@@ -28,6 +28,7 @@ use super::config::EstimateRoadConfig;
 use super::doc::{RoadSocDocument, fit_document};
 use super::inputs::{MissionPart, RoadInputs, pool};
 use crate::models::mission::MissionSoc;
+use crate::models::road::topography_interval::IntervalRules;
 use crate::models::road::{PointEvent, RoadEstimateError, RoadSoc, Standstill};
 use crate::oc::hash::splitmix64;
 
@@ -135,6 +136,8 @@ pub fn fit_replicate(
     r: u64,
 ) -> Result<Replicate, RoadEstimateError> {
     let inp = resample(name, blocks, n_cells, seed, r);
+    // The replicates' own topography intervals would be thousands of simulations each and unused.
+    let cfg = &EstimateRoadConfig { topography_intervals: IntervalRules { simulations: 0, ..cfg.topography_intervals }, ..cfg.clone() };
     let doc = fit_document(&inp, true, cfg)?;
     Ok(Replicate { index: r, blocks: inp.sources.len(), road: doc.road, mission: doc.mission })
 }
@@ -224,6 +227,10 @@ fn leaves_in(path: &str, v: &Value, in_params: bool, by_name: bool, out: &mut Ve
                 return;
             }
             for (k, x) in m {
+                // A fit's own intervals (the topography's simulated ones) are not parameters.
+                if in_params && k == "intervals" {
+                    continue;
+                }
                 leaves_in(&format!("{path}.{k}"), x, in_params, by_name, out);
             }
         }
@@ -244,14 +251,7 @@ fn leaves_in(path: &str, v: &Value, in_params: bool, by_name: bool, out: &mut Ve
 }
 
 /// Linear-interpolation quantile (type 7, numpy's default) of sorted values.
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let h = (sorted.len() - 1) as f64 * q;
-    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
-    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
-}
+pub use crate::models::special::quantile_sorted as quantile;
 
 /// Per-parameter SE and percentile interval of the point estimate's parameters over the replicates.
 pub fn summarize(doc: &RoadSocDocument, reps: &[Replicate]) -> Vec<ParameterUncertainty> {

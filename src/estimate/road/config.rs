@@ -10,6 +10,7 @@ use crate::models::road::RoadFitConfig;
 use crate::models::road::curviness::CurveRules;
 use crate::models::road::events::EventRules;
 use crate::models::road::road_type::RoadTypeClasses;
+use crate::models::road::topography_interval::IntervalRules;
 
 /// Road and mission sOC settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,6 +44,9 @@ pub struct EstimateRoadConfig {
     pub draws: usize,
     /// Seed of those draws (combined with the mission's name, so results do not depend on file order).
     pub seed: u64,
+    /// Simulated 95 % intervals of the grade topographies (phi, sigma_Y^2, L_h; `topography_interval`):
+    /// `simulations` (0 = off), `seed`, `max_cell_draws`.
+    pub topography_intervals: IntervalRules,
     /// Parameter uncertainty by a moving-block bootstrap (`estimate::road::bootstrap`); off by default,
     /// and then not written into the sOC's `config`.
     #[serde(skip_serializing_if = "BootstrapConfig::is_off")]
@@ -90,6 +94,7 @@ impl Default for EstimateRoadConfig {
             mission: MissionConfig::default(),
             draws: 3,
             seed: 1,
+            topography_intervals: IntervalRules::default(),
             bootstrap: BootstrapConfig::default(),
         }
     }
@@ -210,6 +215,7 @@ impl EstimateRoadConfig {
         if self.draws > 20 {
             return Err(bad("draws", format!("at most 20 draws are written, got {}", self.draws)));
         }
+        self.topography_intervals.check().map_err(|d| bad("topography_intervals", d))?;
         let b = &self.bootstrap;
         if b.replicates > 10_000 {
             return Err(bad("bootstrap.replicates", format!("at most 10000, got {}", b.replicates)));
@@ -264,6 +270,7 @@ impl EstimateRoadConfig {
             },
             altitude_obs_spacing_m: self.altitude_obs_spacing_m,
             altitude_smoothing_window_m: self.altitude_smoothing_window_m,
+            topography_intervals: self.topography_intervals,
         }
     }
 

@@ -19,6 +19,7 @@ pub mod road_type;
 pub mod roughness;
 pub mod soc;
 pub mod topography;
+pub mod topography_interval;
 pub mod topography_kalman;
 
 pub use crate::models::fit::{Fit, UsedUnit};

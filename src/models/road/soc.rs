@@ -8,7 +8,8 @@ use super::events::{EventRules, PointEventModel, attach_standstills, fit_point_e
 use super::markov::{MarkovChain, fit_chain, fit_code_chain, quantise_speed_limit_mps};
 use super::road_type::{RoadTypeClasses, RoadTypeModel, fit_road_type, road_type_cells, road_type_runs, segments_of_class};
 use super::roughness::{Roughness, fit_roughness};
-use super::topography::{Topography, fit_topography, fit_topography_altitude, fit_topography_segments};
+use super::topography::{Topography, fit_topography_altitude, fit_topography_segments_with};
+use super::topography_interval::IntervalRules;
 use super::{Fit, PointEvent, PointEventKind, RoadEstimateError, RoadGrid, Standstill};
 
 /// Configuration and minimum-data rules of the road fit.
@@ -37,6 +38,9 @@ pub struct RoadFitConfig {
     /// (default 300); modelled in the observation equation (`topography_kalman`). 0 = raw altitude.
     #[serde(default = "default_altitude_obs_spacing_m")]
     pub altitude_smoothing_window_m: f64,
+    /// Simulated 95 % intervals of the grade topographies (`topography_interval`); default on.
+    #[serde(default)]
+    pub topography_intervals: IntervalRules,
 }
 
 /// Default of [`RoadFitConfig::min_topography_length_m`], m (see `docs/estimate-road.md`: a per-road-type
@@ -62,6 +66,7 @@ impl Default for RoadFitConfig {
             curves: CurveRules::default(),
             altitude_obs_spacing_m: default_altitude_obs_spacing_m(),
             altitude_smoothing_window_m: default_altitude_obs_spacing_m(),
+            topography_intervals: IntervalRules::default(),
         }
     }
 }
@@ -182,7 +187,7 @@ pub fn fit_road(grid: &RoadGrid<'_>, events: &[PointEvent], standstills: &[Stand
         (Some(h), g) => {
             fit_topography_altitude(&[h], g.as_slice(), ls, cfg.altitude_obs_spacing_m, cfg.altitude_smoothing_window_m, cfg.min_ar1_samples)?
         }
-        (None, Some(g)) => fit_topography(g, ls, cfg.min_ar1_samples)?,
+        (None, Some(g)) => fit_topography_segments_with(&[g], ls, cfg.min_ar1_samples, &cfg.topography_intervals)?,
         (None, None) => absent("grade_pct"),
     };
     let mut curves = Vec::new();
@@ -267,7 +272,9 @@ fn per_road_type(
                 cfg.altitude_smoothing_window_m,
                 cfg.min_ar1_samples,
             )?,
-            (None, Some(g)) => fit_topography_segments(&segments_of_class(g, &runs, class), ls, cfg.min_ar1_samples)?,
+            (None, Some(g)) => {
+                fit_topography_segments_with(&segments_of_class(g, &runs, class), ls, cfg.min_ar1_samples, &cfg.topography_intervals)?
+            }
             (None, None) => absent("grade_pct"),
         };
         let curviness = match grid.curvature_1pm {

@@ -35,6 +35,7 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use super::grid::finite_segments;
+use super::topography_interval::{IntervalRules, TopographyIntervals, topography_intervals};
 use super::topography_kalman::{derived_se, fit_altitude_topography};
 use super::{Fit, RoadEstimateError, UsedUnit};
 use crate::models::EstimateError;
@@ -81,6 +82,10 @@ pub struct Topography {
     /// Altitude-noise part of the altitude state-space fit (None for the grade fit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub altitude: Option<AltitudeNoise>,
+    /// 95 % intervals of phi, sigma_Y^2 and L_h by inverting the estimator's simulated distribution on the
+    /// record's own layout (`topography_interval`; grade fits only, absent when turned off or too long).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intervals: Option<TopographyIntervals>,
 }
 
 /// Estimator of the topography parameters.
@@ -194,6 +199,29 @@ pub fn fit_topography(grade_pct: &[f64], spacing_m: f64, min_samples: usize) -> 
 
 /// Fit from finite segments (e.g. the runs of one road type, each split at NaN) by pooled Yule-Walker.
 pub fn fit_topography_segments(segments: &[&[f64]], spacing_m: f64, min_samples: usize) -> Result<Fit<Topography>, RoadEstimateError> {
+    fit_topography_segments_with(segments, spacing_m, min_samples, &IntervalRules { simulations: 0, ..IntervalRules::default() })
+}
+
+/// [`fit_topography_segments`] with the 95 % intervals of `topography_interval` simulated by `rules`
+/// (none when `rules.simulations` is 0).
+pub fn fit_topography_segments_with(
+    segments: &[&[f64]],
+    spacing_m: f64,
+    min_samples: usize,
+    rules: &IntervalRules,
+) -> Result<Fit<Topography>, RoadEstimateError> {
+    let fit = fit_topography_segments_plain(segments, spacing_m, min_samples)?;
+    Ok(match fit {
+        Fit::Fitted { mut params, n_used, unit } => {
+            let layout: Vec<usize> = finite_segs(segments, 1)?.iter().map(|s| s.len()).collect();
+            params.intervals = topography_intervals(&layout, params.phi, params.variance_pct2, spacing_m, rules);
+            Fit::Fitted { params, n_used, unit }
+        }
+        other => other,
+    })
+}
+
+fn fit_topography_segments_plain(segments: &[&[f64]], spacing_m: f64, min_samples: usize) -> Result<Fit<Topography>, RoadEstimateError> {
     let m = grade_moments(segments)?;
     let pairs = m.n_pairs;
     if pairs < min_samples.max(3) {
@@ -237,6 +265,7 @@ fn topography_params(m: &Ar1, var: f64, spacing_m: f64, pairs: usize, sample_var
         mean_se_pct: (var * (1.0 + m.phi) / (n * (1.0 - m.phi))).sqrt(),
         hill_length_se_m: hill_length_slope(m.phi, spacing_m) * phi_se,
         altitude: None,
+        intervals: None,
     }
 }
 
@@ -343,6 +372,7 @@ pub fn fit_topography_altitude(
                 n_obs: f.n_obs,
                 loglike: f.loglike,
             }),
+            intervals: None,
         },
         n_used: f.n_obs as u64,
         unit: UsedUnit::Samples,
@@ -376,6 +406,7 @@ pub fn topography_from_hill(hill_length_m: f64, variance_pct2: f64, mean_pct: f6
         mean_se_pct: 0.0,
         hill_length_se_m: 0.0,
         altitude: None,
+        intervals: None,
     }
 }
 
