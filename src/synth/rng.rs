@@ -60,8 +60,13 @@ pub enum Stream {
     Wind = 16,
     /// Traffic density.
     Traffic = 17,
-    /// The bootstrap replicate whose parameters the dOC is drawn from (`--parameter-uncertainty`).
+    /// The road bootstrap replicate whose road and mission parameters the dOC is drawn from
+    /// (`--parameter-uncertainty` with a road bootstrap).
     Parameters = 18,
+    /// The weather bootstrap replicate whose weather parameters the dOC is drawn from
+    /// (`--parameter-uncertainty` with a weather bootstrap): a stream of its own, so adding or removing
+    /// one bootstrap never moves the other's draw.
+    WeatherParameters = 19,
 }
 
 #[cfg(test)]
@@ -77,5 +82,6 @@ mod tests {
         assert_ne!(stream_seed(1, 0, Stream::RoadType), stream_seed(1, 1, Stream::RoadType));
         assert_ne!(stream_seed(1, 0, Stream::RoadType), stream_seed(1, 0, Stream::SpeedSigns));
         assert_ne!(stream_seed(1, 0, Stream::RoadType), stream_seed(2, 0, Stream::RoadType));
+        assert_ne!(stream_seed(1, 0, Stream::Parameters), stream_seed(1, 0, Stream::WeatherParameters));
     }
 }

@@ -19,8 +19,9 @@ use super::core::{DocStats, SynthDoc, SynthInputs, synthesize};
 use super::traffic::resolve_traffic_map;
 use super::validate::{json_error_field, validate_mission, validate_road, validate_traffic, validate_weather};
 use crate::estimate::road::RoadSocDocument;
-use crate::estimate::road::bootstrap::RoadBootstrap;
+use crate::estimate::road::bootstrap::{FORMAT as ROAD_BOOTSTRAP_FORMAT, RoadBootstrap};
 use crate::estimate::traffic::doc::{TrafficSocFile, check_format};
+use crate::estimate::weather::bootstrap::{FORMAT as WEATHER_BOOTSTRAP_FORMAT, WeatherBootstrap, WeatherReplicate};
 use crate::estimate::weather::doc::WeatherSocFile;
 use crate::mcapio::contract::read_mission;
 use crate::mcapio::synth::{Series, write_doc};
@@ -65,11 +66,14 @@ pub struct SynthArgs {
     /// Pipeline TOML (its [synth] table).
     #[arg(long)]
     pub pipeline: Option<PathBuf>,
-    /// Draw each dOC from one replicate of this road bootstrap (`*.road.soc.bootstrap.json` from
-    /// `opcycle estimate road --bootstrap N`) instead of the point estimate, so the dOCs' spread includes the
-    /// estimation's own uncertainty.
+    /// Draw each dOC's parameters from one replicate of a bootstrap instead of the point estimate, so the
+    /// dOCs' spread includes the estimation's own uncertainty. Repeatable: at most one road bootstrap
+    /// (`*.road.soc.bootstrap.json`, `opcycle estimate road --bootstrap N`: road and mission models) and
+    /// one weather bootstrap (`*.weather.soc.bootstrap.json`, `opcycle estimate weather --bootstrap N`:
+    /// weather models, needs `--weather`, pressure from the point estimate), told apart by their `format`;
+    /// each kind is drawn from its own stream.
     #[arg(long, value_name = "BOOTSTRAP.json")]
-    pub parameter_uncertainty: Option<PathBuf>,
+    pub parameter_uncertainty: Vec<PathBuf>,
 }
 
 impl SynthArgs {
@@ -145,9 +149,14 @@ pub struct DocOutcome {
     pub absent: Vec<String>,
     /// The error, when it failed.
     pub error: Option<String>,
-    /// The bootstrap replicate the road and mission parameters came from (`--parameter-uncertainty`).
+    /// The road bootstrap replicate the road and mission parameters came from (`--parameter-uncertainty`
+    /// with a road bootstrap).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub parameter_replicate: Option<u64>,
+    /// The weather bootstrap replicate the weather parameters came from (`--parameter-uncertainty` with a
+    /// weather bootstrap).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weather_parameter_replicate: Option<u64>,
 }
 
 /// `synth-report.json`.
@@ -161,6 +170,12 @@ pub struct SynthReport {
     pub traffic_soc: Option<String>,
     /// The reference mission.
     pub reference: Option<String>,
+    /// The road bootstrap the road and mission parameters were drawn from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameter_uncertainty: Option<String>,
+    /// The weather bootstrap the weather parameters were drawn from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weather_parameter_uncertainty: Option<String>,
     /// The settings used.
     pub config: SynthConfig,
     /// Per dOC (and mirror), in index order.
@@ -176,8 +191,12 @@ impl SynthReport {
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, SynthStageError> {
     let text = std::fs::read_to_string(path).map_err(|e| SynthStageError::Read { path: path.to_path_buf(), detail: format!("cannot read: {e}") })?;
-    serde_json::from_str(&text).map_err(|e| {
-        let field = json_error_field(&text, &e).map(|f| format!(" (field `{f}`)")).unwrap_or_default();
+    parse_json(path, &text)
+}
+
+fn parse_json<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, SynthStageError> {
+    serde_json::from_str(text).map_err(|e| {
+        let field = json_error_field(text, &e).map(|f| format!(" (field `{f}`)")).unwrap_or_default();
         SynthStageError::Read { path: path.to_path_buf(), detail: format!("not a valid sOC document{field}: {e}") }
     })
 }
@@ -201,6 +220,86 @@ pub struct Loaded {
     pub reference: Option<MissionOc>,
     /// Road bootstrap replicates to draw parameters from.
     pub parameters: Option<RoadBootstrap>,
+    /// Its file.
+    pub parameters_path: Option<PathBuf>,
+    /// Weather bootstrap replicates to draw weather parameters from, each completed for synth (see
+    /// [`weather_replicates`]).
+    pub weather_parameters: Option<Vec<WeatherReplicate>>,
+    /// Its file.
+    pub weather_parameters_path: Option<PathBuf>,
+}
+
+/// The kinds of bootstrap document `--parameter-uncertainty` takes, by their `format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum BootstrapKind {
+    Road,
+    Weather,
+}
+
+impl BootstrapKind {
+    fn name(self) -> &'static str {
+        match self {
+            BootstrapKind::Road => "road",
+            BootstrapKind::Weather => "weather",
+        }
+    }
+}
+
+/// The kind of the bootstrap document `text` (of file `path`), from its `format` field.
+fn bootstrap_kind(path: &Path, text: &str) -> Result<BootstrapKind, SynthStageError> {
+    #[derive(serde::Deserialize)]
+    struct Tag {
+        format: Option<serde_json::Value>,
+    }
+    let tag: Tag = serde_json::from_str(text)
+        .map_err(|e| SynthStageError::Read { path: path.to_path_buf(), detail: format!("not a JSON bootstrap document: {e}") })?;
+    let expected = format!("a road bootstrap `{ROAD_BOOTSTRAP_FORMAT}` or a weather bootstrap `{WEATHER_BOOTSTRAP_FORMAT}`");
+    let bad = |detail: String| SynthStageError::Invalid { path: path.to_path_buf(), field: "format".into(), detail };
+    match tag.format {
+        None => Err(bad(format!("missing; expected {expected}"))),
+        Some(serde_json::Value::String(f)) if f == ROAD_BOOTSTRAP_FORMAT => Ok(BootstrapKind::Road),
+        Some(serde_json::Value::String(f)) if f == WEATHER_BOOTSTRAP_FORMAT => Ok(BootstrapKind::Weather),
+        Some(f) => Err(bad(format!("{f} is not a bootstrap format synth reads; expected {expected}"))),
+    }
+}
+
+/// Prefixes the field of a replicate's validation error with `replicate_socs[k].`.
+fn replicate_error(path: &Path, k: usize, e: super::SynthError) -> SynthStageError {
+    match invalid(path, e) {
+        SynthStageError::Invalid { path, field, detail } => SynthStageError::Invalid { path, field: format!("replicate_socs[{k}].{field}"), detail },
+        other => other,
+    }
+}
+
+/// The replicates of the weather bootstrap `b` (file `path`) of the weather sOC file `point` (file
+/// `point_path`), each made complete for synth and validated like an sOC: a model the bootstrap does not
+/// refit (pressure, [`crate::estimate::weather::bootstrap::NOT_RESAMPLED`]), not fitted in a replicate but
+/// fitted in the point estimate, is the point estimate's. Refused naming the file and field: a bootstrap
+/// of another input than the sOC's, one without replicates, a replicate no simulator should run on.
+pub fn weather_replicates(
+    path: &Path,
+    b: WeatherBootstrap,
+    point_path: &Path,
+    point: &WeatherSocFile,
+) -> Result<Vec<WeatherReplicate>, SynthStageError> {
+    if b.input != point.input {
+        return Err(SynthStageError::Invalid {
+            path: path.to_path_buf(),
+            field: "input".into(),
+            detail: format!("`{}` is not the input of the weather sOC {} (`{}`): a bootstrap draws from its own sOC's record", b.input, point_path.display(), point.input),
+        });
+    }
+    if b.replicate_socs.is_empty() {
+        return Err(SynthStageError::Invalid { path: path.to_path_buf(), field: "replicate_socs".into(), detail: "no replicate to draw from".into() });
+    }
+    let mut out = b.replicate_socs;
+    for (k, r) in out.iter_mut().enumerate() {
+        if !r.soc.pressure.is_fitted() && point.soc.pressure.is_fitted() {
+            r.soc.pressure = point.soc.pressure.clone();
+        }
+        validate_weather(&r.soc).map_err(|e| replicate_error(path, k, e))?;
+    }
+    Ok(out)
 }
 
 /// Reads and checks every input (nothing is written).
@@ -232,27 +331,54 @@ pub fn load(args: &SynthArgs) -> Result<Loaded, SynthStageError> {
         Some(p) => Some(read_mission(p).map_err(|e| SynthStageError::Read { path: p.clone(), detail: e.to_string() })?),
         None => None,
     };
-    let parameters = match &args.parameter_uncertainty {
-        Some(p) => {
-            let b: RoadBootstrap = read_json(p)?;
-            if b.replicate_socs.is_empty() {
-                return Err(SynthStageError::Invalid { path: p.clone(), field: "replicate_socs".into(), detail: "no replicate to draw from".into() });
-            }
-            for (k, r) in b.replicate_socs.iter().enumerate() {
-                let prefix = |e: super::SynthError| match invalid(p, e) {
-                    SynthStageError::Invalid { path, field, detail } => {
-                        SynthStageError::Invalid { path, field: format!("replicate_socs[{k}].{field}"), detail }
-                    }
-                    other => other,
-                };
-                validate_road(&r.road).map_err(prefix)?;
-                validate_mission(&r.mission).map_err(prefix)?;
-            }
-            Some(b)
+    let (mut parameters, mut parameters_path, mut weather_parameters, mut weather_parameters_path) = (None, None, None, None);
+    let mut first: [Option<&PathBuf>; 2] = [None, None];
+    for p in &args.parameter_uncertainty {
+        let text = std::fs::read_to_string(p).map_err(|e| SynthStageError::Read { path: p.clone(), detail: format!("cannot read: {e}") })?;
+        let kind = bootstrap_kind(p, &text)?;
+        let slot = &mut first[kind as usize];
+        if let Some(f) = slot {
+            return Err(SynthStageError::Invalid {
+                path: p.clone(),
+                field: "format".into(),
+                detail: format!(
+                    "a second {} bootstrap (the first: {}); --parameter-uncertainty takes at most one road and one weather bootstrap",
+                    kind.name(),
+                    f.display()
+                ),
+            });
         }
-        None => None,
-    };
-    Ok(Loaded { road, weather, traffic, reference, parameters })
+        *slot = Some(p);
+        match kind {
+            BootstrapKind::Road => {
+                let b: RoadBootstrap = parse_json(p, &text)?;
+                if b.replicate_socs.is_empty() {
+                    return Err(SynthStageError::Invalid { path: p.clone(), field: "replicate_socs".into(), detail: "no replicate to draw from".into() });
+                }
+                for (k, r) in b.replicate_socs.iter().enumerate() {
+                    validate_road(&r.road).map_err(|e| replicate_error(p, k, e))?;
+                    validate_mission(&r.mission).map_err(|e| replicate_error(p, k, e))?;
+                }
+                parameters = Some(b);
+                parameters_path = Some(p.clone());
+            }
+            BootstrapKind::Weather => {
+                let (Some(w), Some(wp)) = (&weather, &args.weather) else {
+                    return Err(SynthStageError::Invalid {
+                        path: p.clone(),
+                        field: "format".into(),
+                        detail: format!(
+                            "a weather bootstrap (`{WEATHER_BOOTSTRAP_FORMAT}`) needs the weather sOC it was computed from: give it with --weather"
+                        ),
+                    });
+                };
+                let b: WeatherBootstrap = parse_json(p, &text)?;
+                weather_parameters = Some(weather_replicates(p, b, wp, w)?);
+                weather_parameters_path = Some(p.clone());
+            }
+        }
+    }
+    Ok(Loaded { road, weather, traffic, reference, parameters, parameters_path, weather_parameters, weather_parameters_path })
 }
 
 /// The dOC as a VECTO distance-based cycle: one row per grid cell (`<s>` its start, `<v>` the target
@@ -333,8 +459,11 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
     prov.insert("traffic_soc".to_string(), args.traffic.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
     prov.insert("reference".to_string(), args.reference.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
     prov.insert("seed".to_string(), cfg.seed.to_string());
-    if let Some(p) = &args.parameter_uncertainty {
+    if let Some(p) = &loaded.parameters_path {
         prov.insert("parameter_uncertainty".to_string(), p.display().to_string());
+    }
+    if let Some(p) = &loaded.weather_parameters_path {
+        prov.insert("weather_parameter_uncertainty".to_string(), p.display().to_string());
     }
     prov.insert("streams".to_string(), "StdRng::seed_from_u64(splitmix64(splitmix64(splitmix64(seed) ^ index) ^ model tag))".into());
     std::fs::create_dir_all(&args.out).map_err(|e| SynthStageError::Write { path: args.out.clone(), detail: e.to_string() })?;
@@ -342,15 +471,26 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
         .into_par_iter()
         .map(|i| {
             let seed = super::rng::splitmix64(super::rng::splitmix64(cfg.seed) ^ i);
-            let (inp, replicate, prov) = match &loaded.parameters {
-                Some(b) => {
-                    let k = super::rng::stream_seed(cfg.seed, i, super::rng::Stream::Parameters) % b.replicate_socs.len() as u64;
-                    let r = &b.replicate_socs[k as usize];
-                    let mut prov = prov.clone();
-                    prov.insert("parameter_replicate".to_string(), r.index.to_string());
-                    (SynthInputs { road: &r.road, mission: &r.mission, ..inp }, Some(r.index), std::borrow::Cow::Owned(prov))
+            let mut inp = SynthInputs { ..inp };
+            let mut prov = std::borrow::Cow::Borrowed(&prov);
+            // Each kind of bootstrap from its own stream (independent draws; either may be absent).
+            let replicate = loaded.parameters.as_ref().map(|b| {
+                let k = super::rng::stream_seed(cfg.seed, i, super::rng::Stream::Parameters) % b.replicate_socs.len() as u64;
+                let r = &b.replicate_socs[k as usize];
+                prov.to_mut().insert("parameter_replicate".to_string(), r.index.to_string());
+                inp.road = &r.road;
+                inp.mission = &r.mission;
+                r.index
+            });
+            let weather_replicate = match (&loaded.weather_parameters, inp.weather) {
+                (Some(reps), Some((_, offset))) => {
+                    let k = super::rng::stream_seed(cfg.seed, i, super::rng::Stream::WeatherParameters) % reps.len() as u64;
+                    let r = &reps[k as usize];
+                    prov.to_mut().insert("weather_parameter_replicate".to_string(), r.index.to_string());
+                    inp.weather = Some((&r.soc, offset));
+                    Some(r.index)
                 }
-                None => (SynthInputs { ..inp }, None, std::borrow::Cow::Borrowed(&prov)),
+                _ => None,
             };
             match synthesize(&inp, &set, i, cfg.mirror) {
                 Ok(ds) => ds
@@ -370,6 +510,7 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
                             absent: d.absent,
                             error,
                             parameter_replicate: replicate,
+                            weather_parameter_replicate: weather_replicate,
                         }
                     })
                     .collect(),
@@ -382,6 +523,7 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
                     absent: Vec::new(),
                     error: Some(e.to_string()),
                     parameter_replicate: replicate,
+                    weather_parameter_replicate: weather_replicate,
                 }],
             }
         })
@@ -391,6 +533,8 @@ pub fn run(args: &SynthArgs, cfg: &SynthConfig, loaded: &Loaded) -> Result<Synth
         weather_soc: args.weather.as_ref().map(|p| p.display().to_string()),
         traffic_soc: args.traffic.as_ref().map(|p| p.display().to_string()),
         reference: args.reference.as_ref().map(|p| p.display().to_string()),
+        parameter_uncertainty: loaded.parameters_path.as_ref().map(|p| p.display().to_string()),
+        weather_parameter_uncertainty: loaded.weather_parameters_path.as_ref().map(|p| p.display().to_string()),
         config: cfg.clone(),
         docs: docs.into_iter().flatten().collect(),
     })

@@ -246,7 +246,7 @@ fn args(road: &std::path::Path, out: &std::path::Path) -> super::run::SynthArgs 
         vdri: true,
         out: out.to_path_buf(),
         pipeline: None,
-        parameter_uncertainty: None,
+        parameter_uncertainty: Vec::new(),
     }
 }
 

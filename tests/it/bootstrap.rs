@@ -15,14 +15,14 @@ fn settings(seed: u64, distance_m: f64) -> SynthSettings {
 }
 
 /// One known-truth dOC of `km` km (seed `seed`) as the road stage's inputs.
-fn truth_inputs(seed: u64, km: f64, cfg: &EstimateRoadConfig) -> RoadInputs {
+pub(crate) fn truth_inputs(seed: u64, km: f64, cfg: &EstimateRoadConfig) -> RoadInputs {
     let (road, mission) = truth();
     let inp = SynthInputs { road: &road, mission: &mission, weather: None, traffic: None, reference: None };
     let oc = synthesize(&inp, &settings(seed, km * 1000.0), 0, false).unwrap().remove(0).oc;
     inputs::from_mission(&oc, "truth", cfg)
 }
 
-fn cfg(replicates: usize) -> EstimateRoadConfig {
+pub(crate) fn cfg(replicates: usize) -> EstimateRoadConfig {
     EstimateRoadConfig { bootstrap: BootstrapConfig { replicates, block_m: 5000.0, seed: 7 }, ..Default::default() }
 }
 

@@ -35,4 +35,5 @@ mod untrusted;
 mod vecto_topography;
 mod view;
 mod vin_ingest;
+mod weather_bootstrap;
 mod weather_simulation;

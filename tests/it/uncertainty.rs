@@ -75,13 +75,13 @@ const TOL_SE: f64 = 1e-3;
 /// The known-truth weather of the coverage check: temperature (mean 8 degC, daily amplitude 4, annual
 /// 9, AR(1) residuals phi 0.95-0.98 per season) and precipitation (dry/wet chain p11 0.95-0.97, p22
 /// 0.6-0.7; wet amounts Ga(shape 0.7-1.1, rate 0.6-1.0) truncated at 0.1 mm).
-struct Truth {
-    temp: SinusoidAr1,
-    chain: [DryWetChain; 4],
-    gamma: [GammaFit; 4],
+pub(crate) struct Truth {
+    pub(crate) temp: SinusoidAr1,
+    pub(crate) chain: [DryWetChain; 4],
+    pub(crate) gamma: [GammaFit; 4],
 }
 
-fn truth() -> Truth {
+pub(crate) fn truth() -> Truth {
     let det = Sinusoids {
         mean: 8.0,
         daily: Harmonic { amplitude: 4.0, phase_rad: -2.0 },
@@ -101,7 +101,7 @@ fn truth() -> Truth {
 
 /// One simulated record of `hours` from 2021-01-01 UTC: every season run simulated from its own season's
 /// models (started from their stationary distributions), as the estimator's season runs see them.
-fn simulate(t: &Truth, hours: usize, seed: u64) -> (Vec<i64>, Vec<f64>, Vec<f64>) {
+pub(crate) fn simulate(t: &Truth, hours: usize, seed: u64) -> (Vec<i64>, Vec<f64>, Vec<f64>) {
     let t_s: Vec<i64> = (0..hours as i64).map(|k| 1_609_459_200 + 3600 * k).collect();
     let seasons: Vec<Season> = t_s.iter().map(|&s| Season::from_unix_s(s, 0)).collect();
     let mut rng = StdRng::seed_from_u64(seed);
@@ -116,7 +116,7 @@ fn simulate(t: &Truth, hours: usize, seed: u64) -> (Vec<i64>, Vec<f64>, Vec<f64>
     (t_s, temp, precip)
 }
 
-fn env(name: &str, default: u64) -> u64 {
+pub(crate) fn env(name: &str, default: u64) -> u64 {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
@@ -202,7 +202,7 @@ fn ar1_se_matches_the_spread() {
     assert!((sd / se - 1.0).abs() < 0.1, "spread {sd} vs SE {se}");
 }
 
-fn stage_cfg(replicates: usize, seed: u64) -> WeatherStageConfig {
+pub(crate) fn stage_cfg(replicates: usize, seed: u64) -> WeatherStageConfig {
     WeatherStageConfig {
         local_utc_offset_h: 0.0,
         model: WeatherConfig::default(),
@@ -213,7 +213,7 @@ fn stage_cfg(replicates: usize, seed: u64) -> WeatherStageConfig {
 }
 
 /// A simulated known-truth year as the runner's hourly record (temperature and precipitation mapped).
-fn truth_record(seed: u64) -> HourlyRecord {
+pub(crate) fn truth_record(seed: u64) -> HourlyRecord {
     let (t_s, temp, precip) = simulate(&truth(), 8760, seed);
     let nan = vec![f64::NAN; t_s.len()];
     HourlyRecord {
@@ -225,7 +225,7 @@ fn truth_record(seed: u64) -> HourlyRecord {
     }
 }
 
-fn boot(rec: &HourlyRecord, cfg: &WeatherStageConfig) -> (opcycle::estimate::weather::run::WeatherSocFile, WeatherBootstrap) {
+pub(crate) fn boot(rec: &HourlyRecord, cfg: &WeatherStageConfig) -> (opcycle::estimate::weather::run::WeatherSocFile, WeatherBootstrap) {
     let p = std::path::Path::new("truth.csv");
     let soc = fit_record(p, rec, cfg).unwrap();
     let b = bootstrap_document(p, rec, &soc, cfg);
