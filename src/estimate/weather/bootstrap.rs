@@ -16,6 +16,14 @@
 //!   position's day of the year: the local (matched) block bootstrap of Paparoditis and Politis (2002)
 //!   for a series whose distribution drifts slowly (here with the annual cycle). The diurnal cycle, the
 //!   season and the annual phase of every hour are therefore kept.
+//! * Temperature and relative humidity move the donor's **anomaly**, not its values: a replicate hour
+//!   h filled from donor hour d gets x(d) - a(d) + a(h), where a is the point estimate's deterministic
+//!   part (mean + daily + annual sinusoids, eq. 2.27). Donor and position share the hour of day, so only
+//!   the annual term differs: 45 days away on a 9 degC annual cycle that is up to 7 degC, and copied
+//!   values would put a level step at every seam (the AR(1) of the replicates' residuals then reads
+//!   them as persistence: phi biased up by about one SE, and the annual amplitude flattened by the
+//!   averaging over the window; measured in `tests/it/weather_bootstrap.rs`). The other variables
+//!   (precipitation, wind) have no deterministic part and are copied.
 //! * The first hour of every position is set missing: the estimators skip missing hours, so no AR(1)
 //!   pair, VAR row or Markov transition spans a seam between two donors (1 / block_h of the hours lost).
 //! * The pressure ARIMA is **not** refitted in the replicates: the Kalman filter predicts across a
@@ -157,15 +165,23 @@ pub fn replicate_rng(seed: u64, r: u64) -> StdRng {
 }
 
 /// Replicate `r` of the columns: every position filled from a donor drawn from its stream, its first
-/// hour set missing.
-pub fn resample(plan: &[Position], cols: &[Vec<f64>], seed: u64, r: u64) -> Vec<Vec<f64>> {
+/// hour set missing. A column with an `anchor` (the point estimate's deterministic part at every hour
+/// of the grid, eq. 2.27) gets the donor's anomaly from it moved onto the position's hours,
+/// x*(h) = x(d) - a(d) + a(h) (see the module docs); the others are copied.
+pub fn resample(plan: &[Position], cols: &[Vec<f64>], anchors: &[Option<Vec<f64>>], seed: u64, r: u64) -> Vec<Vec<f64>> {
     let mut rng = replicate_rng(seed, r);
     let mut out: Vec<Vec<f64>> = cols.iter().map(|c| vec![f64::NAN; c.len()]).collect();
     for p in plan {
         let d = p.donors[rng.random_range(0..p.donors.len())];
         let len = p.hours.len();
-        for (o, c) in out.iter_mut().zip(cols) {
-            o[p.hours.start + 1..p.hours.end].copy_from_slice(&c[d + 1..d + len]);
+        for (k, (o, c)) in out.iter_mut().zip(cols).enumerate() {
+            let dst = &mut o[p.hours.start + 1..p.hours.end];
+            dst.copy_from_slice(&c[d + 1..d + len]);
+            if let Some(Some(a)) = anchors.get(k) {
+                for (j, x) in dst.iter_mut().enumerate() {
+                    *x += a[p.hours.start + 1 + j] - a[d + 1 + j];
+                }
+            }
         }
     }
     out
@@ -257,15 +273,25 @@ mod tests {
         assert!(mid.donors.iter().any(|&d| d + 8000 < mid.hours.start || d > mid.hours.start + 8000));
         // Replicates: seams missing, the rest copied from donors, the same for the same (seed, r).
         let x: Vec<f64> = (0..t_s.len()).map(|i| i as f64).collect();
-        let a = resample(&p, std::slice::from_ref(&x), 3, 5);
+        let a = resample(&p, std::slice::from_ref(&x), &[None], 3, 5);
         // Compared bit for bit (the seams are NaN, and NaN != NaN).
         let bits = |v: &[Vec<f64>]| v[0].iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
-        assert_eq!(bits(&a), bits(&resample(&p, std::slice::from_ref(&x), 3, 5)));
-        assert_ne!(bits(&a), bits(&resample(&p, std::slice::from_ref(&x), 3, 6)));
+        assert_eq!(bits(&a), bits(&resample(&p, std::slice::from_ref(&x), &[None], 3, 5)));
+        assert_ne!(bits(&a), bits(&resample(&p, std::slice::from_ref(&x), &[None], 3, 6)));
         for pos in &p {
             assert!(a[0][pos.hours.start].is_nan());
             let d = a[0][pos.hours.start + 1..pos.hours.end].windows(2).all(|w| w[1] - w[0] == 1.0);
             assert!(d, "a donor's hours are consecutive");
         }
+        // Anomalies: a column that is its anchor plus a constant is reproduced (up to rounding) at
+        // every hour but the seams, whatever donor filled it; without the anchor it is not.
+        let anchor: Vec<f64> = t_s.iter().map(|&t| 10.0 * ((t as f64 / 3600.0) * 2.0 * std::f64::consts::PI / 8766.0).sin()).collect();
+        let y: Vec<f64> = anchor.iter().map(|a| a + 3.0).collect();
+        let moved = resample(&p, std::slice::from_ref(&y), &[Some(anchor.clone())], 3, 5);
+        let copied = resample(&p, std::slice::from_ref(&y), &[None], 3, 5);
+        let worst = |v: &[f64]| v.iter().zip(&y).filter(|(a, _)| a.is_finite()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst(&moved[0]) < 1e-12, "{}", worst(&moved[0]));
+        assert!(worst(&copied[0]) > 1.0, "{}", worst(&copied[0]));
+        assert_eq!(moved[0].iter().filter(|x| x.is_nan()).count(), p.len());
     }
 }

@@ -258,11 +258,19 @@ pub fn run_one(path: &Path, cfg: &WeatherStageConfig, out: &Path, name: &str) ->
 pub fn bootstrap_document(path: &Path, rec: &HourlyRecord, soc: &WeatherSocFile, cfg: &WeatherStageConfig) -> bootstrap::WeatherBootstrap {
     use rayon::prelude::*;
     let b = cfg.bootstrap;
-    let plan = bootstrap::plan(&rec.t_s, (cfg.local_utc_offset_h * 3600.0).round() as i64, b.block_h, b.window_days);
+    let offset_s = (cfg.local_utc_offset_h * 3600.0).round() as i64;
+    let plan = bootstrap::plan(&rec.t_s, offset_s, b.block_h, b.window_days);
+    // Temperature and humidity move their anomalies from the point estimate's sinusoids (eq. 2.27, on
+    // the local hours the estimator uses), see the bootstrap module.
+    let t_h: Vec<f64> = rec.t_s.iter().map(|&t| (t + offset_s) as f64 / 3600.0).collect();
+    let anchor = |f: &crate::models::fit::Fit<crate::models::weather::SinusoidAr1>| {
+        f.params().map(|m| t_h.iter().map(|&t| m.deterministic.eval(t)).collect::<Vec<f64>>())
+    };
+    let anchors = [anchor(&soc.soc.temperature), anchor(&soc.soc.humidity), None, None, None, None];
     let fits: Vec<Result<bootstrap::WeatherReplicate, String>> = (0..b.replicates as u64)
         .into_par_iter()
         .map(|r| {
-            let cols = bootstrap::resample(&plan, &rec.cols, b.seed, r);
+            let cols = bootstrap::resample(&plan, &rec.cols, &anchors, b.seed, r);
             let mut mapped = rec.mapped;
             mapped[2] = false;
             let mut cols: [Vec<f64>; 6] = cols.try_into().map_err(|_| format!("replicate {r}: columns"))?;
