@@ -286,11 +286,20 @@ pub fn weather_replicates(
         return Err(SynthStageError::Invalid {
             path: path.to_path_buf(),
             field: "input".into(),
-            detail: format!("`{}` is not the input of the weather sOC {} (`{}`): a bootstrap draws from its own sOC's record", b.input, point_path.display(), point.input),
+            detail: format!(
+                "`{}` is not the input of the weather sOC {} (`{}`): a bootstrap draws from its own sOC's record",
+                b.input,
+                point_path.display(),
+                point.input
+            ),
         });
     }
     if b.replicate_socs.is_empty() {
-        return Err(SynthStageError::Invalid { path: path.to_path_buf(), field: "replicate_socs".into(), detail: "no replicate to draw from".into() });
+        return Err(SynthStageError::Invalid {
+            path: path.to_path_buf(),
+            field: "replicate_socs".into(),
+            detail: "no replicate to draw from".into(),
+        });
     }
     let mut out = b.replicate_socs;
     for (k, r) in out.iter_mut().enumerate() {
@@ -353,7 +362,11 @@ pub fn load(args: &SynthArgs) -> Result<Loaded, SynthStageError> {
             BootstrapKind::Road => {
                 let b: RoadBootstrap = parse_json(p, &text)?;
                 if b.replicate_socs.is_empty() {
-                    return Err(SynthStageError::Invalid { path: p.clone(), field: "replicate_socs".into(), detail: "no replicate to draw from".into() });
+                    return Err(SynthStageError::Invalid {
+                        path: p.clone(),
+                        field: "replicate_socs".into(),
+                        detail: "no replicate to draw from".into(),
+                    });
                 }
                 for (k, r) in b.replicate_socs.iter().enumerate() {
                     validate_road(&r.road).map_err(|e| replicate_error(p, k, e))?;

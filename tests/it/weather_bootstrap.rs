@@ -42,6 +42,9 @@ fn synth(road: &Path, extra: &[&Path], flags: &[&str], out: &Path) -> Result<(),
     run(Cli::try_parse_from(args).unwrap()).map(|_| ()).map_err(|e| format!("{e:#}"))
 }
 
+/// A refusal case: what, files, flags, the file the error must name, what else it must say.
+type Refusal<'a> = (&'a str, Vec<&'a Path>, Vec<&'a str>, &'a Path, Vec<&'a str>);
+
 /// Per dOC file name: its `opcycle.synth` metadata and its `/weather/*` series.
 struct Doc {
     meta: BTreeMap<String, String>,
@@ -137,7 +140,8 @@ fn synth_draws_weather_from_the_replicates() {
     let rep = read_json(&outs[0].join("synth-report.json"));
     assert_eq!(rep["weather_parameter_uncertainty"], wboot.display().to_string());
     assert!(rep.get("parameter_uncertainty").is_none());
-    let drawn: Vec<u64> = rep["docs"].as_array().unwrap().iter().map(|d| d["weather_parameter_replicate"].as_u64().expect("replicate named")).collect();
+    let drawn: Vec<u64> =
+        rep["docs"].as_array().unwrap().iter().map(|d| d["weather_parameter_replicate"].as_u64().expect("replicate named")).collect();
     assert_eq!(drawn.len(), 6);
     assert!(rep["docs"].as_array().unwrap().iter().all(|d| d.get("parameter_replicate").is_none()));
     assert!(drawn.iter().all(|&r| r < 6));
@@ -190,12 +194,13 @@ fn synth_draws_weather_from_the_replicates() {
             }
         }
     }
-    assert!(same >= 1 && same < 6, "{same}");
+    assert!((1..6).contains(&same), "{same}");
 
     // Both bootstraps (given in either order): each kind keeps its own draw.
     let r_out = dir.join("road_only");
     synth(&road, &[&wsoc, &rboot], &["--weather", "--parameter-uncertainty"], &r_out).unwrap();
-    let road_drawn: Vec<Value> = read_json(&r_out.join("synth-report.json"))["docs"].as_array().unwrap().iter().map(|d| d["parameter_replicate"].clone()).collect();
+    let road_drawn: Vec<Value> =
+        read_json(&r_out.join("synth-report.json"))["docs"].as_array().unwrap().iter().map(|d| d["parameter_replicate"].clone()).collect();
     assert!(road_drawn.iter().all(|r| r.is_u64()));
     for (name, order) in [("both1", [&wboot, &rboot]), ("both2", [&rboot, &wboot])] {
         let out = dir.join(name);
@@ -223,12 +228,31 @@ fn synth_draws_weather_from_the_replicates() {
     });
     let other_input = edit("other_input.json", &|v| v["input"] = "other.csv".into());
     let empty = edit("empty.json", &|v| v["replicate_socs"] = Value::Array(Vec::new()));
-    let cases: Vec<(&str, Vec<&Path>, Vec<&str>, &Path, Vec<&str>)> = vec![
+    // (what, files, flags, the file the error must name, what else it must say)
+    let cases: Vec<Refusal<'_>> = vec![
         ("bad replicate", vec![&wsoc, &bad_phi], vec!["--weather", "--parameter-uncertainty"], &bad_phi, vec!["replicate_socs[2].", "jja", "phi"]),
-        ("unknown format", vec![&wsoc, &bad_format], vec!["--weather", "--parameter-uncertainty"], &bad_format, vec!["format", "bootstrap/9", "opcycle.soc.weather.bootstrap/1"]),
+        (
+            "unknown format",
+            vec![&wsoc, &bad_format],
+            vec!["--weather", "--parameter-uncertainty"],
+            &bad_format,
+            vec!["format", "bootstrap/9", "opcycle.soc.weather.bootstrap/1"],
+        ),
         ("no format", vec![&wsoc, &no_format], vec!["--weather", "--parameter-uncertainty"], &no_format, vec!["format", "missing"]),
-        ("two weather", vec![&wsoc, &wboot, &wboot], vec!["--weather", "--parameter-uncertainty", "--parameter-uncertainty"], &wboot, vec!["format", "second weather bootstrap"]),
-        ("two road", vec![&rboot, &rboot], vec!["--parameter-uncertainty", "--parameter-uncertainty"], &rboot, vec!["format", "second road bootstrap"]),
+        (
+            "two weather",
+            vec![&wsoc, &wboot, &wboot],
+            vec!["--weather", "--parameter-uncertainty", "--parameter-uncertainty"],
+            &wboot,
+            vec!["format", "second weather bootstrap"],
+        ),
+        (
+            "two road",
+            vec![&rboot, &rboot],
+            vec!["--parameter-uncertainty", "--parameter-uncertainty"],
+            &rboot,
+            vec!["format", "second road bootstrap"],
+        ),
         ("without --weather", vec![&wboot], vec!["--parameter-uncertainty"], &wboot, vec!["format", "--weather"]),
         ("other input", vec![&wsoc, &other_input], vec!["--weather", "--parameter-uncertainty"], &other_input, vec!["input", "other.csv"]),
         ("no replicate", vec![&wsoc, &empty], vec!["--weather", "--parameter-uncertainty"], &empty, vec!["replicate_socs", "no replicate"]),
@@ -331,7 +355,13 @@ fn weather_percentile_intervals_cover_the_truth() {
             let u = b.parameters.iter().find(|p| &p.path == path).unwrap_or_else(|| panic!("year {y}: no bootstrap of {path}"));
             assert_eq!(u.n, replicates, "year {y}: {path} not fitted in every replicate");
             let covered = u.ci95[0] <= *truth && *truth <= u.ci95[1];
-            let side = if covered { 0 } else if *truth < u.ci95[0] { -1 } else { 1 };
+            let side = if covered {
+                0
+            } else if *truth < u.ci95[0] {
+                -1
+            } else {
+                1
+            };
             let asymptotic = asym.get(path.as_str()).map(|se| ((u.estimate - truth).abs() <= 1.96 * se, *se));
             // The basic interval [2 x - q97.5, 2 x - q2.5] of the same replicates (printed only): it
             // moves the interval away from the replicates' bias instead of along it.
