@@ -20,14 +20,14 @@
 //! estimator). Each root is found by bisection on atanh(phi_c).
 //!
 //! sigma_Y^2: the ratio `r_0 / sigma_Y^2` is free of the scale and its law depends on phi and the layout
-//! only, but phi is not known, and a plug-in of phi_MU covered only 92.0 % in the unit test below: a low
-//! phi estimate and a low r_0 come together, and the ratio's law at the low phi is too narrow. The
-//! union of the ratio's ranges over phi's whole interval (a projection of the joint confidence set)
-//! went the other way: 96.3-99.0 %. Used instead, a studentized pivot (the bootstrap-t idea, Hall 1992):
-//! `Z = ln(r_0 / sigma_Y^2) / s_ln(phi_hat)`, with `s_ln` the asymptotic SE of ln r_0 evaluated at each
-//! record's own phi estimate, so a record whose phi came out low is scaled up again; the law of Z depends
-//! far less on phi, and its 2.5 % and 97.5 % points at phi_MU give `ln sigma_Y^2 in [ln r_0 - s_obs
-//! Z_0.975, ln r_0 - s_obs Z_0.025]`. L_h: eq. 2.23 is increasing in phi, so its interval is
+//! only; at a given phi its quantiles give `[r_0 / Q_0.975(phi), r_0 / Q_0.025(phi)]`. phi is not known,
+//! so the interval is the union of these over phi's interval, taken at seven evenly spaced points of
+//! atanh phi (a projection of the joint confidence set, so conservative: 96-99 % in the unit test).
+//! Tried and not kept: the plug-in of phi_MU alone (92.0 % in the unit test: a low phi estimate and a low
+//! r_0 come together, and the ratio's law at the low phi is too narrow); a studentized pivot
+//! `ln(r_0 / sigma_Y^2) / s_ln(phi_hat)` (bootstrap-t: 95.0 % in the unit test, but on synth's
+//! motorway, phi 0.9991 over 4-5 runs of one correlation length, the SE at phi_hat -> 1 explodes: widths
+//! of 1e53 and 70.6 % coverage). L_h: eq. 2.23 is increasing in phi, so its interval is
 //! `[L_h(phi_L), L_h(phi_U)]`.
 //!
 //! Not for the altitude state-space fit (`topography_kalman`): its estimator is a BFGS maximisation per
@@ -132,8 +132,7 @@ impl<'a> Simulator<'a> {
         Simulator { layout, cells, z }
     }
 
-    /// Sorted estimates of phi and sorted studentized log variance ratios `ln(r_0 / sigma_Y^2) /
-    /// s_ln(phi_hat)` (see [`s_ln`]) over the simulations at `phi`.
+    /// Sorted estimates of phi and sorted variance ratios `r_0 / sigma_Y^2` over the simulations at `phi`.
     fn draw(&self, phi: f64) -> (Vec<f64>, Vec<f64>) {
         let innov = (1.0 - phi * phi).max(0.0).sqrt();
         let mut phis = Vec::with_capacity(self.z.len() / self.cells.max(1));
@@ -164,7 +163,7 @@ impl<'a> Simulator<'a> {
             let r0 = sxx / n - m * m;
             let r1 = (spp - m * sp + p as f64 * m * m) / p.max(1) as f64;
             phis.push(r1 / r0);
-            ratios.push(r0.ln() / s_ln(r1 / r0, p));
+            ratios.push(r0);
         }
         phis.sort_by(f64::total_cmp);
         ratios.sort_by(f64::total_cmp);
@@ -172,12 +171,8 @@ impl<'a> Simulator<'a> {
     }
 }
 
-/// Asymptotic SE of ln r_0 for an AR(1) with coefficient `phi` over `pairs` pairs: `sqrt(2 (1 + phi^2) /
-/// (n (1 - phi^2)))` (the variance formula of `topography`, divided by sigma_Y^2).
-fn s_ln(phi: f64, pairs: usize) -> f64 {
-    let p2 = (phi * phi).min(1.0 - 1e-12);
-    (2.0 * (1.0 + p2) / (pairs.max(1) as f64 * (1.0 - p2))).sqrt()
-}
+/// Intervals of phi between its ends at which the variance ratio's quantiles are taken (ends included).
+const VARIANCE_POINTS: usize = 6;
 
 /// The largest |phi| searched: L_h of about 1,400 km on a 10 m grid.
 const PHI_EDGE: f64 = 1.0 - 1e-9;
@@ -247,13 +242,17 @@ pub fn topography_intervals(layout: &[usize], phi: f64, variance_pct2: f64, spac
     let phi_l = root(2, t_min, t_mu, q_min[2], q_mu[2]).tanh();
     let phi_u = root(0, t_mu, t_max, q_mu[0], q_max[0]).tanh();
     let phi_mu = t_mu.tanh();
-    // sigma_Y^2: the studentized log ratio's 2.5 % and 97.5 % points at phi_MU (module doc).
-    let zs = sim.draw(phi_mu).1;
-    let (z_lo, z_hi) = (quantile(&zs, 0.025), quantile(&zs, 0.975));
-    let s_obs = s_ln(phi, pairs);
-    let (v_lo, v_hi) = (variance_pct2 * (-s_obs * z_hi).exp(), variance_pct2 * (-s_obs * z_lo).exp());
-    if !(v_lo > 0.0 && v_hi.is_finite()) {
-        return None;
+    // sigma_Y^2: the union over phi_c in phi's interval of the ratio's central 95 % range at phi_c.
+    let (t_l, t_u) = (phi_l.atanh(), phi_u.atanh());
+    let (mut v_lo, mut v_hi) = (f64::INFINITY, 0.0f64);
+    for k in 0..=VARIANCE_POINTS {
+        let ratios = sim.draw((t_l + (t_u - t_l) * k as f64 / VARIANCE_POINTS as f64).tanh()).1;
+        let (r_lo, r_hi) = (quantile(&ratios, 0.025), quantile(&ratios, 0.975));
+        if !(r_lo > 0.0 && r_hi.is_finite()) {
+            return None;
+        }
+        v_lo = v_lo.min(variance_pct2 / r_hi);
+        v_hi = v_hi.max(variance_pct2 / r_lo);
     }
     Some(TopographyIntervals {
         phi_ci95: [phi_l, phi_u],
@@ -298,7 +297,7 @@ mod tests {
         let refs: Vec<&[f64]> = segs.iter().map(Vec::as_slice).collect();
         let m = grade_moments(&refs).unwrap();
         assert!((m.phi() - p[0]).abs() < 1e-12, "{} vs {}", m.phi(), p[0]);
-        assert!((m.r0.ln() / s_ln(m.phi(), m.n_pairs) - r[0]).abs() < 1e-10);
+        assert!((m.r0 - r[0]).abs() < 1e-12);
     }
 
     /// Known truth: over independent records of a short layout (phi 0.99, 10 segments of 300 cells, so
