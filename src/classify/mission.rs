@@ -23,6 +23,7 @@ use crate::models::road::Fit;
 use crate::models::road::grade_fusion::{
     DriveBin, ForceCells, FusedGrade, FusionRules, MissionCells, VehiclePriors, fit_scale, force_cells, fuse, slope_kernel,
 };
+use crate::models::road::fused_grade::{AltitudeFix, FusedTopography, FusionSettings, fuse_fixes};
 use crate::models::road::topography::{fit_topography_ols, grade_moments, hill_length_m};
 use crate::oc::{GridSignal, MissionId, MissionOc};
 
@@ -392,4 +393,40 @@ pub fn fuse_mission(
         pool.iter().filter_map(|(o, f)| o.grid.get(GridSignal::GradePct).map(|g| MissionCells { gnss_grade_pct: g, force: f })).collect();
     let scale = fit_scale(&cells, &kernel, r)?;
     fuse(alt, grade, force, oc.grid.spacing_m, &scale)
+}
+
+/// The mission's raw GNSS altitude fixes as the fusion reads them: the cleaned track ingest stored
+/// (`/gnss/track`, jumps removed, each fix with its own time and altitude), each placed at the vehicle
+/// distance of its time, linear between the time bins' centres (ingest places the fixes on the distance the
+/// same way, linear within bins: the two differ by at most a quarter of a bin's change of speed times the
+/// step, centimetres).
+pub fn altitude_fixes(oc: &MissionOc) -> Vec<AltitudeFix> {
+    let t = &oc.time;
+    let Some(&t0) = t.t_ns.first() else { return Vec::new() };
+    let ts: Vec<f64> = t.t_ns.iter().map(|&x| (x as f64 - t0 as f64) * 1e-9).collect();
+    oc.track
+        .iter()
+        .filter(|f| f.valid && f.alt_m.is_finite())
+        .map(|f| {
+            let x = (f.t_ns as f64 - t0 as f64) * 1e-9;
+            let k = ts.partition_point(|&s| s <= x);
+            let dist_m = if k == 0 {
+                t.dist_m[0]
+            } else if k >= ts.len() {
+                t.dist_m[ts.len() - 1]
+            } else {
+                let fr = (x - ts[k - 1]) / (ts[k] - ts[k - 1]);
+                t.dist_m[k - 1] + fr * (t.dist_m[k] - t.dist_m[k - 1])
+            };
+            AltitudeFix { t_s: x, dist_m, alt_m: f.alt_m }
+        })
+        .collect()
+}
+
+/// The grade of the mission fused from its raw fixes and its force balance
+/// (`models::road::fused_grade`), or why not (no altitude, or no CAN signals of the force balance).
+pub fn fuse_topography(oc: &MissionOc, p: &VehiclePriors, r: &FusionRules, s: &FusionSettings) -> Result<FusedTopography, String> {
+    let bins = drive_bins(oc)?;
+    let fixes = altitude_fixes(oc);
+    fuse_fixes(&bins, oc.time.step_s, &fixes, oc.grid.spacing_m, oc.grid.len(), p, r, s)
 }

@@ -167,6 +167,22 @@ fn driving(b: &DriveBin, r: &FusionRules) -> bool {
         && b.steady_gear
 }
 
+/// The force feature `(u, w_known)` of one bin (module docs: `grade = K u - w_known - b`), `None` when the
+/// engine does not drive the wheels in it ([`FusionRules`]).
+pub fn force_feature(b: &DriveBin, p: &VehiclePriors, r: &FusionRules) -> Option<(f64, f64)> {
+    if !driving(b, r) {
+        return None;
+    }
+    let v = b.speed_mps;
+    let mg = b.mass_kg * G;
+    let omega = b.engine_rpm * std::f64::consts::TAU / 60.0;
+    let fr = p.friction_pct_at_0 + p.friction_pct_per_krpm * b.engine_rpm / 1000.0;
+    let rho = if b.air_density_kgpm3.is_finite() && b.air_density_kgpm3 > 0.0 { b.air_density_kgpm3 } else { p.air_density_kgpm3 };
+    let u = (b.torque_pct - fr) / 100.0 * omega / (mg * v) * 100.0;
+    let w = 100.0 * (p.aux_power_w / (mg * v) + 0.5 * rho * p.cda_m2 * v * v / mg + (1.0 + p.rotating_mass_factor) * b.accel_mps2 / G);
+    Some((u, w))
+}
+
 /// The force feature of the driving bins on a grid of `n_cells` cells of `spacing_m` (module docs). A bin
 /// covers the distance it drove, `dist_m +- v dt / 2`, `dt = step_s`.
 pub fn force_cells(bins: &[DriveBin], step_s: f64, spacing_m: f64, n_cells: usize, p: &VehiclePriors, r: &FusionRules) -> ForceCells {
@@ -174,15 +190,9 @@ pub fn force_cells(bins: &[DriveBin], step_s: f64, spacing_m: f64, n_cells: usiz
     let mut sw = vec![0.0; n_cells];
     let mut cnt = vec![0usize; n_cells];
     let mut used = 0usize;
-    for b in bins.iter().filter(|b| driving(b, r)) {
-        let v = b.speed_mps;
-        let mg = b.mass_kg * G;
-        let omega = b.engine_rpm * std::f64::consts::TAU / 60.0;
-        let fr = p.friction_pct_at_0 + p.friction_pct_per_krpm * b.engine_rpm / 1000.0;
-        let rho = if b.air_density_kgpm3.is_finite() && b.air_density_kgpm3 > 0.0 { b.air_density_kgpm3 } else { p.air_density_kgpm3 };
-        let u = (b.torque_pct - fr) / 100.0 * omega / (mg * v) * 100.0;
-        let w = 100.0 * (p.aux_power_w / (mg * v) + 0.5 * rho * p.cda_m2 * v * v / mg + (1.0 + p.rotating_mass_factor) * b.accel_mps2 / G);
-        let half = 0.5 * v * step_s;
+    for b in bins {
+        let Some((u, w)) = force_feature(b, p, r) else { continue };
+        let half = 0.5 * b.speed_mps * step_s;
         let c0 = ((b.dist_m - half) / spacing_m).floor().max(0.0) as usize;
         let c1 = (((b.dist_m + half) / spacing_m).floor().max(0.0) as usize).min(n_cells.saturating_sub(1));
         if c0 >= n_cells {

@@ -10,6 +10,7 @@
 pub mod curviness;
 mod error;
 pub mod events;
+pub mod fused_grade;
 pub mod grade_fusion;
 
 pub mod grid;
