@@ -45,6 +45,10 @@ pub struct ClassifyConfig {
     pub min_grade_coverage: f64,
     /// Least graded distance for a topography class, km (ours: a hill length is hundreds of metres).
     pub min_grade_km: f64,
+    /// Fuse the raw GNSS fixes with the force-balance grade where the log has the CAN signals
+    /// (`models::road::fused_grade`, docs/classify.md "Grade from the vehicle"); the class is then taken
+    /// from the fused variance when its standard error is known. Ours.
+    pub grade_fusion: bool,
 }
 
 impl Default for ClassifyConfig {
@@ -58,6 +62,7 @@ impl Default for ClassifyConfig {
             noise_band_factor: 2.0,
             min_grade_coverage: 0.5,
             min_grade_km: 1.0,
+            grade_fusion: true,
         }
     }
 }

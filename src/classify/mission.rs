@@ -21,7 +21,7 @@ use super::config::{ClassifyConfig, VarianceBasis, bin_lower_inclusive, bin_uppe
 use super::gta::GtaClass;
 use crate::models::road::Fit;
 use crate::models::road::grade_fusion::{
-    DriveBin, ForceCells, FusedGrade, FusionRules, MissionCells, VehiclePriors, fit_scale, force_cells, fuse, slope_kernel,
+    Dominant, DriveBin, ForceCells, FusedGrade, FusionRules, MissionCells, VehiclePriors, fit_scale, force_cells, fuse, slope_kernel,
 };
 use crate::models::road::fused_grade::{AltitudeFix, FusedTopography, FusionSettings, fuse_fixes};
 use crate::models::road::topography::{fit_topography_ols, grade_moments, hill_length_m};
@@ -75,6 +75,42 @@ pub struct TopographyLabel {
     pub class_low: GtaClass,
     /// Highest class of the noise band (the raw class).
     pub class_high: GtaClass,
+    /// The grade fused from the raw GNSS fixes and the force balance, where the log has the CAN signals
+    /// (absent otherwise, and then the label is exactly the GNSS one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fusion: Option<FusionLabel>,
+}
+
+/// The fused topography of a mission (`models::road::fused_grade`): one serialized shape, documented in
+/// docs/classify.md.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FusionLabel {
+    /// Fused sigma_Y^2 (posterior mean of the cells' grade variance), %^2.
+    pub variance_pct2: f64,
+    /// Its standard error (posterior spread, hyperparameters and K), %^2; NaN when unknown.
+    pub variance_se_pct2: f64,
+    /// GTA class of the fused variance.
+    pub class: GtaClass,
+    /// Whether the fused class is the mission's class (only when its standard error is known).
+    pub decides_class: bool,
+    /// Force share of the information added over the prior.
+    pub force_share: f64,
+    /// The source that dominated.
+    pub dominant: Dominant,
+    /// sigma_Y^2 of the same state space on the fixes alone, %^2.
+    pub gnss_only_variance_pct2: f64,
+    /// Its standard error, %^2.
+    pub gnss_only_variance_se_pct2: f64,
+    /// GTA class of the GNSS-only variance.
+    pub gnss_only_class: GtaClass,
+    /// GTA class of the GNSS grade's variance (the class without the fusion).
+    pub gnss_grade_class: GtaClass,
+    /// K = eta T_ref from the driving runs, Nm.
+    pub k_nm: f64,
+    /// Its standard error, Nm.
+    pub k_se_nm: f64,
+    /// The full estimate (hyperparameters and their SEs).
+    pub estimate: FusedTopography,
 }
 
 /// Distance-weighted mass statistics (only where the combination weight is measured).
@@ -167,6 +203,11 @@ fn topography(oc: &MissionOc, cfg: &ClassifyConfig) -> Result<TopographyLabel, S
     let low = if noise.is_finite() { (raw - cfg.noise_band_factor * noise).max(0.0) } else { raw };
     let cls = |v: f64| GtaClass::from_variance(v).ok_or_else(|| format!("topography variance {v} is not a variance"));
     let p2 = t.phi * t.phi;
+    let fusion = if cfg.grade_fusion { fusion_label(oc, cls(used)?) } else { None };
+    let (used, low_class, high_class) = match &fusion {
+        Some(f) if f.decides_class => (f.variance_pct2, cls(low)?.min(f.class), cls(raw)?.max(f.class)),
+        _ => (used, cls(low)?, cls(raw)?),
+    };
     Ok(TopographyLabel {
         spacing_m: g.spacing_m,
         graded_cells: graded,
@@ -186,8 +227,33 @@ fn topography(oc: &MissionOc, cfg: &ClassifyConfig) -> Result<TopographyLabel, S
         class_raw: cls(raw)?,
         class_corrected: cls(corrected)?,
         class: cls(used)?,
-        class_low: cls(low)?.min(cls(used)?),
-        class_high: cls(raw)?.max(cls(used)?),
+        class_low: low_class.min(cls(used)?),
+        class_high: high_class.max(cls(used)?),
+        fusion,
+    })
+}
+
+/// The fusion label of a mission, `None` where the log lacks the fixes or the CAN signals or the fusion
+/// fails (the label is then exactly the GNSS one).
+fn fusion_label(oc: &MissionOc, gnss_grade_class: GtaClass) -> Option<FusionLabel> {
+    let f = fuse_topography(oc, &VehiclePriors::default(), &FusionRules::default(), &FusionSettings::default()).ok()?;
+    let class = GtaClass::from_variance(f.fused.variance_pct2)?;
+    let gnss_only_class = GtaClass::from_variance(f.gnss_only.variance_pct2)?;
+    let se = f.fused.variance_se_pct2;
+    Some(FusionLabel {
+        variance_pct2: f.fused.variance_pct2,
+        variance_se_pct2: se,
+        class,
+        decides_class: se.is_finite() && se >= 0.0,
+        force_share: f.force_share,
+        dominant: f.dominant,
+        gnss_only_variance_pct2: f.gnss_only.variance_pct2,
+        gnss_only_variance_se_pct2: f.gnss_only.variance_se_pct2,
+        gnss_only_class,
+        gnss_grade_class,
+        k_nm: f.scale.k_nm,
+        k_se_nm: f.scale.k_se_nm,
+        estimate: f,
     })
 }
 

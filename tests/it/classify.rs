@@ -329,181 +329,83 @@ fn force_grade_beats_gnss_where_the_engine_drives() {
     assert_eq!(checked, 6);
 }
 
-/// The fused grade (raw fixes + force balance, `models::road::fused_grade`) on the sample fleet against the
-/// generator's true profiles.
+/// The fused grade (raw fixes + force balance, `models::road::fused_grade`) decides the class of the sample
+/// missions with the CAN signals: on all six graded missions the class equals the class of the generator's
+/// true profile (today's GNSS class is wrong on two: ng-t01 m1 HILLY for a true P-FLAT, bf-t11 m0 P-FLAT for
+/// a true FLAT). The truth is used here only to check.
 #[test]
-fn fused_grade_on_the_sample_fleet() {
-    use opcycle::classify::mission::fuse_topography;
-    use opcycle::models::road::fused_grade::FusionSettings;
-    use opcycle::models::road::grade_fusion::{FusionRules, VehiclePriors};
+fn fused_class_equals_the_truth_on_the_sample_fleet() {
     let (_, rep) = fleet();
     let lib = opcycle::samplegen::run::load_library(&crate::support::data()).unwrap();
-    let (p, mut r, s) = (VehiclePriors::default(), FusionRules::default(), FusionSettings::default());
-    if let Ok(a) = std::env::var("FUSION_MAX_ACCEL") {
-        r.max_accel_mps2 = a.parse().unwrap();
-    }
+    let (mut checked, mut decided) = (0, 0);
     for spec in opcycle::samplegen::sample_fleet() {
         let truth = opcycle::samplegen::generate(&spec, &lib, &mut |_| {}).unwrap();
-        let truck = lib.truck(spec.truck).unwrap();
-        let k_true = truck.driveline_efficiency * truck.full_load.max_torque_nm();
         for (k, mt) in truth.missions.iter().enumerate() {
             let c = rep.classified.iter().find(|c| c.mission.id.log == spec.log_id && c.mission.id.index == k).unwrap();
-            let oc = opcycle::mcapio::contract::read_mission(&c.input).unwrap();
+            let Some(t) = &c.mission.topography else {
+                assert!(spec.gnss.altitude_missing);
+                continue;
+            };
             let v = true_variance(&mt.grade_profile, mt.distance_m);
-            let t0 = std::time::Instant::now();
-            let f = fuse_topography(&oc, &p, &r, &s);
-            let today = c.mission.topography.as_ref().map(|t| (t.variance_pct2, t.class));
-            if let Ok(fk) = fuse_topography(&oc, &p, &r, &FusionSettings { known_k_nm: Some(k_true), ..s }) {
-                println!(
-                    "  at the true K: fused {:.3} +- {:.3}, loglike {:.2} (vs {:.2} at the ML K), {:?}",
-                    fk.fused.variance_pct2,
-                    fk.fused.variance_se_pct2,
-                    fk.fused.loglike,
-                    f.as_ref().map_or(f64::NAN, |f| f.fused.loglike),
-                    fk.fused.params
-                );
-            }
-            match f {
-                Ok(f) => {
-                    let tg: Vec<f64> = (0..oc.grid.len())
-                        .map(|i| {
-                            let x = (i as f64 + 0.5) * oc.grid.spacing_m;
-                            mt.grade_profile.iter().take_while(|q| q.0 <= x).last().map_or(mt.grade_profile[0].1, |q| q.1)
-                        })
-                        .collect();
-                    let err = |g: &[f64]| {
-                        let n = g.len() as f64;
-                        let m = g.iter().zip(&tg).map(|(a, b)| a - b).sum::<f64>() / n;
-                        g.iter().zip(&tg).map(|(a, b)| (a - b - m).powi(2)).sum::<f64>() / n
-                    };
-                    println!(
-                        "{} m{k}: true {v:.3} {}; today {today:?}; fused {:.3} +- {:.3} (post {:.3}, param {:.3}) {}; gnss-only {:.3} +- {:.3} {}; \
-                         K {:.0} +- {:.0} (true {k_true:.0}); share {:.2}; err var fused {:.3} gnss {:.3}; {:?} / {:?}; {:.1} s",
-                        spec.log_id,
-                        GtaClass::from_variance(v).unwrap(),
-                        f.fused.variance_pct2,
-                        f.fused.variance_se_pct2,
-                        f.fused.posterior_sd_pct2,
-                        f.fused.param_se_pct2,
-                        GtaClass::from_variance(f.fused.variance_pct2).unwrap(),
-                        f.gnss_only.variance_pct2,
-                        f.gnss_only.variance_se_pct2,
-                        GtaClass::from_variance(f.gnss_only.variance_pct2).unwrap(),
-                        f.fused.params.k_nm,
-                        f.fused.params_se.map_or(f64::NAN, |s| s.k_nm),
-                        f.force_share,
-                        err(&f.fused.grade_pct),
-                        err(&f.gnss_only.grade_pct),
-                        f.fused.params,
-                        f.gnss_only.params,
-                        t0.elapsed().as_secs_f64()
-                    );
-                }
-                Err(e) => println!("{} m{k}: true {v:.3}; today {today:?}; no fusion: {e}", spec.log_id),
-            }
+            let want = GtaClass::from_variance(v).unwrap();
+            let f = t.fusion.as_ref().unwrap_or_else(|| panic!("{} m{k}: no fusion", spec.log_id));
+            println!(
+                "{} m{k}: true {v:.3} {want}; class {}; fused {:.3} +- {:.3} {} (decides {}), force share {:.2} ({:?}); \
+                 GNSS-only state space {:.3} +- {:.3} {}; GNSS grade {:.3} {}; K {:.0} +- {:.0} Nm",
+                spec.log_id,
+                t.class,
+                f.variance_pct2,
+                f.variance_se_pct2,
+                f.class,
+                f.decides_class,
+                f.force_share,
+                f.dominant,
+                f.gnss_only_variance_pct2,
+                f.gnss_only_variance_se_pct2,
+                f.gnss_only_class,
+                t.variance_corrected_pct2,
+                f.gnss_grade_class,
+                f.k_nm,
+                f.k_se_nm
+            );
+            assert_eq!(t.class, want, "{} m{k}", spec.log_id);
+            assert_eq!(f.class, want, "{} m{k}: fused class", spec.log_id);
+            decided += usize::from(f.decides_class);
+            checked += 1;
         }
     }
+    assert_eq!(checked, 6);
+    assert!(decided >= 5, "{decided} of 6 decided by the fusion");
 }
 
-/// Diagnostic: the force grade's error against the true profile at the true K (printed only).
+/// A log without the CAN signals of the force balance (here: the engine torque removed) is classified
+/// exactly as without the fusion: the same label, the same JSON.
 #[test]
-fn force_error_structure() {
-    use opcycle::classify::mission::drive_bins;
-    use opcycle::models::road::grade_fusion::{FusionRules, VehiclePriors, force_feature};
+fn without_the_can_signals_the_class_is_todays() {
+    use opcycle::classify::mission::classify_mission;
+    use opcycle::oc::Signal;
     let (_, rep) = fleet();
-    let lib = opcycle::samplegen::run::load_library(&crate::support::data()).unwrap();
-    let (p, r) = (VehiclePriors::default(), FusionRules::default());
-    for spec in opcycle::samplegen::sample_fleet() {
-        let truth = opcycle::samplegen::generate(&spec, &lib, &mut |_| {}).unwrap();
-        let truck = lib.truck(spec.truck).unwrap();
-        let k_true = truck.driveline_efficiency * truck.full_load.max_torque_nm();
-        for (k, mt) in truth.missions.iter().enumerate() {
-            let c = rep.classified.iter().find(|c| c.mission.id.log == spec.log_id && c.mission.id.index == k).unwrap();
-            let oc = opcycle::mcapio::contract::read_mission(&c.input).unwrap();
-            let bins = drive_bins(&oc).unwrap();
-            let tg = |x: f64| mt.grade_profile.iter().take_while(|q| q.0 <= x).last().map_or(mt.grade_profile[0].1, |q| q.1);
-            let mut e = vec![f64::NAN; bins.len()];
-            let mut rows = Vec::new();
-            for (i, b) in bins.iter().enumerate() {
-                if let Some((u, w)) = force_feature(b, &p, &r) {
-                    e[i] = k_true * u - w - tg(b.dist_m);
-                    rows.push((e[i], b.engine_rpm, b.accel_mps2, b.speed_mps, b.torque_pct));
-                }
-            }
-            // The fixes against the true altitude at their distance (the profile integrated).
-            let fixes = opcycle::classify::mission::altitude_fixes(&oc);
-            let htrue = |x: f64| {
-                let mut h = 0.0;
-                for (j, q) in mt.grade_profile.iter().enumerate() {
-                    let s1 = mt.grade_profile.get(j + 1).map_or(f64::INFINITY, |n| n.0);
-                    if x <= q.0 {
-                        break;
-                    }
-                    h += q.1 / 100.0 * (x.min(s1) - q.0);
-                }
-                h
-            };
-            if !fixes.is_empty() {
-                let pts: Vec<(f64, f64, f64)> = fixes.iter().map(|f| (htrue(f.dist_m), f.alt_m, f.t_s)).collect();
-                let nf = pts.len() as f64;
-                let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / nf, pts.iter().map(|p| p.1).sum::<f64>() / nf);
-                let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-                let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-                let res: Vec<f64> = pts.iter().map(|p| p.1 - my - (p.0 - mx)).collect();
-                let rv = res.iter().map(|x| x * x).sum::<f64>() / nf;
-                let d1 = res.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / (nf - 1.0) / 2.0;
-                println!(
-                    "  fixes {}: slope alt on true alt {:.4}, true alt range {:.1} m, residual var {rv:.2} m^2, half mean sq diff {d1:.2} m^2",
-                    pts.len(),
-                    sxy / sxx,
-                    pts.iter().map(|p| p.0).fold(f64::MIN, f64::max) - pts.iter().map(|p| p.0).fold(f64::MAX, f64::min)
-                );
-            }
-            let n = rows.len() as f64;
-            let m = rows.iter().map(|x| x.0).sum::<f64>() / n;
-            let var = rows.iter().map(|x| (x.0 - m).powi(2)).sum::<f64>() / n;
-            let ac = |lag: usize| {
-                let (mut s, mut c) = (0.0, 0usize);
-                for i in 0..e.len().saturating_sub(lag) {
-                    if e[i].is_finite() && e[i + lag].is_finite() {
-                        s += (e[i] - m) * (e[i + lag] - m);
-                        c += 1;
-                    }
-                }
-                (s / c.max(1) as f64 / var, c)
-            };
-            let corr = |f: &dyn Fn(&(f64, f64, f64, f64, f64)) -> f64| {
-                let mx = rows.iter().map(f).sum::<f64>() / n;
-                let sxy: f64 = rows.iter().map(|x| (x.0 - m) * (f(x) - mx)).sum();
-                let sxx: f64 = rows.iter().map(|x| (f(x) - mx).powi(2)).sum();
-                sxy / (sxx * var * n).sqrt()
-            };
-            println!(
-                "{} m{k}: {} force bins, error mean {m:.3} var {var:.3} %^2; ac 1 {:?} 5 {:?} 30 {:?} 120 {:?}; corr rpm {:.2} accel {:.2} v {:.2} pct {:.2}",
-                spec.log_id,
-                rows.len(),
-                ac(1),
-                ac(5),
-                ac(30),
-                ac(120),
-                corr(&|x| x.1),
-                corr(&|x| x.2),
-                corr(&|x| x.3),
-                corr(&|x| x.4)
-            );
-        }
-    }
+    let c = rep.classified.iter().find(|c| c.mission.id.log == "ng-t01-20240506" && c.mission.id.index == 1).unwrap();
+    let oc = opcycle::mcapio::contract::read_mission(&c.input).unwrap();
+    let mut bare = oc.clone();
+    bare.time.signals.retain(|(s, _)| *s != Signal::EngineTorquePct);
+    let cfg = ClassifyConfig::default();
+    let today = classify_mission(&oc, &ClassifyConfig { grade_fusion: false, ..cfg.clone() });
+    let without = classify_mission(&bare, &cfg);
+    assert!(without.topography.as_ref().unwrap().fusion.is_none());
+    assert_eq!(serde_json::to_string(&without).unwrap(), serde_json::to_string(&today).unwrap());
+    assert!(!serde_json::to_string(&without).unwrap().contains("fusion"));
+    // With the signals the same mission is fused (its class changes: HILLY -> P-FLAT, the truth).
+    let with = classify_mission(&oc, &cfg);
+    assert!(with.topography.as_ref().unwrap().fusion.is_some());
 }
 
 /// The fused class against the truth on freshly generated fleets (other seeds, other stretches of the same
 /// VECTO cycles; written to a temporary folder, not committed), beside today's GNSS class.
 #[test]
 fn fused_class_on_fresh_fleets() {
-    use opcycle::classify::mission::{classify_mission, fuse_topography};
-    use opcycle::models::road::fused_grade::FusionSettings;
-    use opcycle::models::road::grade_fusion::{FusionRules, VehiclePriors};
+    use opcycle::classify::mission::classify_mission;
     let lib = opcycle::samplegen::run::load_library(&crate::support::data()).unwrap();
-    let (p, r, s) = (VehiclePriors::default(), FusionRules::default(), FusionSettings::default());
     let dir = common::tmpdir("fusion-fresh");
     let n_seeds: u64 = std::env::var("FUSION_SEEDS").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
     let mut truths = std::collections::BTreeMap::new();
@@ -527,20 +429,29 @@ fn fused_class_on_fresh_fleets() {
     let files = discover(&[dir.join("logs")]).unwrap();
     let rep = ingest_all(&files, &IngestConfig::default(), &[], &dir.join("missions"));
     assert!(rep.failed.is_empty(), "{:?}", rep.failed);
-    let (mut n, mut ok_fused, mut ok_today, mut ok_gnss_ssm, mut within2) = (0, 0, 0, 0, 0);
+    let (mut n, mut fused, mut ok_fused, mut ok_today, mut ok_gnss_ssm, mut ok_class, mut decided, mut within2) = (0, 0, 0, 0, 0, 0, 0, 0);
     for path in opcycle::classify::run::discover(&[dir.join("missions")]).unwrap() {
         let oc = opcycle::mcapio::contract::read_mission(&path).unwrap();
         let id = &oc.summary.id;
         let mt = &truths[&id.log].missions[id.index];
         let v = true_variance(&mt.grade_profile, mt.distance_m);
         let want = GtaClass::from_variance(v).unwrap();
-        let today = classify_mission(&oc, &opcycle::classify::ClassifyConfig::default()).topography.map(|t| t.class);
-        let f = fuse_topography(&oc, &p, &r, &s).unwrap();
-        let fc = GtaClass::from_variance(f.fused.variance_pct2).unwrap();
-        let gc = GtaClass::from_variance(f.gnss_only.variance_pct2).unwrap();
+        let cfg = ClassifyConfig::default();
+        let today = classify_mission(&oc, &ClassifyConfig { grade_fusion: false, ..cfg.clone() }).topography.map(|t| t.class);
+        let label = classify_mission(&oc, &cfg).topography.unwrap();
+        let class = label.class;
+        n += 1;
+        ok_today += usize::from(today == Some(want));
+        ok_class += usize::from(class == want);
+        let Some(fl) = label.fusion else {
+            println!("{} m{}: true {v:.3} {want}; today {today:?}; class {class}; no fusion", id.log, id.index);
+            continue;
+        };
+        let f = &fl.estimate;
+        let (fc, gc) = (fl.class, fl.gnss_only_class);
         let z = (f.fused.variance_pct2 - v) / f.fused.variance_se_pct2;
         println!(
-            "{} m{}: {} {:.1} km; true {v:.3} {want}; today {today:?}; fused {:.3} +- {:.3} {fc} (z {z:.2}); gnss-ssm {:.3} {gc}; K {:.0} +- {:.0}; share {:.2}",
+            "{} m{}: {} {:.1} km; true {v:.3} {want}; today {today:?}; class {class}; fused {:.3} +- {:.3} {fc} (z {z:.2}); gnss-ssm {:.3} {gc}; K {:.0} +- {:.0}; share {:.2}",
             id.log,
             id.index,
             mt.cycle,
@@ -552,11 +463,17 @@ fn fused_class_on_fresh_fleets() {
             f.scale.k_se_nm,
             f.force_share
         );
-        n += 1;
         ok_fused += usize::from(fc == want);
-        ok_today += usize::from(today == Some(want));
         ok_gnss_ssm += usize::from(gc == want);
+        fused += 1;
+        decided += usize::from(fl.decides_class);
         within2 += usize::from(z.abs() <= 2.0);
     }
-    println!("{n} missions: fused class = truth {ok_fused}, today's GNSS class {ok_today}, GNSS-only state space {ok_gnss_ssm}; |z| <= 2: {within2}");
+    println!(
+        "{n} missions: class = truth {ok_class}, today's GNSS class {ok_today}; fused {fused}, decided by the fusion {decided}; of the fused: \
+         fused class = truth {ok_fused}, GNSS-only state space {ok_gnss_ssm}, |fused - true| <= 2 SE {within2}"
+    );
+    assert_eq!(n, 6 * n_seeds as usize);
+    // Measured on 3 seeds (18 missions): the class 18 of 18, the fused class 18, today's 17.
+    assert!(ok_class >= ok_today, "class {ok_class} vs today's {ok_today} of {n}");
 }

@@ -939,6 +939,38 @@ fn fit(d: &Data, with_force: bool, n_cells: usize, s: &FusionSettings) -> Result
     })
 }
 
+/// Adds K's uncertainty (from the driving runs) to the fused variance's SE: delta method in ln K, the other
+/// hyperparameters held at their estimate (their own part is already in `param_se_pct2`).
+fn add_k_uncertainty(data: &Data, fused: &mut GradeEstimate, scale: &ScaleEstimate, n_cells: usize, s: &FusionSettings) {
+    let xf = [
+        fused.params.k_nm.ln(),
+        fused.params.phi.atanh(),
+        fused.params.grade_var_pct2.ln(),
+        fused.params.bias_tau_s.ln(),
+        fused.params.bias_var_m2.ln(),
+        fused.params.fix_var_m2.ln(),
+        fused.params.force_var_pct2.ln(),
+    ];
+    if scale.k_se_nm.is_nan() {
+        fused.param_se_pct2 = f64::NAN;
+        fused.variance_se_pct2 = f64::NAN;
+    } else if scale.k_se_nm > 0.0 {
+        let h = 1e-2;
+        let at = |dk: f64| {
+            let mut x = xf;
+            x[0] += dk;
+            model_of(&x, true).map_or(f64::NAN, |m| draw_variance(data, &m, n_cells, s, GRAD_DRAWS).0)
+        };
+        let g = (at(h) - at(-h)) / (2.0 * h);
+        let k_part = g * scale.k_se_nm / scale.k_nm;
+        fused.param_se_pct2 = (fused.param_se_pct2.powi(2) + k_part * k_part).sqrt();
+        fused.variance_se_pct2 = (fused.posterior_sd_pct2.powi(2) + fused.param_se_pct2.powi(2)).sqrt();
+        if let Some(se) = fused.params_se.as_mut() {
+            se.k_nm = scale.k_se_nm;
+        }
+    }
+}
+
 /// Fuses the raw fixes with the force grade of the drive bins (module docs). `bins` are the mission's time
 /// bins in order (bin k centred `k step_s` after bin 0), `fixes` its raw altitude fixes; the grade
 /// variance refers to `n_cells` grid cells of `spacing_m` from the mission start.
@@ -1008,27 +1040,10 @@ pub fn fuse_fixes(
         fused.params.force_var_pct2.ln(),
     ];
     let m = model_of(&xf, true).ok_or("the fused estimate left the parameter domain")?;
-    // K's uncertainty (from the driving runs) into the variance's SE: delta method in ln K, the other
-    // hyperparameters held at their estimate (their own part is already in param_se).
-    if scale.k_se_nm.is_nan() {
-        // K's uncertainty is unknown: so is the variance's.
-        fused.param_se_pct2 = f64::NAN;
-        fused.variance_se_pct2 = f64::NAN;
-    } else if scale.k_se_nm > 0.0 {
-        let h = 1e-2;
-        let at = |dk: f64| {
-            let mut x = xf;
-            x[0] += dk;
-            model_of(&x, true).map_or(f64::NAN, |m| draw_variance(&data, &m, n_cells, s, GRAD_DRAWS).0)
-        };
-        let g = (at(h) - at(-h)) / (2.0 * h);
-        let k_part = g * scale.k_se_nm / scale.k_nm;
-        fused.param_se_pct2 = (fused.param_se_pct2.powi(2) + k_part * k_part).sqrt();
-        fused.variance_se_pct2 = (fused.posterior_sd_pct2.powi(2) + fused.param_se_pct2.powi(2)).sqrt();
-        if let Some(se) = fused.params_se.as_mut() {
-            se.k_nm = scale.k_se_nm;
-        }
-    }
+    add_k_uncertainty(&data, &mut fused, &scale, n_cells, s);
+    let fp = &fused.params;
+    let xf = [fp.k_nm.ln(), fp.phi.atanh(), fp.grade_var_pct2.ln(), fp.bias_tau_s.ln(), fp.bias_var_m2.ln(), fp.fix_var_m2.ln(), fp.force_var_pct2.ln()];
+    let m = model_of(&xf, true).ok_or("the fused estimate left the parameter domain")?;
     let i_g = information(&data, &Model { use_force: false, ..m }, n_cells);
     let i_f = information(&data, &Model { use_fix: false, ..m }, n_cells);
     let force_share = if i_g + i_f > 0.0 { i_f / (i_g + i_f) } else { 0.0 };
@@ -1088,14 +1103,22 @@ mod tests {
         (Data { d, fix_at, fix_delta, fix_alt, u, w, step_s: 1.0, spacing_m: ds }, ys, cells)
     }
 
+    /// Known truth (data from the model itself, K = 2000 Nm): K from the driving runs and the fused
+    /// sigma_Y^2 (against the realised variance of the simulated grade on the cells) each within 3 of their
+    /// SEs, on four seeds. Measured: K 1964-2016 Nm with SEs of 21-28 Nm by the full likelihood; the bound is
+    /// the usual 3 SE of a normal estimator (0.3 % false alarm per check).
     #[test]
-    fn recovers_k_on_its_own_model() {
+    fn recovers_k_and_the_variance_on_its_own_model() {
         for seed in 1..=4 {
             let (data, ys, cells) = simulate(seed, 2000.0, 0.02);
-            let s = FusionSettings { draws: 50, ..FusionSettings::default() };
-            let f = fit(&data, true, cells, &s).unwrap();
+            let s = FusionSettings { draws: 100, ..FusionSettings::default() };
+            let k = fit_scale_runs(&data, &s).unwrap();
+            let mut f = fit(&data, true, cells, &FusionSettings { known_k_nm: Some(k.k_nm), ..s }).unwrap();
+            add_k_uncertainty(&data, &mut f, &k, cells, &s);
             let truth = cell_variance(&to_cells(&data.d, &ys, 10.0, cells));
-            println!("seed {seed}: truth {truth:.3}, fused {:.3} +- {:.3}, {:?} {:?}", f.variance_pct2, f.variance_se_pct2, f.params, f.params_se);
+            println!("seed {seed}: K {:.0} +- {:.0} ({} runs), truth {truth:.3}, fused {:.3} +- {:.3}", k.k_nm, k.k_se_nm, k.runs, f.variance_pct2, f.variance_se_pct2);
+            assert!((k.k_nm - 2000.0).abs() < 3.0 * k.k_se_nm, "seed {seed}: {k:?}");
+            assert!((f.variance_pct2 - truth).abs() < 3.0 * f.variance_se_pct2, "seed {seed}: {} +- {} vs {truth}", f.variance_pct2, f.variance_se_pct2);
         }
     }
 }
