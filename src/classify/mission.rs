@@ -20,10 +20,10 @@ use serde::{Deserialize, Serialize};
 use super::config::{ClassifyConfig, VarianceBasis, bin_lower_inclusive, bin_upper_inclusive};
 use super::gta::GtaClass;
 use crate::models::road::Fit;
+use crate::models::road::fused_grade::{AltitudeFix, FusedTopography, FusionSettings, fuse_fixes};
 use crate::models::road::grade_fusion::{
     Dominant, DriveBin, ForceCells, FusedGrade, FusionRules, MissionCells, VehiclePriors, fit_scale, force_cells, fuse, slope_kernel,
 };
-use crate::models::road::fused_grade::{AltitudeFix, FusedTopography, FusionSettings, fuse_fixes};
 use crate::models::road::topography::{fit_topography_ols, grade_moments, hill_length_m};
 use crate::oc::{GridSignal, MissionId, MissionOc};
 

@@ -412,7 +412,7 @@ fn fused_class_on_fresh_fleets() {
     for seed in 1..=n_seeds {
         let off = (4 * seed - 1) as f64 * 1000.0;
         for mut spec in opcycle::samplegen::sample_fleet().into_iter().filter(|l| !l.gnss.altitude_missing) {
-            spec.seed = 10_000 * seed + spec.seed;
+            spec.seed += 10_000 * seed;
             spec.log_id = format!("{}-s{seed}", spec.log_id);
             for m in &mut spec.missions {
                 let o = if m.cycle == "LongHaul" { off } else { -off };

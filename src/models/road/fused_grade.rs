@@ -24,20 +24,37 @@
 //! measure up to the bias, is `K` times the integrated force feature. The offset `b` (rolling resistance
 //! and the constant part of every prior's error) is a state, so it is estimated exactly (linear).
 //!
-//! **Estimation.** The seven hyperparameters `(K, phi, s_y^2, tau, s_c^2, r_a, r_f)` maximise the exact
-//! Gaussian likelihood of the fixes and of the force feature `u` (the force observation is `K u - w`, so the
-//! likelihood of `u` carries the Jacobian `K` per driving bin); `h`, `mu` and `b` start diffuse (variance
-//! `1e6 m^2`, `1e2 %^2`). No prior enters: `K` starts from the best point of a coarse profile over
-//! 200-8000 Nm (every heavy-duty engine's eta T_ref lies inside), the rest from generic values. The
-//! standard errors come from the observed information (central-difference Hessian of the log-likelihood in
-//! the transformed parameters).
+//! **K** ([`ScaleEstimate`]) is estimated first, by maximum likelihood on the **driving runs** alone
+//! (`run_loglike`): inside a run of consecutive driving bins the altitude follows the force grade,
+//! `h' = h + a ((z_k + z_{k+1}) / 2 - b)`, each run restarts the altitude diffuse, and the bias runs on in time;
+//! parameters (K, tau, s_c^2, r_a, r_f), K searched over [`K_RANGE_NM`] (a profile for the start, then BFGS)
+//! and refused outside it. Conditioning on the force grade is the point: the full likelihood, which also
+//! models the grade where the engine does not drive, put K 20-60 % too high on every sample mission
+//! (log-likelihood 10-100 above the generator's eta T_ref): descents are where the force balance is blind,
+//! and an AR(1) fitted to the driven grade calls them improbable, so a too large K with a too large grade
+//! variance explained them more cheaply. On the driving runs K came within 0-19 % (1-2 SE) of the
+//! generator's eta T_ref.
+//!
+//! **The other hyperparameters** `(phi, s_y^2, tau, s_c^2, r_a, r_f)` then maximise the exact Gaussian
+//! likelihood of the fixes and of the force grade with K held; `h`, `mu` and `b` start diffuse (variance
+//! `1e6 m^2`, `1e2 %^2`). No prior enters; the starts are generic values. Standard errors come from the
+//! observed information (central-difference Hessian in the transformed parameters; a parameter at the edge
+//! of its domain, e.g. a force noise variance driven to 0, is held).
 //!
 //! **The topography amplitude** `sigma_Y^2` (eq. 2.24) of the mission is the variance over its grid cells
 //! of the true grade; its posterior given the data and the estimated hyperparameters is sampled by the
 //! simulation smoother of Durbin and Koopman (2002) (`draws` paths, fixed seed): the reported value is the
 //! posterior mean of the cells' variance, its standard error combines the posterior spread (the grade the
 //! data leave unknown: downhill cells without a force grade, GNSS outages) and the hyperparameters'
-//! uncertainty (delta method on the smoothed variance, gradient by central differences), chiefly `K`'s.
+//! uncertainty (delta method, the gradient by central differences of the draws' mean with common random
+//! numbers, since the mean of the smoothed cells' spread plus their posterior variance also counts the
+//! posterior variance of the mission's mean grade, which grows along the phi / s_y^2 ridge) and `K`'s SE
+//! (delta method in ln K).
+//!
+//! **Limits (measured, docs/classify.md):** the SE is too small (|fused - true| <= 2 SE on 71 % of 17
+//! fresh missions) and the variance tends to be low on long descents, where the grade is interpolated by
+//! the AR(1) of the driven road; a mission whose information matrix is not positive definite gets no SE
+//! (the classifier then keeps the GNSS class).
 //!
 //! **Which source dominated**: the smoother is run with each source alone at the fused hyperparameters; the
 //! force share is `I_f / (I_f + I_g)`, `I = mean(1 / V_y) - 1 / s_y^2` over the cells (the information
@@ -468,7 +485,7 @@ fn smooth_mean(pass: &Pass, vals: &[f64], x_start: V) -> Vec<f64> {
             // r <- H v / F + (I - K H')' r
             let kr = dot(&o.kg, &r);
             for i in 0..NS {
-                r[i] = o.hv[i] * (innov[j] / o.f - kr) + r[i];
+                r[i] += o.hv[i] * (innov[j] / o.f - kr);
             }
         }
         let pr = mv(&pass.p_pred[k], &r);
@@ -974,6 +991,7 @@ fn add_k_uncertainty(data: &Data, fused: &mut GradeEstimate, scale: &ScaleEstima
 /// Fuses the raw fixes with the force grade of the drive bins (module docs). `bins` are the mission's time
 /// bins in order (bin k centred `k step_s` after bin 0), `fixes` its raw altitude fixes; the grade
 /// variance refers to `n_cells` grid cells of `spacing_m` from the mission start.
+#[allow(clippy::too_many_arguments)]
 pub fn fuse_fixes(
     bins: &[DriveBin],
     step_s: f64,
@@ -1041,9 +1059,6 @@ pub fn fuse_fixes(
     ];
     let m = model_of(&xf, true).ok_or("the fused estimate left the parameter domain")?;
     add_k_uncertainty(&data, &mut fused, &scale, n_cells, s);
-    let fp = &fused.params;
-    let xf = [fp.k_nm.ln(), fp.phi.atanh(), fp.grade_var_pct2.ln(), fp.bias_tau_s.ln(), fp.bias_var_m2.ln(), fp.fix_var_m2.ln(), fp.force_var_pct2.ln()];
-    let m = model_of(&xf, true).ok_or("the fused estimate left the parameter domain")?;
     let i_g = information(&data, &Model { use_force: false, ..m }, n_cells);
     let i_f = information(&data, &Model { use_fix: false, ..m }, n_cells);
     let force_share = if i_g + i_f > 0.0 { i_f / (i_g + i_f) } else { 0.0 };
@@ -1116,9 +1131,17 @@ mod tests {
             let mut f = fit(&data, true, cells, &FusionSettings { known_k_nm: Some(k.k_nm), ..s }).unwrap();
             add_k_uncertainty(&data, &mut f, &k, cells, &s);
             let truth = cell_variance(&to_cells(&data.d, &ys, 10.0, cells));
-            println!("seed {seed}: K {:.0} +- {:.0} ({} runs), truth {truth:.3}, fused {:.3} +- {:.3}", k.k_nm, k.k_se_nm, k.runs, f.variance_pct2, f.variance_se_pct2);
+            println!(
+                "seed {seed}: K {:.0} +- {:.0} ({} runs), truth {truth:.3}, fused {:.3} +- {:.3}",
+                k.k_nm, k.k_se_nm, k.runs, f.variance_pct2, f.variance_se_pct2
+            );
             assert!((k.k_nm - 2000.0).abs() < 3.0 * k.k_se_nm, "seed {seed}: {k:?}");
-            assert!((f.variance_pct2 - truth).abs() < 3.0 * f.variance_se_pct2, "seed {seed}: {} +- {} vs {truth}", f.variance_pct2, f.variance_se_pct2);
+            assert!(
+                (f.variance_pct2 - truth).abs() < 3.0 * f.variance_se_pct2,
+                "seed {seed}: {} +- {} vs {truth}",
+                f.variance_pct2,
+                f.variance_se_pct2
+            );
         }
     }
 }

@@ -41,7 +41,8 @@
 //! **Which source dominated**: the smoother is run with each source alone and with both; the force share is
 //! `I_f / (I_f + I_g)`, `I = mean(1 / P_source) - mean(1 / P_prior)` (information added over the prior).
 //!
-//! **Status (not used by the classifier).** On the sample fleet the force-balance grade itself works: with
+//! **Status (superseded for the class by [`crate::models::road::fused_grade`], which observes the raw fixes and
+//! estimates K on the driving runs; [`force_feature`] is shared).** On the sample fleet the force-balance grade itself works: with
 //! K and b from the pooled regression its error variance against the generator's true profile, on the cells
 //! where the engine drives, is a fraction of the GNSS grade's on the same cells
 //! (`tests/it/classify.rs::force_grade_beats_gnss_where_the_engine_drives`). The joint fusion does not: the
