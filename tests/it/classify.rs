@@ -328,3 +328,152 @@ fn force_grade_beats_gnss_where_the_engine_drives() {
     }
     assert_eq!(checked, 6);
 }
+
+/// The fused grade (raw fixes + force balance, `models::road::fused_grade`) decides the class of the sample
+/// missions with the CAN signals: on all six graded missions the class equals the class of the generator's
+/// true profile (today's GNSS class is wrong on two: ng-t01 m1 HILLY for a true P-FLAT, bf-t11 m0 P-FLAT for
+/// a true FLAT). The truth is used here only to check.
+#[test]
+fn fused_class_equals_the_truth_on_the_sample_fleet() {
+    let (_, rep) = fleet();
+    let lib = opcycle::samplegen::run::load_library(&crate::support::data()).unwrap();
+    let (mut checked, mut decided) = (0, 0);
+    for spec in opcycle::samplegen::sample_fleet() {
+        let truth = opcycle::samplegen::generate(&spec, &lib, &mut |_| {}).unwrap();
+        for (k, mt) in truth.missions.iter().enumerate() {
+            let c = rep.classified.iter().find(|c| c.mission.id.log == spec.log_id && c.mission.id.index == k).unwrap();
+            let Some(t) = &c.mission.topography else {
+                assert!(spec.gnss.altitude_missing);
+                continue;
+            };
+            let v = true_variance(&mt.grade_profile, mt.distance_m);
+            let want = GtaClass::from_variance(v).unwrap();
+            let f = t.fusion.as_ref().unwrap_or_else(|| panic!("{} m{k}: no fusion", spec.log_id));
+            println!(
+                "{} m{k}: true {v:.3} {want}; class {}; fused {:.3} +- {:.3} {} (decides {}), force share {:.2} ({:?}); \
+                 GNSS-only state space {:.3} +- {:.3} {}; GNSS grade {:.3} {}; K {:.0} +- {:.0} Nm",
+                spec.log_id,
+                t.class,
+                f.variance_pct2,
+                f.variance_se_pct2,
+                f.class,
+                f.decides_class,
+                f.force_share,
+                f.dominant,
+                f.gnss_only_variance_pct2,
+                f.gnss_only_variance_se_pct2,
+                f.gnss_only_class,
+                t.variance_corrected_pct2,
+                f.gnss_grade_class,
+                f.k_nm,
+                f.k_se_nm
+            );
+            assert_eq!(t.class, want, "{} m{k}", spec.log_id);
+            assert_eq!(f.class, want, "{} m{k}: fused class", spec.log_id);
+            decided += usize::from(f.decides_class);
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 6);
+    assert!(decided >= 5, "{decided} of 6 decided by the fusion");
+}
+
+/// A log without the CAN signals of the force balance (here: the engine torque removed) is classified
+/// exactly as without the fusion: the same label, the same JSON.
+#[test]
+fn without_the_can_signals_the_class_is_todays() {
+    use opcycle::classify::mission::classify_mission;
+    use opcycle::oc::Signal;
+    let (_, rep) = fleet();
+    let c = rep.classified.iter().find(|c| c.mission.id.log == "ng-t01-20240506" && c.mission.id.index == 1).unwrap();
+    let oc = opcycle::mcapio::contract::read_mission(&c.input).unwrap();
+    let mut bare = oc.clone();
+    bare.time.signals.retain(|(s, _)| *s != Signal::EngineTorquePct);
+    let cfg = ClassifyConfig::default();
+    let today = classify_mission(&oc, &ClassifyConfig { grade_fusion: false, ..cfg.clone() });
+    let without = classify_mission(&bare, &cfg);
+    assert!(without.topography.as_ref().unwrap().fusion.is_none());
+    assert_eq!(serde_json::to_string(&without).unwrap(), serde_json::to_string(&today).unwrap());
+    assert!(!serde_json::to_string(&without).unwrap().contains("fusion"));
+    // With the signals the same mission is fused (its class changes: HILLY -> P-FLAT, the truth).
+    let with = classify_mission(&oc, &cfg);
+    assert!(with.topography.as_ref().unwrap().fusion.is_some());
+}
+
+/// The fused class against the truth on freshly generated fleets (other seeds, other stretches of the same
+/// VECTO cycles; written to a temporary folder, not committed), beside today's GNSS class.
+#[test]
+fn fused_class_on_fresh_fleets() {
+    use opcycle::classify::mission::classify_mission;
+    let lib = opcycle::samplegen::run::load_library(&crate::support::data()).unwrap();
+    let dir = common::tmpdir("fusion-fresh");
+    let n_seeds: u64 = std::env::var("FUSION_SEEDS").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
+    let mut truths = std::collections::BTreeMap::new();
+    for seed in 1..=n_seeds {
+        let off = (4 * seed - 1) as f64 * 1000.0;
+        for mut spec in opcycle::samplegen::sample_fleet().into_iter().filter(|l| !l.gnss.altitude_missing) {
+            spec.seed += 10_000 * seed;
+            spec.log_id = format!("{}-s{seed}", spec.log_id);
+            for m in &mut spec.missions {
+                let o = if m.cycle == "LongHaul" { off } else { -off };
+                m.from_m += o;
+                m.to_m += o;
+            }
+            let dest = dir.join("logs").join(format!("{}.mcap", spec.log_id));
+            std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
+            let enc = opcycle::samplegen::run::sample_gnss_encoding(&spec.customer);
+            let t = opcycle::samplegen::run::write_generated(&spec, &lib, &dest, enc).unwrap();
+            truths.insert(spec.log_id.clone(), t);
+        }
+    }
+    let files = discover(&[dir.join("logs")]).unwrap();
+    let rep = ingest_all(&files, &IngestConfig::default(), &[], &dir.join("missions"));
+    assert!(rep.failed.is_empty(), "{:?}", rep.failed);
+    let (mut n, mut fused, mut ok_fused, mut ok_today, mut ok_gnss_ssm, mut ok_class, mut decided, mut within2) = (0, 0, 0, 0, 0, 0, 0, 0);
+    for path in opcycle::classify::run::discover(&[dir.join("missions")]).unwrap() {
+        let oc = opcycle::mcapio::contract::read_mission(&path).unwrap();
+        let id = &oc.summary.id;
+        let mt = &truths[&id.log].missions[id.index];
+        let v = true_variance(&mt.grade_profile, mt.distance_m);
+        let want = GtaClass::from_variance(v).unwrap();
+        let cfg = ClassifyConfig::default();
+        let today = classify_mission(&oc, &ClassifyConfig { grade_fusion: false, ..cfg.clone() }).topography.map(|t| t.class);
+        let label = classify_mission(&oc, &cfg).topography.unwrap();
+        let class = label.class;
+        n += 1;
+        ok_today += usize::from(today == Some(want));
+        ok_class += usize::from(class == want);
+        let Some(fl) = label.fusion else {
+            println!("{} m{}: true {v:.3} {want}; today {today:?}; class {class}; no fusion", id.log, id.index);
+            continue;
+        };
+        let f = &fl.estimate;
+        let (fc, gc) = (fl.class, fl.gnss_only_class);
+        let z = (f.fused.variance_pct2 - v) / f.fused.variance_se_pct2;
+        println!(
+            "{} m{}: {} {:.1} km; true {v:.3} {want}; today {today:?}; class {class}; fused {:.3} +- {:.3} {fc} (z {z:.2}); gnss-ssm {:.3} {gc}; K {:.0} +- {:.0}; share {:.2}",
+            id.log,
+            id.index,
+            mt.cycle,
+            mt.distance_m / 1000.0,
+            f.fused.variance_pct2,
+            f.fused.variance_se_pct2,
+            f.gnss_only.variance_pct2,
+            f.scale.k_nm,
+            f.scale.k_se_nm,
+            f.force_share
+        );
+        ok_fused += usize::from(fc == want);
+        ok_gnss_ssm += usize::from(gc == want);
+        fused += 1;
+        decided += usize::from(fl.decides_class);
+        within2 += usize::from(z.abs() <= 2.0);
+    }
+    println!(
+        "{n} missions: class = truth {ok_class}, today's GNSS class {ok_today}; fused {fused}, decided by the fusion {decided}; of the fused: \
+         fused class = truth {ok_fused}, GNSS-only state space {ok_gnss_ssm}, |fused - true| <= 2 SE {within2}"
+    );
+    assert_eq!(n, 6 * n_seeds as usize);
+    // Measured on 3 seeds (18 missions): the class 18 of 18, the fused class 18, today's 17.
+    assert!(ok_class >= ok_today, "class {ok_class} vs today's {ok_today} of {n}");
+}
