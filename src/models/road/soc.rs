@@ -272,9 +272,7 @@ fn per_road_type(
                 cfg.altitude_smoothing_window_m,
                 cfg.min_ar1_samples,
             )?,
-            (None, Some(g)) => {
-                fit_topography_segments_with(&segments_of_class(g, &runs, class), ls, cfg.min_ar1_samples, &cfg.topography_intervals)?
-            }
+            (None, Some(g)) => fit_topography_segments_with(&segments_of_class(g, &runs, class), ls, cfg.min_ar1_samples, &cfg.topography_intervals)?,
             (None, None) => absent("grade_pct"),
         };
         let curviness = match grid.curvature_1pm {
