@@ -229,8 +229,9 @@ pub fn gamma_se(g: &GammaFit, x: &[f64]) -> Option<(f64, f64)> {
     g.observed_se(x)
 }
 
-/// Central-difference Hessian of `f` at `x` (steps `h`); `None` where `f` is undefined nearby.
-fn hessian(f: &dyn Fn(&[f64]) -> Option<f64>, x: &[f64], h: &[f64]) -> Option<Vec<Vec<f64>>> {
+/// Central-difference Hessian of `f` at `x` (steps `h`); `None` where `f` is undefined nearby. Shared by
+/// the weather SEs and the fused grade's (`road::fused_grade`).
+pub(crate) fn hessian(f: &dyn Fn(&[f64]) -> Option<f64>, x: &[f64], h: &[f64]) -> Option<Vec<Vec<f64>>> {
     let n = x.len();
     let at = |d: &[(usize, f64)]| {
         let mut y = x.to_vec();

@@ -68,7 +68,7 @@ use serde::{Deserialize, Serialize};
 
 use super::grade_fusion::{Dominant, DriveBin, FusionRules, VehiclePriors, force_feature};
 use crate::models::optim::bfgs;
-use crate::models::uncertainty::invert;
+use crate::models::uncertainty::{hessian, invert};
 
 const NS: usize = 5;
 /// The range of K = eta T_ref of road vehicles with a J1939 engine, Nm: reference torques of light-duty
@@ -636,29 +636,6 @@ fn draw_variance(d: &Data, m: &Model, n_cells: usize, s: &FusionSettings, draws:
     (mean, (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (nd - 1.0).max(1.0)).sqrt())
 }
 
-/// Central-difference Hessian of `f` (steps `h`).
-fn hessian(f: &dyn Fn(&[f64]) -> f64, x: &[f64], h: f64) -> Option<Vec<Vec<f64>>> {
-    let n = x.len();
-    let at = |d: &[(usize, f64)]| {
-        let mut y = x.to_vec();
-        for &(i, s) in d {
-            y[i] += s;
-        }
-        f(&y)
-    };
-    let f0 = at(&[]);
-    let mut hm = vec![vec![0.0; n]; n];
-    for i in 0..n {
-        hm[i][i] = (at(&[(i, h)]) - 2.0 * f0 + at(&[(i, -h)])) / (h * h);
-        for j in 0..i {
-            let v = (at(&[(i, h), (j, h)]) - at(&[(i, h), (j, -h)]) - at(&[(i, -h), (j, h)]) + at(&[(i, -h), (j, -h)])) / (4.0 * h * h);
-            hm[i][j] = v;
-            hm[j][i] = v;
-        }
-    }
-    hm.iter().all(|r| r.iter().all(|v| v.is_finite())).then_some(hm)
-}
-
 /// Estimate of K from the driving runs (module docs, "K").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ScaleEstimate {
@@ -807,7 +784,8 @@ fn covariance(nll: &dyn Fn(&[f64]) -> f64, x: &[f64], phi_index: Option<usize>) 
         nll(&z)
     };
     let y0: Vec<f64> = free.iter().map(|&i| x[i]).collect();
-    let c = invert(&hessian(&sub, &y0, 1e-3)?)?;
+    let finite = |y: &[f64]| Some(sub(y)).filter(|v| v.is_finite());
+    let c = invert(&hessian(&finite, &y0, &vec![1e-3; y0.len()])?)?;
     if !(0..c.len()).all(|i| c[i][i] > 0.0 && c[i][i].is_finite()) {
         return None;
     }
