@@ -8,7 +8,8 @@ use crate::support::vecto::{NOTES_GRADE_VARIANCE, grade_variance, profile_moment
 
 use opcycle::models::road::Fit;
 use opcycle::models::road::grid::{distance_weighted_moments, resample_piecewise_constant};
-use opcycle::models::road::topography::fit_topography;
+use opcycle::models::road::topography::{fit_topography, fit_topography_segments_with};
+use opcycle::models::road::topography_interval::IntervalRules;
 
 /// (s_m, grade_pct) of a cycle.
 fn read_vdri(name: &str) -> (Vec<f64>, Vec<f64>) {
@@ -90,7 +91,8 @@ fn vecto_long_haul_through_the_stage() {
     assert!(rep.all_ok(), "{rep:?}");
     let doc: RoadSocDocument = serde_json::from_slice(&std::fs::read(&rep.files[0].outputs[0]).unwrap()).unwrap();
     let t = doc.road.topography.params().unwrap();
-    let Fit::Fitted { params: direct, .. } = fit_topography(&grid, 10.0, 50).unwrap() else { panic!() };
+    // The stage's fit is the pooled Yule-Walker with the default simulated intervals.
+    let Fit::Fitted { params: direct, .. } = fit_topography_segments_with(&[&grid], 10.0, 50, &IntervalRules::default()).unwrap() else { panic!() };
     assert_eq!(t, &direct);
     println!(
         "LongHaul through the stage: sigma_Y^2 {:.4} %^2 vs raw {raw:.4}, L_h {:.0} m at L_s {} m",
